@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(eddy VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the engine is numerical code and tests check observed
+# orders, which do not depend on the build type, but benchmarks and the demo
+# should run optimised.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(EDDY_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(EDDY_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+
+find_package(absl REQUIRED)
+find_package(glm REQUIRED)
+find_package(PNG REQUIRED)
+
+# Warnings for eddy's own code (never for third-party headers).
+add_library(eddy_warnings INTERFACE)
+target_compile_options(eddy_warnings INTERFACE -Wall -Wextra -Werror)
+
+# Numerics rules for the engine: no contraction of a*b+c into an FMA (results
+# must not depend on what the compiler fused) and never -ffast-math, so that
+# runs are bit-reproducible on one build whatever the thread count.
+add_library(eddy_numerics INTERFACE)
+target_compile_options(eddy_numerics INTERFACE -ffp-contract=off -fno-fast-math)
+
+add_subdirectory(server)
+
+if(EDDY_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(EDDY_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,38 @@
+# The numerical core: plain C++ on GLM and Abseil (no gRPC, no protobuf, no
+# threads, no I/O). Each folder is one library.
+
+add_library(eddy_field)
+target_sources(eddy_field PRIVATE
+  field/perlin.cc
+  field/fbm.cc
+  field/obstacles.cc
+  field/field_params.cc)
+target_include_directories(eddy_field PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(eddy_field
+  PUBLIC glm::glm absl::status absl::statusor absl::strings eddy_numerics
+  PRIVATE eddy_warnings)
+
+add_library(eddy_integrate INTERFACE)
+target_include_directories(eddy_integrate INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(eddy_integrate INTERFACE glm::glm absl::status absl::statusor eddy_numerics)
+
+add_library(eddy_sim)
+target_sources(eddy_sim PRIVATE
+  sim/emitters.cc)
+target_include_directories(eddy_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(eddy_sim
+  PUBLIC eddy_field eddy_integrate
+  PRIVATE eddy_warnings)
+
+add_library(eddy_analysis)
+target_sources(eddy_analysis PRIVATE
+  analysis/study.cc
+  analysis/lic.cc)
+target_include_directories(eddy_analysis PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(eddy_analysis
+  PUBLIC eddy_field eddy_integrate eddy_sim absl::str_format absl::time
+  PRIVATE eddy_warnings)
+
+# Until the server exists, the main job is a demo of the core.
+add_executable(eddy-demo tools/demo.cc)
+target_link_libraries(eddy-demo PRIVATE eddy_analysis PNG::PNG absl::flags absl::flags_parse eddy_warnings)

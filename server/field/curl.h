@@ -1,0 +1,197 @@
+// Curl noise (Bridson, Hourihan, Nordenstam, "Curl-Noise for Procedural
+// Fluid Flow", SIGGRAPH 2007): divergence-free velocity from the curl of a
+// noise potential, with analytic velocity and Jacobian.
+//
+//   2D: scalar potential ψ = fBm(x),       v = (∂ψ/∂y, −∂ψ/∂x).
+//   3D: vector potential ψ = (ψ1, ψ2, ψ3), three fBm channels with
+//       decorrelated permutations (Permutation::ChannelSeed), v = ∇×ψ.
+// Optionally time-varying: the noise gains an axis w = t / time_scale.
+// Obstacles modulate ψ before the curl is taken (obstacles.h).
+//
+// Velocity uses analytic first derivatives of the potential (the hand-written
+// FbmGradient3 kernel for steady 3D fields, jets otherwise); the Jacobian
+// uses exact second derivatives (Jet2). Its trace, the divergence, is zero up
+// to rounding.
+//
+// Example:
+//   CurlNoiseParams p;
+//   p.fbm.octaves = 4;
+//   CurlNoise3<float> field(p);
+//   glm::vec3 v = field.Velocity(glm::vec3(0.1f, 0.2f, 0.3f), 0.0f);
+
+#ifndef EDDY_SERVER_FIELD_CURL_H_
+#define EDDY_SERVER_FIELD_CURL_H_
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "absl/status/status.h"
+#include "server/field/fbm.h"
+#include "server/field/field.h"
+#include "server/field/jet.h"
+#include "server/field/obstacles.h"
+#include "server/field/perlin.h"
+
+namespace eddy {
+
+struct CurlNoiseParams {
+  uint64_t seed = 0;     // any value; channel c uses Permutation::ChannelSeed(seed, c)
+  FbmParams fbm;         // bands of the potential
+  double time_scale = 0;  // τ in seconds: noise time axis w = t/τ; 0 = steady; [0, 1e6]
+  ObstacleParams obstacles;
+  int only_band = -1;    // >= 0: evaluate that band alone (diagnostics); else all
+};
+
+// OK, or INVALID_ARGUMENT naming the field (with `prefix`), value and range.
+absl::Status ValidateCurlNoiseParams(const CurlNoiseParams& params, int dimension,
+                                     const std::string& prefix = "");
+
+// 3D curl noise. Thread-safe for concurrent evaluation.
+template <typename T>
+class CurlNoise3 final : public VelocityField<T, 3> {
+ public:
+  using Vec = glm::vec<3, T>;
+  using Mat = glm::mat<3, 3, T>;
+
+  // REQUIRES: ValidateCurlNoiseParams(params, 3).ok().
+  explicit CurlNoise3(const CurlNoiseParams& params)
+      : bands_(params.fbm, params.only_band),
+        perms_{Permutation(Permutation::ChannelSeed(params.seed, 0)),
+               Permutation(Permutation::ChannelSeed(params.seed, 1)),
+               Permutation(Permutation::ChannelSeed(params.seed, 2))},
+        inv_time_scale_(params.time_scale > 0 ? T(1 / params.time_scale) : T(0)),
+        obstacles_(params.obstacles) {}
+
+  Vec Velocity(const Vec& x, T t) const override {
+    std::array<Jet1<T, 3>, 3> psi;
+    Potential1(x, t, &psi);
+    return Curl(psi);
+  }
+
+  Vec VelocityJacobian(const Vec& x, T t, Mat* jacobian) const override {
+    using J2 = Jet2<T, 3>;
+    const std::array<J2, 3> xj = {J2::Variable(x.x, 0), J2::Variable(x.y, 1),
+                                  J2::Variable(x.z, 2)};
+    std::array<J2, 3> psi;
+    PotentialS(xj, t, &psi);
+    // v = (∂2ψ3 − ∂3ψ2, ∂3ψ1 − ∂1ψ3, ∂1ψ2 − ∂2ψ1), column j = ∂v/∂x_j.
+    for (int j = 0; j < 3; ++j) {
+      (*jacobian)[j][0] = psi[2].h[1][j] - psi[1].h[2][j];
+      (*jacobian)[j][1] = psi[0].h[2][j] - psi[2].h[0][j];
+      (*jacobian)[j][2] = psi[1].h[0][j] - psi[0].h[1][j];
+    }
+    return Vec(psi[2].d[1] - psi[1].d[2], psi[0].d[2] - psi[2].d[0], psi[1].d[0] - psi[0].d[1]);
+  }
+
+  void VelocityBatch(const ConstSoaView<T, 3>& x, T t, const SoaView<T, 3>& v) const override {
+    for (size_t i = 0; i < x.size; ++i) {
+      std::array<Jet1<T, 3>, 3> psi;
+      Potential1(Vec(x.axis[0][i], x.axis[1][i], x.axis[2][i]), t, &psi);
+      const Vec u = Curl(psi);
+      v.axis[0][i] = u.x;
+      v.axis[1][i] = u.y;
+      v.axis[2][i] = u.z;
+    }
+  }
+
+  bool TimeDependent() const override { return inv_time_scale_ > T(0); }
+
+  // The (modulated) vector potential over scalar S: plain values, Jet1 or
+  // Jet2 in the three spatial variables.
+  template <typename S>
+  void PotentialS(const std::array<S, 3>& x, T t, std::array<S, 3>* psi) const {
+    const bool has_time = inv_time_scale_ > T(0);
+    for (int c = 0; c < 3; ++c) {
+      (*psi)[c] = FbmNoise<3>(bands_, perms_[c], x, has_time, t * inv_time_scale_);
+    }
+    if (!obstacles_.empty()) ModulatePotential3(obstacles_, x, psi);
+  }
+
+ private:
+  static Vec Curl(const std::array<Jet1<T, 3>, 3>& psi) {
+    return Vec(psi[2].d[1] - psi[1].d[2], psi[0].d[2] - psi[2].d[0], psi[1].d[0] - psi[0].d[1]);
+  }
+
+  // Potential with first derivatives: the shared-lattice kernel when steady,
+  // generic jets when time-varying; then the obstacle modulation.
+  void Potential1(const Vec& x, T t, std::array<Jet1<T, 3>, 3>* psi) const {
+    using J1 = Jet1<T, 3>;
+    if (inv_time_scale_ > T(0)) {
+      const std::array<J1, 3> xj = {J1::Variable(x.x, 0), J1::Variable(x.y, 1),
+                                    J1::Variable(x.z, 2)};
+      PotentialS(xj, t, psi);
+      return;
+    }
+    const Permutation* const perms[3] = {&perms_[0], &perms_[1], &perms_[2]};
+    T value[3];
+    Vec grad[3];
+    FbmGradient3<T, 3>(bands_, perms, x, value, grad);
+    for (int c = 0; c < 3; ++c) {
+      (*psi)[c].v = value[c];
+      for (int k = 0; k < 3; ++k) (*psi)[c].d[k] = grad[c][k];
+    }
+    if (!obstacles_.empty()) {
+      const std::array<J1, 3> xj = {J1::Variable(x.x, 0), J1::Variable(x.y, 1),
+                                    J1::Variable(x.z, 2)};
+      ModulatePotential3(obstacles_, xj, psi);
+    }
+  }
+
+  FbmBands<T> bands_;
+  Permutation perms_[3];
+  T inv_time_scale_;
+  Obstacles<T, 3> obstacles_;
+};
+
+// 2D curl noise from a scalar potential. Thread-safe for concurrent
+// evaluation.
+template <typename T>
+class CurlNoise2 final : public VelocityField<T, 2> {
+ public:
+  using Vec = glm::vec<2, T>;
+  using Mat = glm::mat<2, 2, T>;
+
+  // REQUIRES: ValidateCurlNoiseParams(params, 2).ok().
+  explicit CurlNoise2(const CurlNoiseParams& params)
+      : bands_(params.fbm, params.only_band),
+        perm_(params.seed),
+        inv_time_scale_(params.time_scale > 0 ? T(1 / params.time_scale) : T(0)),
+        obstacles_(params.obstacles) {}
+
+  Vec Velocity(const Vec& x, T t) const override {
+    using J1 = Jet1<T, 2>;
+    const J1 psi = PotentialS(std::array<J1, 2>{J1::Variable(x.x, 0), J1::Variable(x.y, 1)}, t);
+    return Vec(psi.d[1], -psi.d[0]);
+  }
+
+  Vec VelocityJacobian(const Vec& x, T t, Mat* jacobian) const override {
+    using J2 = Jet2<T, 2>;
+    const J2 psi = PotentialS(std::array<J2, 2>{J2::Variable(x.x, 0), J2::Variable(x.y, 1)}, t);
+    for (int j = 0; j < 2; ++j) {
+      (*jacobian)[j][0] = psi.h[1][j];
+      (*jacobian)[j][1] = -psi.h[0][j];
+    }
+    return Vec(psi.d[1], -psi.d[0]);
+  }
+
+  bool TimeDependent() const override { return inv_time_scale_ > T(0); }
+
+  // The (modulated) scalar potential over scalar S.
+  template <typename S>
+  S PotentialS(const std::array<S, 2>& x, T t) const {
+    S psi = FbmNoise<2>(bands_, perm_, x, inv_time_scale_ > T(0), t * inv_time_scale_);
+    if (!obstacles_.empty()) ModulatePotential2(obstacles_, x, &psi);
+    return psi;
+  }
+
+ private:
+  FbmBands<T> bands_;
+  Permutation perm_;
+  T inv_time_scale_;
+  Obstacles<T, 2> obstacles_;
+};
+
+}  // namespace eddy
+
+#endif  // EDDY_SERVER_FIELD_CURL_H_

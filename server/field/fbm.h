@@ -1,0 +1,214 @@
+// Fractional Brownian motion: sums of gradient-noise octaves ("bands").
+//
+// Band i = 0..n-1 has frequency f_i = f_0 * lacunarity^i and potential
+// amplitude a_i, chosen by one of two laws:
+//   kGain:     a_i = amplitude * gain^i.
+//   kPowerLaw: a spectral law on the *velocity*: the velocity of a band is a
+//              derivative of its potential, so it scales as a_i f_i. For the
+//              velocity band amplitude to fall as f^-p (Kolmogorov: p = 5/6)
+//              the potential bands fall as a_i = amplitude (f_i/f_0)^-(p+1).
+// Each band may also carry a weight that varies smoothly in space,
+//   w_i(x) = c_i * (1 + (g_i - 1) * s(x)),
+// where c_i is a constant per-band weight and s(x) in [0, 1] is 1 inside a
+// spherical "turbulence region" and 0 outside, blended over `falloff` with
+// the quintic fade (C2). Derivatives of w_i enter every gradient by the
+// product rule, so curl noise built on these bands stays exactly
+// divergence-free.
+//
+// Band i samples the lattice at f_i x + i * kOctaveShift so that octaves do
+// not all vanish at the same lattice points. Time-varying noise adds one
+// axis, w = t / time_scale, the same for every band.
+
+#ifndef EDDY_SERVER_FIELD_FBM_H_
+#define EDDY_SERVER_FIELD_FBM_H_
+
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "glm/glm.hpp"
+#include "server/field/jet.h"
+#include "server/field/perlin.h"
+
+namespace eddy {
+
+enum class Spectrum { kGain, kPowerLaw };
+
+constexpr int kMaxOctaves = 12;
+
+// A spherical (circular in 2D) region where bands are scaled by g_i.
+struct TurbulenceRegion {
+  bool enabled = false;
+  std::array<double, 3> center = {0, 0, 0};  // world units (2D uses x, y)
+  double radius = 1;                         // world units, > 0
+  double falloff = 0.5;                      // width of the blend, world units, > 0
+  // Multiplier g_i of band i inside the region; empty = `gain_inside` for
+  // every band; otherwise one entry per octave, each in [0, 100].
+  std::vector<double> band_gain;
+  double gain_inside = 2;  // [0, 100]
+};
+
+struct FbmParams {
+  int octaves = 4;                     // number of bands, [1, kMaxOctaves]
+  double frequency = 1;                // f_0, lattice cells per world unit, (0, 1e4]
+  double lacunarity = 2;               // f_{i+1}/f_i, [1.01, 16]
+  Spectrum spectrum = Spectrum::kGain;
+  double gain = 0.5;                   // kGain: a_{i+1}/a_i, (0, 1.5]
+  double exponent = 5.0 / 6.0;         // kPowerLaw: velocity ∝ f^-exponent, [-1, 4]
+  double amplitude = 1;                // a_0, potential units, [0, 1e6]
+  std::vector<double> band_weights;    // c_i: empty = all 1; else one per octave, [0, 100]
+  TurbulenceRegion region;
+};
+
+// OK, or INVALID_ARGUMENT naming the field, its value and the allowed range.
+// `prefix` is prepended to field names (e.g. "field.fbm.").
+absl::Status ValidateFbmParams(const FbmParams& params, const std::string& prefix = "");
+
+// The potential amplitude a_i of each band (without spatial weights).
+std::vector<double> BandAmplitudes(const FbmParams& params);
+
+// Per-band constants of an fBm, converted to the evaluation type T.
+template <typename T>
+struct FbmBands {
+  int first = 0;  // bands [first, last) are evaluated
+  int last = 0;
+  T frequency[kMaxOctaves];
+  T amplitude[kMaxOctaves];  // a_i * c_i
+  T region_gain[kMaxOctaves];
+  bool region_enabled = false;
+  T region_center[3];
+  T region_radius = 1, region_falloff = 1;
+
+  // REQUIRES: ValidateFbmParams(params).ok(); only_band < 0 or < octaves.
+  explicit FbmBands(const FbmParams& params, int only_band = -1) {
+    const std::vector<double> a = BandAmplitudes(params);
+    for (int i = 0; i < params.octaves; ++i) {
+      frequency[i] = static_cast<T>(params.frequency * std::pow(params.lacunarity, i));
+      const double c = params.band_weights.empty() ? 1.0 : params.band_weights[i];
+      amplitude[i] = static_cast<T>(a[i] * c);
+      const auto& r = params.region;
+      region_gain[i] = static_cast<T>(r.band_gain.empty() ? r.gain_inside : r.band_gain[i]);
+    }
+    first = only_band < 0 ? 0 : only_band;
+    last = only_band < 0 ? params.octaves : only_band + 1;
+    region_enabled = params.region.enabled;
+    for (int k = 0; k < 3; ++k) region_center[k] = static_cast<T>(params.region.center[k]);
+    region_radius = static_cast<T>(params.region.radius);
+    region_falloff = static_cast<T>(params.region.falloff);
+  }
+};
+
+namespace fbm_internal {
+
+// Per-octave lattice shift (irrational, so octaves never line up).
+constexpr double kOctaveShift[4] = {0.3183098861837907, 0.5772156649015329,
+                                    0.7071067811865476, 0.2360679774997897};
+
+// Gradient noise of dimension DN over scalar S.
+template <int DN, typename S>
+inline S LatticeNoise(const Permutation& p, const std::array<S, DN>& x) {
+  static_assert(DN >= 2 && DN <= 4, "noise is 2D, 3D or 4D");
+  if constexpr (DN == 2) {
+    return PerlinNoise2(p, x[0], x[1]);
+  } else if constexpr (DN == 3) {
+    return PerlinNoise3(p, x[0], x[1], x[2]);
+  } else {
+    return PerlinNoise4(p, x[0], x[1], x[2], x[3]);
+  }
+}
+
+// s(x): 1 inside the region, 0 outside, quintic blend across the falloff.
+template <typename S, int D, typename T>
+inline S RegionBlend(const FbmBands<T>& b, const std::array<S, D>& x) {
+  S r2(T(0));
+  for (int k = 0; k < D; ++k) {
+    const S dx = x[k] - b.region_center[k];
+    r2 += dx * dx;
+  }
+  // At the exact centre |x - c| has no derivative, but s is flat there
+  // whenever radius > falloff / 2 (validated), so any gradient is right.
+  if (ValueOf(r2) <= T(0)) return S(T(1));
+  const S s = (b.region_radius - Sqrt(r2)) / b.region_falloff + T(0.5);
+  if (ValueOf(s) <= T(0)) return S(T(0));
+  if (ValueOf(s) >= T(1)) return S(T(1));
+  return perlin_internal::FadeS(s);
+}
+
+}  // namespace fbm_internal
+
+// FbmNoise: sum_i w_i(x) a_i N(f_i x + shift_i [, w]) over scalar S (plain
+// or Jet in the D spatial variables). `time_coord` is the extra noise axis
+// (w = t / time_scale) when `has_time`.
+template <int D, typename S, typename T>
+S FbmNoise(const FbmBands<T>& bands, const Permutation& p, const std::array<S, D>& x,
+           bool has_time, T time_coord) {
+  using fbm_internal::kOctaveShift;
+  const S blend = bands.region_enabled ? fbm_internal::RegionBlend<S, D>(bands, x) : S(T(0));
+  S sum(T(0));
+  for (int i = bands.first; i < bands.last; ++i) {
+    const T shift = static_cast<T>(i);
+    S band;
+    if (has_time) {
+      std::array<S, D + 1> q;
+      for (int k = 0; k < D; ++k) q[k] = x[k] * bands.frequency[i] + shift * T(kOctaveShift[k]);
+      q[D] = S(time_coord + shift * T(kOctaveShift[D]));
+      band = fbm_internal::LatticeNoise<D + 1>(p, q);
+    } else {
+      std::array<S, D> q;
+      for (int k = 0; k < D; ++k) q[k] = x[k] * bands.frequency[i] + shift * T(kOctaveShift[k]);
+      band = fbm_internal::LatticeNoise<D>(p, q);
+    }
+    band *= bands.amplitude[i];
+    if (bands.region_enabled) band = band * (blend * (bands.region_gain[i] - T(1)) + T(1));
+    sum += band;
+  }
+  return sum;
+}
+
+// FbmGradient3: the hot-path kernel. Evaluates C channels of steady 3D fBm
+// (one permutation each) at x, sharing every octave's lattice set-up across
+// channels: value[c] and gradient[c] receive channel c. Equals FbmNoise on
+// Jet1<T, 3> to rounding.
+template <typename T, int C>
+inline void FbmGradient3(const FbmBands<T>& bands, const Permutation* const (&perms)[C],
+                         const glm::vec<3, T>& x, T (&value)[C], glm::vec<3, T> (&gradient)[C]) {
+  using fbm_internal::kOctaveShift;
+  using V = glm::vec<3, T>;
+  for (int c = 0; c < C; ++c) value[c] = T(0), gradient[c] = V(T(0));
+  Jet1<T, 3> blend(T(0));
+  if (bands.region_enabled) {
+    const std::array<Jet1<T, 3>, 3> xj = {Jet1<T, 3>::Variable(x.x, 0),
+                                          Jet1<T, 3>::Variable(x.y, 1),
+                                          Jet1<T, 3>::Variable(x.z, 2)};
+    blend = fbm_internal::RegionBlend<Jet1<T, 3>, 3>(bands, xj);
+  }
+  const V blend_grad(blend.d[0], blend.d[1], blend.d[2]);
+  for (int i = bands.first; i < bands.last; ++i) {
+    const T shift = static_cast<T>(i);
+    const T f = bands.frequency[i];
+    const V q(x.x * f + shift * T(kOctaveShift[0]), x.y * f + shift * T(kOctaveShift[1]),
+              x.z * f + shift * T(kOctaveShift[2]));
+    const Perlin3Cell<T> cell(q);
+    // Band weight w = a (1 + (g - 1) s(x)) and its gradient a (g - 1) ∇s.
+    T w = bands.amplitude[i];
+    V dw(T(0));
+    if (bands.region_enabled) {
+      const T g1 = bands.region_gain[i] - T(1);
+      w = bands.amplitude[i] * (blend.v * g1 + T(1));
+      dw = blend_grad * (bands.amplitude[i] * g1);
+    }
+    const T wf = w * f;
+    for (int c = 0; c < C; ++c) {
+      V g;
+      const T n = Perlin3Gradient(*perms[c], cell, &g);
+      value[c] += w * n;
+      gradient[c] += g * wf;
+      if (bands.region_enabled) gradient[c] += dw * n;
+    }
+  }
+}
+
+}  // namespace eddy
+
+#endif  // EDDY_SERVER_FIELD_FBM_H_

@@ -1,0 +1,64 @@
+// FieldParams: a typed description of a velocity field (a sum of terms),
+// validated once and turned into a VelocityField by MakeField.
+//
+// Example (a plume: curl noise plus an upward wind):
+//   FieldParams p;
+//   p.dimension = 3;
+//   p.terms.push_back(FieldTerm::CurlNoise(CurlNoiseParams{}));
+//   p.terms.push_back(FieldTerm::Uniform({0, 0.5, 0}));
+//   EDDY_RETURN_IF_ERROR(ValidateFieldParams(p));
+//   std::unique_ptr<VelocityField<float, 3>> f = MakeField<float, 3>(p);
+
+#ifndef EDDY_SERVER_FIELD_FIELD_PARAMS_H_
+#define EDDY_SERVER_FIELD_FIELD_PARAMS_H_
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/string_view.h"
+#include "server/field/curl.h"
+#include "server/field/field.h"
+
+namespace eddy {
+
+enum class FieldKind { kCurlNoise, kUniform, kRotation, kPointVortex };
+
+// "curl-noise", "uniform", "rotation", "point-vortex".
+absl::string_view FieldKindName(FieldKind kind);
+
+struct FieldTerm {
+  FieldKind kind = FieldKind::kCurlNoise;
+  CurlNoiseParams curl;                      // kCurlNoise
+  std::array<double, 3> velocity = {0, 0, 0};  // kUniform: world units/s, |each| <= 1e6
+  std::array<double, 3> center = {0, 0, 0};  // kRotation, kPointVortex: world units
+  std::array<double, 3> axis = {0, 0, 1};    // 3D rotation/vortex axis (normalised); 2D uses z
+  double rate = 1;                           // kRotation: rad/s, |rate| <= 1e6
+  double circulation = 1;                    // kPointVortex: Γ, units^2/s, |Γ| <= 1e6
+  double core_radius = 0.05;                 // kPointVortex: ε, (0, 1e6]
+
+  static FieldTerm CurlNoise(const CurlNoiseParams& p);
+  static FieldTerm Uniform(const std::array<double, 3>& v);
+  static FieldTerm Rotation(const std::array<double, 3>& center, double rate);
+};
+
+constexpr int kMaxFieldTerms = 16;
+
+struct FieldParams {
+  int dimension = 3;  // 2 or 3
+  std::vector<FieldTerm> terms;  // 1..kMaxFieldTerms, summed
+};
+
+// OK, or INVALID_ARGUMENT naming the field (e.g. "field.terms[0].curl.fbm.octaves"),
+// its value and the allowed range. `prefix` is prepended to names.
+absl::Status ValidateFieldParams(const FieldParams& params, const std::string& prefix = "field.");
+
+// REQUIRES: ValidateFieldParams(params).ok() and params.dimension == D.
+template <typename T, int D>
+std::unique_ptr<VelocityField<T, D>> MakeField(const FieldParams& params);
+
+}  // namespace eddy
+
+#endif  // EDDY_SERVER_FIELD_FIELD_PARAMS_H_

@@ -1,0 +1,311 @@
+// Improved Perlin gradient noise (Perlin, "Improving Noise", SIGGRAPH 2002)
+// in 2D, 3D and 4D, with analytic derivatives.
+//
+// Seed 0 uses Perlin's reference permutation, so Perlin3(Permutation(0), p)
+// equals his reference implementation (noise(3.14, 42, 7) =
+// 0.13691995878400012). Any other seed shuffles 0..255 with Fisher-Yates
+// driven by SplitMix64 (see Permutation), which any client can reproduce.
+//
+// Two families:
+//   PerlinNoise2/3/4<S>(perm, x, y, ...)  generic over the scalar S: plain
+//       float/double, or a Jet (jet.h) for exact gradients and Hessians.
+//   Perlin3Gradient(...)                  the hand-written value+gradient
+//       kernel used on hot paths (curl noise, batches): it shares the
+//       lattice set-up between channels and is what SIMD code accelerates.
+//
+// Ranges: 3D noise lies in about [-1, 1]; all variants are C2 (quintic fade)
+// and zero at integer lattice points. The lattice repeats every 256 units.
+
+#ifndef EDDY_SERVER_FIELD_PERLIN_H_
+#define EDDY_SERVER_FIELD_PERLIN_H_
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+#include "glm/glm.hpp"
+#include "server/field/jet.h"
+
+namespace eddy {
+
+// SplitMix64 (Steele, Lea, Flood 2014): the platform-independent generator
+// behind seeded permutations and emitters. next() = mix(state += golden).
+class SplitMix64 {
+ public:
+  explicit SplitMix64(uint64_t seed) : state_(seed) {}
+  uint64_t Next() {
+    uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  // Uniform in [0, 1) with 53 random bits.
+  double NextDouble() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
+
+ private:
+  uint64_t state_;
+};
+
+// A permutation of 0..255, stored twice (512 entries) so hashes of the form
+// p[p[X] + Y] need no wrapping.
+//
+// Seed 0: Perlin's reference table. Seed s != 0: start from the identity
+// 0..255 and for i = 255 down to 1 swap entry i with entry
+// SplitMix64(s).Next() % (i + 1).
+class Permutation {
+ public:
+  explicit Permutation(uint64_t seed);
+
+  // REQUIRES: 0 <= i < 512.
+  int operator[](int i) const { return p_[i]; }
+  uint64_t seed() const { return seed_; }
+
+  // The seed of an independent channel (e.g. the three components of a
+  // vector potential): channel 0 is `seed` itself, channel c > 0 is
+  // SplitMix64(seed ^ (c * 0xD1B54A32D192ED03)).Next().
+  static uint64_t ChannelSeed(uint64_t seed, int channel);
+
+ private:
+  uint64_t seed_;
+  std::array<uint8_t, 512> p_;
+};
+
+namespace perlin_internal {
+
+// Quintic fade 6t^5 - 15t^4 + 10t^3 (C2, zero first and second derivative
+// at t = 0 and 1), with its derivatives.
+template <typename T>
+inline T Fade(T t) {
+  return t * t * t * (t * (t * T(6) - T(15)) + T(10));
+}
+template <typename T>
+inline T DFade(T t) {
+  return T(30) * t * t * (t * (t - T(2)) + T(1));
+}
+template <typename T>
+inline T DDFade(T t) {
+  return T(60) * t * (T(2) * t * t - T(3) * t + T(1));
+}
+template <typename T, int N>
+inline Jet1<T, N> FadeS(const Jet1<T, N>& t) {
+  return t.Apply(Fade(t.v), DFade(t.v), DDFade(t.v));
+}
+template <typename T, int N>
+inline Jet2<T, N> FadeS(const Jet2<T, N>& t) {
+  return t.Apply(Fade(t.v), DFade(t.v), DDFade(t.v));
+}
+inline float FadeS(float t) { return Fade(t); }
+inline double FadeS(double t) { return Fade(t); }
+
+template <typename S>
+inline S Lerp(const S& t, const S& a, const S& b) {
+  return a + t * (b - a);
+}
+
+// Integer lattice coordinate (wrapped to 0..255) and the fractional part.
+template <typename S>
+inline int Cell(const S& x, S* frac) {
+  using T = ScalarOfT<S>;
+  const T f = std::floor(ValueOf(x));
+  *frac = x - f;
+  return static_cast<int>(static_cast<int64_t>(f) & 255);
+}
+
+// Perlin 2002 gradient: 12 cube-edge directions (h & 15, four repeated).
+template <typename S>
+inline S Grad3(int hash, const S& x, const S& y, const S& z) {
+  const int h = hash & 15;
+  const S& u = h < 8 ? x : y;
+  const S& v = h < 4 ? y : (h == 12 || h == 14 ? x : z);
+  return ((h & 1) == 0 ? u : -u) + ((h & 2) == 0 ? v : -v);
+}
+
+// 2D: eight directions (±1, ±1), (±1, 0), (0, ±1) by h & 7.
+template <typename S>
+inline S Grad2(int hash, const S& x, const S& y) {
+  switch (hash & 7) {
+    case 0: return x + y;
+    case 1: return -x + y;
+    case 2: return x - y;
+    case 3: return -x - y;
+    case 4: return x;
+    case 5: return -x;
+    case 6: return y;
+    default: return -y;
+  }
+}
+
+// 4D: the 32 directions with one zero and three ±1 components (h & 31).
+template <typename S>
+inline S Grad4(int hash, const S& x, const S& y, const S& z, const S& w) {
+  const int h = hash & 31;
+  const int zero_axis = h >> 3;  // which component is zero
+  const S* c[4] = {&x, &y, &z, &w};
+  S sum(0);
+  int bit = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (k == zero_axis) continue;
+    sum = ((h >> bit) & 1) ? sum - *c[k] : sum + *c[k];
+    ++bit;
+  }
+  return sum;
+}
+
+// Gradient vectors of Grad3 as a table, for the hand-written kernel.
+template <typename T>
+struct Grad3Table {
+  static constexpr T kX[16] = {1, -1, 1, -1, 1, -1, 1, -1, 0, 0, 0, 0, 1, 0, -1, 0};
+  static constexpr T kY[16] = {1, 1, -1, -1, 0, 0, 0, 0, 1, -1, 1, -1, 1, -1, 1, -1};
+  static constexpr T kZ[16] = {0, 0, 0, 0, 1, 1, -1, -1, 1, 1, -1, -1, 0, 1, 0, -1};
+};
+
+}  // namespace perlin_internal
+
+// PerlinNoise3: Perlin's reference algorithm, verbatim in structure, over any
+// scalar S (float, double, Jet1, Jet2).
+template <typename S>
+S PerlinNoise3(const Permutation& p, const S& x_in, const S& y_in, const S& z_in) {
+  using namespace perlin_internal;
+  using T = ScalarOfT<S>;
+  S x, y, z;
+  const int X = Cell(x_in, &x), Y = Cell(y_in, &y), Z = Cell(z_in, &z);
+  const S u = FadeS(x), v = FadeS(y), w = FadeS(z);
+  const int A = p[X] + Y, AA = p[A] + Z, AB = p[A + 1] + Z;
+  const int B = p[X + 1] + Y, BA = p[B] + Z, BB = p[B + 1] + Z;
+  const S x1 = x - T(1), y1 = y - T(1), z1 = z - T(1);
+  return Lerp(w,
+              Lerp(v, Lerp(u, Grad3(p[AA], x, y, z), Grad3(p[BA], x1, y, z)),
+                   Lerp(u, Grad3(p[AB], x, y1, z), Grad3(p[BB], x1, y1, z))),
+              Lerp(v, Lerp(u, Grad3(p[AA + 1], x, y, z1), Grad3(p[BA + 1], x1, y, z1)),
+                   Lerp(u, Grad3(p[AB + 1], x, y1, z1), Grad3(p[BB + 1], x1, y1, z1))));
+}
+
+// PerlinNoise2: the same construction on the square lattice (hash
+// p[p[X] + Y]); range about [-1, 1].
+template <typename S>
+S PerlinNoise2(const Permutation& p, const S& x_in, const S& y_in) {
+  using namespace perlin_internal;
+  using T = ScalarOfT<S>;
+  S x, y;
+  const int X = Cell(x_in, &x), Y = Cell(y_in, &y);
+  const S u = FadeS(x), v = FadeS(y);
+  const int A = p[X] + Y, B = p[X + 1] + Y;
+  const S x1 = x - T(1), y1 = y - T(1);
+  return Lerp(v, Lerp(u, Grad2(p[A], x, y), Grad2(p[B], x1, y)),
+              Lerp(u, Grad2(p[A + 1], x, y1), Grad2(p[B + 1], x1, y1)));
+}
+
+// PerlinNoise4: the 4D lattice (hash p[p[p[p[X]+Y]+Z]+W]); w is typically
+// time. Range about [-1, 1].
+template <typename S>
+S PerlinNoise4(const Permutation& p, const S& x_in, const S& y_in, const S& z_in,
+               const S& w_in) {
+  using namespace perlin_internal;
+  using T = ScalarOfT<S>;
+  S x, y, z, w;
+  const int X = Cell(x_in, &x), Y = Cell(y_in, &y), Z = Cell(z_in, &z), W = Cell(w_in, &w);
+  const S fx = FadeS(x), fy = FadeS(y), fz = FadeS(z), fw = FadeS(w);
+  const S x1 = x - T(1), y1 = y - T(1), z1 = z - T(1), w1 = w - T(1);
+  // Interpolate the 16 corners: innermost along x, outermost along w.
+  S along_w[2];
+  for (int dw = 0; dw < 2; ++dw) {
+    S along_z[2];
+    for (int dz = 0; dz < 2; ++dz) {
+      S along_y[2];
+      for (int dy = 0; dy < 2; ++dy) {
+        const int h0 = p[p[p[p[X] + Y + dy] + Z + dz] + W + dw];
+        const int h1 = p[p[p[p[X + 1] + Y + dy] + Z + dz] + W + dw];
+        const S& yy = dy ? y1 : y;
+        const S& zz = dz ? z1 : z;
+        const S& ww = dw ? w1 : w;
+        along_y[dy] = Lerp(fx, Grad4(h0, x, yy, zz, ww), Grad4(h1, x1, yy, zz, ww));
+      }
+      along_z[dz] = Lerp(fy, along_y[0], along_y[1]);
+    }
+    along_w[dw] = Lerp(fz, along_z[0], along_z[1]);
+  }
+  return Lerp(fw, along_w[0], along_w[1]);
+}
+
+// Value-and-gradient conveniences on GLM vectors: return the noise at x and,
+// if `gradient` is not null, write its analytic gradient.
+float Perlin2(const Permutation& p, const glm::vec2& x, glm::vec2* gradient = nullptr);
+double Perlin2(const Permutation& p, const glm::dvec2& x, glm::dvec2* gradient = nullptr);
+float Perlin3(const Permutation& p, const glm::vec3& x, glm::vec3* gradient = nullptr);
+double Perlin3(const Permutation& p, const glm::dvec3& x, glm::dvec3* gradient = nullptr);
+float Perlin4(const Permutation& p, const glm::vec4& x, glm::vec4* gradient = nullptr);
+double Perlin4(const Permutation& p, const glm::dvec4& x, glm::dvec4* gradient = nullptr);
+
+// The lattice set-up of one 3D point, shared by every channel evaluated
+// there (the fade weights do not depend on the permutation).
+template <typename T>
+struct Perlin3Cell {
+  int X, Y, Z;     // lattice cell, wrapped to 0..255
+  T fx, fy, fz;    // position inside the cell, in [0, 1)
+  T u, v, w;       // fade weights
+  T du, dv, dw;    // fade derivatives
+
+  explicit Perlin3Cell(const glm::vec<3, T>& x) {
+    using namespace perlin_internal;
+    X = Cell(x.x, &fx);
+    Y = Cell(x.y, &fy);
+    Z = Cell(x.z, &fz);
+    u = Fade(fx), v = Fade(fy), w = Fade(fz);
+    du = DFade(fx), dv = DFade(fy), dw = DFade(fz);
+  }
+};
+
+// Perlin3Gradient: the hand-written kernel. Returns the noise value of
+// permutation `p` at the cell's point and writes its gradient. The value is
+// computed by the reference's nested lerps (it equals PerlinNoise3 to
+// rounding); the gradient by the product rule through the same lerps.
+template <typename T>
+inline T Perlin3Gradient(const Permutation& p, const Perlin3Cell<T>& c,
+                         glm::vec<3, T>* gradient) {
+  using G = perlin_internal::Grad3Table<T>;
+  const int A = p[c.X] + c.Y, AA = p[A] + c.Z, AB = p[A + 1] + c.Z;
+  const int B = p[c.X + 1] + c.Y, BA = p[B] + c.Z, BB = p[B + 1] + c.Z;
+  const int hashes[8] = {p[AA], p[BA], p[AB], p[BB], p[AA + 1], p[BA + 1], p[AB + 1], p[BB + 1]};
+  // Corner k = (i, j, l) with k = i + 2j + 4l: value g·(f - k) and gradient g.
+  T val[8], gx[8], gy[8], gz[8];
+  for (int k = 0; k < 8; ++k) {
+    const int h = hashes[k] & 15;
+    gx[k] = G::kX[h];
+    gy[k] = G::kY[h];
+    gz[k] = G::kZ[h];
+    const T rx = (k & 1) ? c.fx - T(1) : c.fx;
+    const T ry = (k & 2) ? c.fy - T(1) : c.fy;
+    const T rz = (k & 4) ? c.fz - T(1) : c.fz;
+    val[k] = gx[k] * rx + gy[k] * ry + gz[k] * rz;
+  }
+  // Along x: 4 lerps with weight u(fx).
+  T vx[4], ax[4], ay[4], az[4];
+  for (int k = 0; k < 4; ++k) {
+    const int a = 2 * k, b = 2 * k + 1;
+    const T diff = val[b] - val[a];
+    vx[k] = val[a] + c.u * diff;
+    ax[k] = gx[a] + c.u * (gx[b] - gx[a]) + c.du * diff;
+    ay[k] = gy[a] + c.u * (gy[b] - gy[a]);
+    az[k] = gz[a] + c.u * (gz[b] - gz[a]);
+  }
+  // Along y: 2 lerps with weight v(fy).
+  T vy[2], bx[2], by[2], bz[2];
+  for (int k = 0; k < 2; ++k) {
+    const int a = 2 * k, b = 2 * k + 1;
+    const T diff = vx[b] - vx[a];
+    vy[k] = vx[a] + c.v * diff;
+    bx[k] = ax[a] + c.v * (ax[b] - ax[a]);
+    by[k] = ay[a] + c.v * (ay[b] - ay[a]) + c.dv * diff;
+    bz[k] = az[a] + c.v * (az[b] - az[a]);
+  }
+  // Along z: weight w(fz).
+  const T diff = vy[1] - vy[0];
+  gradient->x = bx[0] + c.w * (bx[1] - bx[0]);
+  gradient->y = by[0] + c.w * (by[1] - by[0]);
+  gradient->z = bz[0] + c.w * (bz[1] - bz[0]) + c.dw * diff;
+  return vy[0] + c.w * diff;
+}
+
+}  // namespace eddy
+
+#endif  // EDDY_SERVER_FIELD_PERLIN_H_

@@ -1,0 +1,13 @@
+# eddy_add_test(NAME SOURCES src... LIBS lib...) makes one GoogleTest binary
+# and registers each of its tests with CTest.
+function(eddy_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main eddy_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+add_subdirectory(field)
+add_subdirectory(integrate)
+add_subdirectory(sim)
+add_subdirectory(analysis)

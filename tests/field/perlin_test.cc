@@ -1,0 +1,238 @@
+#include "server/field/perlin.h"
+
+#include <cmath>
+#include <set>
+
+#include "gtest/gtest.h"
+
+namespace eddy {
+namespace {
+
+// Ken Perlin's 2002 reference implementation (ImprovedNoise.java), ported
+// line for line with its own copy of the table: the oracle for seed 0.
+class ReferenceNoise {
+ public:
+  ReferenceNoise() {
+    static const int permutation[] = {
+        151, 160, 137, 91,  90,  15,  131, 13,  201, 95,  96,  53,  194, 233, 7,   225, 140, 36,
+        103, 30,  69,  142, 8,   99,  37,  240, 21,  10,  23,  190, 6,   148, 247, 120, 234, 75,
+        0,   26,  197, 62,  94,  252, 219, 203, 117, 35,  11,  32,  57,  177, 33,  88,  237, 149,
+        56,  87,  174, 20,  125, 136, 171, 168, 68,  175, 74,  165, 71,  134, 139, 48,  27,  166,
+        77,  146, 158, 231, 83,  111, 229, 122, 60,  211, 133, 230, 220, 105, 92,  41,  55,  46,
+        245, 40,  244, 102, 143, 54,  65,  25,  63,  161, 1,   216, 80,  73,  209, 76,  132, 187,
+        208, 89,  18,  169, 200, 196, 135, 130, 116, 188, 159, 86,  164, 100, 109, 198, 173, 186,
+        3,   64,  52,  217, 226, 250, 124, 123, 5,   202, 38,  147, 118, 126, 255, 82,  85,  212,
+        207, 206, 59,  227, 47,  16,  58,  17,  182, 189, 28,  42,  223, 183, 170, 213, 119, 248,
+        152, 2,   44,  154, 163, 70,  221, 153, 101, 155, 167, 43,  172, 9,   129, 22,  39,  253,
+        19,  98,  108, 110, 79,  113, 224, 232, 178, 185, 112, 104, 218, 246, 97,  228, 251, 34,
+        242, 193, 238, 210, 144, 12,  191, 179, 162, 241, 81,  51,  145, 235, 249, 14,  239, 107,
+        49,  192, 214, 31,  181, 199, 106, 157, 184, 84,  204, 176, 115, 121, 50,  45,  127, 4,
+        150, 254, 138, 236, 205, 93,  222, 114, 67,  29,  24,  72,  243, 141, 128, 195, 78,  66,
+        215, 61,  156, 180};
+    for (int i = 0; i < 256; i++) p[256 + i] = p[i] = permutation[i];
+  }
+  double noise(double x, double y, double z) const {
+    int X = (int)std::floor(x) & 255, Y = (int)std::floor(y) & 255, Z = (int)std::floor(z) & 255;
+    x -= std::floor(x);
+    y -= std::floor(y);
+    z -= std::floor(z);
+    double u = fade(x), v = fade(y), w = fade(z);
+    int A = p[X] + Y, AA = p[A] + Z, AB = p[A + 1] + Z, B = p[X + 1] + Y, BA = p[B] + Z,
+        BB = p[B + 1] + Z;
+    return lerp(w,
+                lerp(v, lerp(u, grad(p[AA], x, y, z), grad(p[BA], x - 1, y, z)),
+                     lerp(u, grad(p[AB], x, y - 1, z), grad(p[BB], x - 1, y - 1, z))),
+                lerp(v, lerp(u, grad(p[AA + 1], x, y, z - 1), grad(p[BA + 1], x - 1, y, z - 1)),
+                     lerp(u, grad(p[AB + 1], x, y - 1, z - 1),
+                          grad(p[BB + 1], x - 1, y - 1, z - 1))));
+  }
+
+ private:
+  static double fade(double t) { return t * t * t * (t * (t * 6 - 15) + 10); }
+  static double lerp(double t, double a, double b) { return a + t * (b - a); }
+  static double grad(int hash, double x, double y, double z) {
+    int h = hash & 15;
+    double u = h < 8 ? x : y, v = h < 4 ? y : h == 12 || h == 14 ? x : z;
+    return ((h & 1) == 0 ? u : -u) + ((h & 2) == 0 ? v : -v);
+  }
+  int p[512];
+};
+
+// Deterministic points spread over several lattice periods, both signs.
+glm::dvec3 TestPoint(SplitMix64& rng, double extent) {
+  return glm::dvec3((rng.NextDouble() * 2 - 1) * extent, (rng.NextDouble() * 2 - 1) * extent,
+                    (rng.NextDouble() * 2 - 1) * extent);
+}
+
+TEST(Perlin3, ReferenceValueFromPaper) {
+  const Permutation p(0);
+  EXPECT_NEAR(PerlinNoise3(p, 3.14, 42.0, 7.0), 0.13691995878400012, 1e-15);
+  EXPECT_NEAR(Perlin3(p, glm::dvec3(3.14, 42, 7), nullptr), 0.13691995878400012, 1e-15);
+}
+
+TEST(Perlin3, SeedZeroEqualsReferenceImplementationAtManyPoints) {
+  const ReferenceNoise ref;
+  const Permutation p(0);
+  SplitMix64 rng(42);
+  double max_err_generic = 0, max_err_kernel = 0, max_err_float = 0;
+  for (int i = 0; i < 5000; ++i) {
+    const glm::dvec3 x = TestPoint(rng, i < 2500 ? 8.0 : 600.0);
+    const double r = ref.noise(x.x, x.y, x.z);
+    max_err_generic = std::max(max_err_generic, std::abs(PerlinNoise3(p, x.x, x.y, x.z) - r));
+    max_err_kernel = std::max(max_err_kernel, std::abs(Perlin3(p, x, nullptr) - r));
+    if (i < 2500) {  // float keeps ~7 digits of a coordinate of magnitude 8
+      const float f = Perlin3(p, glm::vec3(x), nullptr);
+      const double rf = ref.noise(float(x.x), float(x.y), float(x.z));
+      max_err_float = std::max(max_err_float, std::abs(double(f) - rf));
+    }
+  }
+  EXPECT_LT(max_err_generic, 1e-12);
+  EXPECT_LT(max_err_kernel, 1e-12);
+  EXPECT_LT(max_err_float, 1e-5);  // float rounding of ~30 operations on values <= 8
+}
+
+TEST(Permutation, SeedsGiveValidDistinctDeterministicPermutations) {
+  std::set<std::vector<int>> seen;
+  for (uint64_t seed : {0ull, 1ull, 2ull, 12345ull, 0xFFFFFFFFFFFFFFFFull}) {
+    const Permutation p(seed);
+    std::vector<int> table(256);
+    std::set<int> values;
+    for (int i = 0; i < 256; ++i) {
+      table[i] = p[i];
+      values.insert(p[i]);
+      EXPECT_EQ(p[i], p[i + 256]);
+    }
+    EXPECT_EQ(values.size(), 256u) << "seed " << seed;
+    seen.insert(table);
+    const Permutation again(seed);
+    for (int i = 0; i < 512; ++i) ASSERT_EQ(p[i], again[i]);
+  }
+  EXPECT_EQ(seen.size(), 5u);
+}
+
+TEST(Permutation, SeedOneMatchesDocumentedShuffle) {
+  // Recompute the documented algorithm independently: identity, then for
+  // i = 255..1 swap(i, SplitMix64(1).Next() % (i+1)).
+  int table[256];
+  for (int i = 0; i < 256; ++i) table[i] = i;
+  uint64_t state = 1;
+  for (int i = 255; i > 0; --i) {
+    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    std::swap(table[i], table[z % (i + 1)]);
+  }
+  const Permutation p(1);
+  for (int i = 0; i < 256; ++i) EXPECT_EQ(p[i], table[i]) << i;
+}
+
+TEST(Perlin3, GradientMatchesCentralDifferences) {
+  const Permutation p(7);
+  SplitMix64 rng(3);
+  const double h = 1e-6;
+  for (int i = 0; i < 1000; ++i) {
+    const glm::dvec3 x = TestPoint(rng, 20);
+    glm::dvec3 g;
+    Perlin3(p, x, &g);
+    for (int k = 0; k < 3; ++k) {
+      glm::dvec3 xp = x, xm = x;
+      xp[k] += h;
+      xm[k] -= h;
+      const double fd = (Perlin3(p, xp, nullptr) - Perlin3(p, xm, nullptr)) / (2 * h);
+      // Central difference error ~ h^2 |f'''| + eps/h: about 1e-9 here.
+      ASSERT_NEAR(g[k], fd, 1e-7) << "point " << i << " axis " << k;
+    }
+  }
+}
+
+TEST(Perlin2And4, GradientsMatchCentralDifferences) {
+  const Permutation p(11);
+  SplitMix64 rng(5);
+  const double h = 1e-6;
+  for (int i = 0; i < 500; ++i) {
+    const glm::dvec3 a = TestPoint(rng, 20);
+    const glm::dvec3 b = TestPoint(rng, 20);
+    const glm::dvec2 x2(a.x, a.y);
+    glm::dvec2 g2;
+    Perlin2(p, x2, &g2);
+    const glm::dvec4 x4(a.x, a.y, a.z, b.x);
+    glm::dvec4 g4;
+    Perlin4(p, x4, &g4);
+    for (int k = 0; k < 2; ++k) {
+      glm::dvec2 xp = x2, xm = x2;
+      xp[k] += h;
+      xm[k] -= h;
+      ASSERT_NEAR(g2[k], (Perlin2(p, xp, nullptr) - Perlin2(p, xm, nullptr)) / (2 * h), 1e-7);
+    }
+    for (int k = 0; k < 4; ++k) {
+      glm::dvec4 xp = x4, xm = x4;
+      xp[k] += h;
+      xm[k] -= h;
+      ASSERT_NEAR(g4[k], (Perlin4(p, xp, nullptr) - Perlin4(p, xm, nullptr)) / (2 * h), 1e-7);
+    }
+  }
+}
+
+TEST(Perlin3, HessianFromJetsMatchesDifferencesOfGradient) {
+  const Permutation p(0);
+  SplitMix64 rng(9);
+  using J2 = Jet2<double, 3>;
+  const double h = 1e-6;
+  for (int i = 0; i < 300; ++i) {
+    const glm::dvec3 x = TestPoint(rng, 10);
+    const J2 n = PerlinNoise3(p, J2::Variable(x.x, 0), J2::Variable(x.y, 1), J2::Variable(x.z, 2));
+    glm::dvec3 g;
+    EXPECT_NEAR(n.v, Perlin3(p, x, &g), 1e-14);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(n.d[k], g[k], 1e-13);
+    for (int j = 0; j < 3; ++j) {
+      glm::dvec3 xp = x, xm = x, gp, gm;
+      xp[j] += h;
+      xm[j] -= h;
+      Perlin3(p, xp, &gp);
+      Perlin3(p, xm, &gm);
+      for (int k = 0; k < 3; ++k) ASSERT_NEAR(n.h[k][j], (gp[k] - gm[k]) / (2 * h), 2e-6);
+    }
+  }
+}
+
+TEST(Perlin3, ContinuousAcrossLatticeCells) {
+  // Value and gradient agree on both sides of every cell face (C1; the fade
+  // makes the noise C2). Approach integer planes from both sides.
+  const Permutation p(0);
+  SplitMix64 rng(13);
+  const double eps = 1e-9;
+  for (int i = 0; i < 1000; ++i) {
+    glm::dvec3 x = TestPoint(rng, 30);
+    const int axis = i % 3;
+    x[axis] = std::round(x[axis]);
+    glm::dvec3 lo = x, hi = x, glo, ghi;
+    lo[axis] -= eps;
+    hi[axis] += eps;
+    const double vlo = Perlin3(p, lo, &glo), vhi = Perlin3(p, hi, &ghi);
+    // |∇n| <= ~3, so values differ by at most ~6e-9 across 2e-9.
+    ASSERT_NEAR(vlo, vhi, 1e-8) << i;
+    for (int k = 0; k < 3; ++k) ASSERT_NEAR(glo[k], ghi[k], 1e-6) << i;
+  }
+  // Noise vanishes at lattice points.
+  EXPECT_EQ(PerlinNoise3(p, 3.0, -4.0, 250.0), 0.0);
+}
+
+TEST(Perlin3, RangeAndNonTrivialVariance) {
+  const Permutation p(5);
+  SplitMix64 rng(17);
+  double sum2 = 0, max_abs = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double v = Perlin3(p, TestPoint(rng, 50), nullptr);
+    sum2 += v * v;
+    max_abs = std::max(max_abs, std::abs(v));
+  }
+  EXPECT_LE(max_abs, 1.1);
+  const double rms = std::sqrt(sum2 / n);
+  EXPECT_GT(rms, 0.1);
+  EXPECT_LT(rms, 0.5);
+}
+
+}  // namespace
+}  // namespace eddy
