@@ -18,7 +18,9 @@ target_link_libraries(eddy_integrate INTERFACE glm::glm absl::status absl::statu
 
 add_library(eddy_sim)
 target_sources(eddy_sim PRIVATE
-  sim/emitters.cc)
+  sim/emitters.cc
+  sim/particles.cc
+  sim/simulation.cc)
 target_include_directories(eddy_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(eddy_sim
   PUBLIC eddy_field eddy_integrate

@@ -1,0 +1,542 @@
+#include "server/analysis/study.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
+#include "server/integrate/integrators.h"
+#include "server/integrate/vecn.h"
+#include "server/util/status.h"
+
+namespace eddy {
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586476925286766559;
+constexpr double kPi = kTwoPi / 2;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kMaxStepsPerRow = 10'000'000;
+constexpr int kMaxStepEntries = 64;
+// The kField reference uses this many times the finest row's step count.
+constexpr int64_t kReferenceRefinement = 16;
+// Poll should_cancel every this many steps inside a run.
+constexpr int64_t kCancelPollMask = (int64_t{1} << 16) - 1;
+
+template <int M>
+using State = VecN<double, M>;
+
+// Keeps the first NaN; otherwise the maximum.
+void UpdateMax(double x, double* m) {
+  if (std::isnan(*m)) return;
+  if (std::isnan(x) || x > *m) *m = x;
+}
+
+bool Cancelled(const std::function<bool()>& should_cancel) {
+  return should_cancel != nullptr && should_cancel();
+}
+
+// ---------------------------------------------------------------------------
+// The row runner, generic over the phase-space dimension M.
+//
+// make_stepper() returns a fresh stepper (it may hold state such as the
+// leapfrog acceleration cache), callable as
+//   void step(double t, State<M>* y, double h, NewtonReport* report).
+// The observer provides
+//   bool Compared(int64_t k)                  is step k's error measured?
+//   double Error(int64_t k, double t, y)      |y_k − y(t_k)|
+//   double Drift(y)                           signed relative drift or NaN
+//   bool Blown(y)                             problem-specific blow-up test
+//   bool HasLaps()                            has an invariant tracked per lap
+
+template <int M, typename MakeStepper, typename Observer>
+bool RunRow(Integrator integrator, int64_t n, double duration, const State<M>& y0,
+            const MakeStepper& make_stepper, const Observer& observer, double fd_delta,
+            const std::function<bool()>& should_cancel, StudyRow* row) {
+  const absl::Time start = absl::Now();
+  row->integrator = integrator;
+  row->steps = n;
+  const double h = duration / static_cast<double>(n);
+  row->h = h;
+
+  const int laps =
+      observer.HasLaps() ? std::max(1, static_cast<int>(std::ceil(duration / kTwoPi - 1e-9))) : 0;
+  row->lap_max_drift.assign(laps, 0.0);
+  double max_error = 0;
+  double max_drift = 0;
+  auto step = make_stepper();
+  State<M> y = y0;
+  for (int64_t k = 1; k <= n; ++k) {
+    NewtonReport report;
+    step(static_cast<double>(k - 1) * h, &y, h, &report);
+    row->force_evaluations += report.function_evaluations;
+    row->jacobian_evaluations += report.jacobian_evaluations;
+    if (!report.converged) {
+      ++row->newton_failures;
+      row->unstable = true;
+    }
+    if (!IsFinite(y) || observer.Blown(y)) row->unstable = true;
+    const double t = static_cast<double>(k) * h;
+    if (observer.Compared(k)) UpdateMax(observer.Error(k, t, y), &max_error);
+    if (laps > 0) {  // the problem has an invariant
+      const double drift = std::abs(observer.Drift(y));
+      UpdateMax(drift, &max_drift);
+      const int lap =
+          std::min(laps - 1, static_cast<int>((static_cast<double>(k) - 0.5) * h / kTwoPi));
+      UpdateMax(drift, &row->lap_max_drift[lap]);
+    }
+    if ((k & kCancelPollMask) == 0 && Cancelled(should_cancel)) return false;
+  }
+  row->final_error = observer.Error(n, duration, y);
+  row->max_error = max_error;
+  row->drift = observer.Drift(y);
+  row->max_drift = laps > 0 ? max_drift : kNaN;
+
+  // One-step area factor: det of the central-difference Jacobian of the
+  // step map at y0.
+  MatN<double, M> jacobian;
+  for (int j = 0; j < M; ++j) {
+    State<M> plus = y0, minus = y0;
+    plus[j] += fd_delta;
+    minus[j] -= fd_delta;
+    NewtonReport ignored;
+    auto step_plus = make_stepper();
+    step_plus(0.0, &plus, h, &ignored);
+    auto step_minus = make_stepper();
+    step_minus(0.0, &minus, h, &ignored);
+    for (int i = 0; i < M; ++i) jacobian(i, j) = (plus[i] - minus[i]) / (2 * fd_delta);
+  }
+  row->area_factor = Determinant(jacobian);
+  row->wall_seconds = absl::ToDoubleSeconds(absl::Now() - start);
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+// Problems.
+
+// Observer for the unit circle / oscillator in phase space (q, v), with
+// exact solution (cos t, −sin t). For the circle in (x, y) coordinates
+// (first-order integrators) pass circle_xy = true: exact (cos t, sin t).
+struct HarmonicObserver {
+  bool circle_xy = false;  // state is (x, y), not (q, v)
+  bool energy = false;     // drift is energy (oscillator), else radius
+
+  bool Compared(int64_t) const { return true; }
+  double Error(int64_t, double t, const State<2>& y) const {
+    const double s = circle_xy ? std::sin(t) : -std::sin(t);
+    return Norm(y - State<2>{{std::cos(t), s}});
+  }
+  double Drift(const State<2>& y) const {
+    // r0 = 1, E_0 = 1/2: radius drift |y| − 1, energy drift |y|² − 1.
+    return energy ? Dot(y, y) - 1 : Norm(y) - 1;
+  }
+  bool Blown(const State<2>&) const { return false; }
+  bool HasLaps() const { return true; }
+};
+
+struct DecayObserver {
+  double lambda;
+  bool Compared(int64_t) const { return true; }
+  double Error(int64_t, double t, const State<1>& y) const {
+    return std::abs(y[0] - std::exp(-lambda * t));
+  }
+  double Drift(const State<1>&) const { return kNaN; }
+  bool Blown(const State<1>& y) const { return std::abs(y[0]) > 2.0; }  // 2 |y_0|
+  bool HasLaps() const { return false; }
+};
+
+// Field: compare against the reference stored at reference_points + 1
+// equally spaced times.
+struct FieldObserver {
+  const std::vector<State<3>>* reference;
+  int64_t reference_points;
+  int64_t n;
+  bool Compared(int64_t k) const { return (k * reference_points) % n == 0; }
+  double Error(int64_t k, double, const State<3>& y) const {
+    return Norm(y - (*reference)[static_cast<size_t>(k * reference_points / n)]);
+  }
+  double Drift(const State<3>&) const { return kNaN; }
+  bool Blown(const State<3>&) const { return false; }
+  bool HasLaps() const { return false; }
+};
+
+// Steppers for x'' = −x in 1D through the second-order dispatcher, on the
+// phase state (x, v).
+auto HarmonicSecondOrderStepper(Integrator integrator, const NewtonOptions& newton) {
+  return [integrator, &newton]() {
+    using V1 = VecN<double, 1>;
+    return [integrator, &newton, cache = AccelerationCache<double, 1>()](
+               double t, State<2>* y, double h, NewtonReport* report) mutable {
+      auto a = [](const V1& x, const V1&, double) { return -x; };
+      auto da = [](const V1&, const V1&, double, MatN<double, 1>* dx, MatN<double, 1>* dv) {
+        (*dx)(0, 0) = -1;
+        (*dv)(0, 0) = 0;
+      };
+      V1 x{{(*y)[0]}}, v{{(*y)[1]}};
+      StepSecondOrder(integrator, a, da, t, &x, &v, h, newton, report, &cache);
+      *y = State<2>{{x[0], v[0]}};
+    };
+  };
+}
+
+// Steppers for a first-order system through StepFirstOrder.
+template <int M, typename F, typename J>
+auto FirstOrderStepper(Integrator integrator, const NewtonOptions& newton, F f, J jac) {
+  return [integrator, &newton, f, jac]() {
+    return [integrator, &newton, f, jac](double t, State<M>* y, double h, NewtonReport* report) {
+      *y = StepFirstOrder(integrator, f, jac, t, *y, h, newton, report);
+    };
+  };
+}
+
+// The RK4 reference for kField: `points` + 1 states at times
+// j · duration / points, from a run with refinement × points steps.
+bool FieldReference(const FieldVelocityFn& field, const State<3>& x0, double duration,
+                    int64_t points, int64_t refinement, const std::function<bool()>& should_cancel,
+                    std::vector<State<3>>* out) {
+  auto f = [&field](double t, const State<3>& x) {
+    State<3> v;
+    field(t, x.c.data(), v.c.data(), nullptr);
+    return v;
+  };
+  const int64_t total = points * refinement;
+  const double h = duration / static_cast<double>(total);
+  out->assign(static_cast<size_t>(points + 1), State<3>());
+  (*out)[0] = x0;
+  State<3> x = x0;
+  for (int64_t j = 1; j <= total; ++j) {
+    x = StepRk4(f, static_cast<double>(j - 1) * h, x, h);
+    if (j % refinement == 0) (*out)[static_cast<size_t>(j / refinement)] = x;
+    if ((j & kCancelPollMask) == 0 && Cancelled(should_cancel)) return false;
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+// Validation.
+
+bool AppliesTo(Integrator integrator, StudyProblem problem) {
+  return !IsSecondOrderOnly(integrator) || problem == StudyProblem::kCircle ||
+         problem == StudyProblem::kOscillator;
+}
+
+bool IsValidProblem(StudyProblem p) {
+  return p == StudyProblem::kCircle || p == StudyProblem::kOscillator ||
+         p == StudyProblem::kDecay || p == StudyProblem::kField;
+}
+
+int64_t RowSteps(const StudyConfig& config, int steps) {
+  if (config.problem == StudyProblem::kCircle) {
+    return std::max<int64_t>(1, std::llround(static_cast<double>(steps) * config.laps));
+  }
+  return steps;
+}
+
+double Duration(const StudyConfig& config) {
+  switch (config.problem) {
+    case StudyProblem::kCircle:
+      return kTwoPi * config.laps;
+    case StudyProblem::kOscillator:
+      return config.duration > 0 ? config.duration : kTwoPi * config.laps;
+    case StudyProblem::kDecay:
+    case StudyProblem::kField:
+      return config.duration > 0 ? config.duration : 1.0;
+  }
+  return 1.0;
+}
+
+absl::Status Validate(const StudyConfig& config) {
+  if (!IsValidProblem(config.problem)) {
+    return absl::InvalidArgumentError(absl::StrCat("problem = ", static_cast<int>(config.problem),
+                                                   " is not a known study problem"));
+  }
+  for (size_t i = 0; i < config.integrators.size(); ++i) {
+    const Integrator integrator = config.integrators[i];
+    if (!IsValidIntegrator(integrator)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "integrators[", i, "] = ", static_cast<int>(integrator), " is not a known integrator"));
+    }
+    for (size_t j = 0; j < i; ++j) {
+      if (config.integrators[j] == integrator) {
+        return absl::InvalidArgumentError(absl::StrCat("integrators[", i,
+                                                       "] = ", IntegratorName(integrator),
+                                                       " repeats integrators[", j, "]"));
+      }
+    }
+  }
+  if (config.steps.empty() || static_cast<int>(config.steps.size()) > kMaxStepEntries) {
+    return absl::InvalidArgumentError(absl::StrCat("steps has ", config.steps.size(),
+                                                   " entries; expected 1 to ", kMaxStepEntries));
+  }
+  for (size_t i = 0; i < config.steps.size(); ++i) {
+    EDDY_RETURN_IF_ERROR(
+        CheckIntRange(absl::StrCat("steps[", i, "]"), config.steps[i], 1, kMaxStepsPerRow));
+  }
+  EDDY_RETURN_IF_ERROR(CheckRange("laps", config.laps, 0, 1e4, Interval::kOpenClosed));
+  EDDY_RETURN_IF_ERROR(CheckRange("duration", config.duration, 0, 1e6, Interval::kClosed));
+  EDDY_RETURN_IF_ERROR(CheckRange("decay_rate", config.decay_rate, 0, 1e6, Interval::kOpenClosed));
+  EDDY_RETURN_IF_ERROR(
+      CheckRange("newton.tolerance", config.newton.tolerance, 0, 1, Interval::kOpen));
+  EDDY_RETURN_IF_ERROR(
+      CheckIntRange("newton.max_iterations", config.newton.max_iterations, 1, 1000));
+  EDDY_RETURN_IF_ERROR(
+      CheckIntRange("max_total_steps", config.max_total_steps, 1, 1'000'000'000'000));
+  if (config.problem == StudyProblem::kField) {
+    if (config.field_velocity == nullptr) {
+      return absl::InvalidArgumentError(
+          "field_velocity is not set; the field problem needs a velocity callable");
+    }
+    for (int i = 0; i < 3; ++i) {
+      EDDY_RETURN_IF_ERROR(CheckRange(absl::StrCat("field_start[", i, "]"), config.field_start[i],
+                                      -1e6, 1e6, Interval::kClosed));
+    }
+  }
+  for (Integrator integrator : config.integrators) {
+    if (!AppliesTo(integrator, config.problem)) {
+      return absl::FailedPreconditionError(
+          absl::StrCat(IntegratorName(integrator),
+                       " needs a second-order system x'' = a and does not apply to "
+                       "the first-order ",
+                       StudyProblemName(config.problem),
+                       " problem; use euler, backward-euler, midpoint or rk4"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+std::vector<Integrator> Selected(const StudyConfig& config) {
+  if (!config.integrators.empty()) return config.integrators;
+  return std::vector<Integrator>(std::begin(kAllIntegrators), std::end(kAllIntegrators));
+}
+
+// Runs one row of `integrator` with `n` steps; false if cancelled.
+bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double duration,
+            const std::vector<State<3>>& reference, int64_t reference_points,
+            const std::function<bool()>& should_cancel, StudyRow* row) {
+  const NewtonOptions& newton = config.newton;
+  switch (config.problem) {
+    case StudyProblem::kCircle:
+      if (IsSecondOrderOnly(integrator)) {
+        // q'' = −q with (q, v) = (x, −y): the same orbit, error and radius.
+        return RunRow<2>(integrator, n, duration, State<2>{{1.0, 0.0}},
+                         HarmonicSecondOrderStepper(integrator, newton), HarmonicObserver{},
+                         /*fd_delta=*/1.0, should_cancel, row);
+      } else {
+        auto f = [](double, const State<2>& y) { return State<2>{{-y[1], y[0]}}; };
+        auto jac = [](double, const State<2>&) { return MatN<double, 2>{{0, -1, 1, 0}}; };
+        return RunRow<2>(integrator, n, duration, State<2>{{1.0, 0.0}},
+                         FirstOrderStepper<2>(integrator, newton, f, jac),
+                         HarmonicObserver{/*circle_xy=*/true}, 1.0, should_cancel, row);
+      }
+    case StudyProblem::kOscillator:
+      return RunRow<2>(integrator, n, duration, State<2>{{1.0, 0.0}},
+                       HarmonicSecondOrderStepper(integrator, newton),
+                       HarmonicObserver{/*circle_xy=*/false, /*energy=*/true}, 1.0, should_cancel,
+                       row);
+    case StudyProblem::kDecay: {
+      const double lambda = config.decay_rate;
+      auto f = [lambda](double, const State<1>& y) { return -lambda * y; };
+      auto jac = [lambda](double, const State<1>&) { return MatN<double, 1>{{-lambda}}; };
+      return RunRow<1>(integrator, n, duration, State<1>{{1.0}},
+                       FirstOrderStepper<1>(integrator, newton, f, jac), DecayObserver{lambda}, 1.0,
+                       should_cancel, row);
+    }
+    case StudyProblem::kField: {
+      const FieldVelocityFn* field = &config.field_velocity;
+      auto f = [field](double t, const State<3>& x) {
+        State<3> v;
+        (*field)(t, x.c.data(), v.c.data(), nullptr);
+        return v;
+      };
+      auto jac = [field](double t, const State<3>& x) {
+        State<3> v;
+        double j[3][3];
+        (*field)(t, x.c.data(), v.c.data(), j);
+        MatN<double, 3> m;
+        for (int r = 0; r < 3; ++r) {
+          for (int c = 0; c < 3; ++c) m(r, c) = j[r][c];
+        }
+        return m;
+      };
+      const State<3> x0{{config.field_start[0], config.field_start[1], config.field_start[2]}};
+      const double delta = std::cbrt(std::numeric_limits<double>::epsilon()) * (1 + Norm(x0));
+      return RunRow<3>(integrator, n, duration, x0,
+                       FirstOrderStepper<3>(integrator, newton, f, jac),
+                       FieldObserver{&reference, reference_points, n}, delta, should_cancel, row);
+    }
+  }
+  return true;
+}
+
+IntegratorSummary Summarize(const StudyConfig& config, double duration, Integrator integrator,
+                            const std::vector<StudyRow>& rows) {
+  IntegratorSummary s;
+  s.integrator = integrator;
+  std::vector<double> h, err;
+  int64_t newton_failures = 0;
+  for (const StudyRow& row : rows) {
+    newton_failures += row.newton_failures;
+    if (row.unstable) {
+      if (!s.largest_unstable_h.has_value() || row.h > *s.largest_unstable_h) {
+        s.largest_unstable_h = row.h;
+      }
+      continue;
+    }
+    if (std::isfinite(row.final_error) && row.final_error > kRoundingFloor) {
+      h.push_back(row.h);
+      err.push_back(row.final_error);
+    }
+  }
+  s.rows_used = static_cast<int>(h.size());
+  s.observed_order = ObservedOrder(h, err);
+  std::vector<std::string> notes;
+  if (std::isnan(s.observed_order)) {
+    notes.push_back(absl::StrFormat(
+        "no observed order: %d stable row(s) with error above the rounding floor %g "
+        "(need 2 with distinct h)",
+        s.rows_used, kRoundingFloor));
+  }
+  if (newton_failures > 0) {
+    notes.push_back(absl::StrCat("Newton did not converge on ", newton_failures, " step(s)"));
+  }
+  const double half_periods = duration / kPi;
+  if (integrator == Integrator::kSymplecticEuler &&
+      (config.problem == StudyProblem::kCircle || config.problem == StudyProblem::kOscillator) &&
+      std::abs(half_periods - std::round(half_periods)) < 1e-9 * std::max(1.0, half_periods)) {
+    notes.push_back(
+        "the duration is a multiple of pi, where symplectic Euler's O(h) error (a tilt of its "
+        "invariant ellipse) cancels on this linear problem: expect observed order 2; use a "
+        "fractional lap count (e.g. 1.25) to see order 1");
+  }
+  for (size_t i = 0; i < notes.size(); ++i) {
+    if (i > 0) s.note += "; ";
+    s.note += notes[i];
+  }
+  return s;
+}
+
+}  // namespace
+
+absl::string_view StudyProblemName(StudyProblem problem) {
+  switch (problem) {
+    case StudyProblem::kCircle:
+      return "circle";
+    case StudyProblem::kOscillator:
+      return "oscillator";
+    case StudyProblem::kDecay:
+      return "decay";
+    case StudyProblem::kField:
+      return "field";
+  }
+  return "unknown";
+}
+
+absl::StatusOr<StudyProblem> ParseStudyProblem(absl::string_view name) {
+  for (StudyProblem p : {StudyProblem::kCircle, StudyProblem::kOscillator, StudyProblem::kDecay,
+                         StudyProblem::kField}) {
+    if (StudyProblemName(p) == name) return p;
+  }
+  return absl::InvalidArgumentError(absl::StrCat(
+      "unknown study problem \"", name, "\"; expected one of circle, oscillator, decay, field"));
+}
+
+double ObservedOrder(const std::vector<double>& h, const std::vector<double>& err) {
+  if (h.size() != err.size() || h.size() < 2) return kNaN;
+  const size_t n = h.size();
+  std::vector<double> x(n), y(n);
+  double mx = 0, my = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!(h[i] > 0) || !(err[i] > 0) || !std::isfinite(h[i]) || !std::isfinite(err[i])) {
+      return kNaN;
+    }
+    x[i] = std::log(h[i]);
+    y[i] = std::log(err[i]);
+    mx += x[i];
+    my += y[i];
+  }
+  mx /= static_cast<double>(n);
+  my /= static_cast<double>(n);
+  double sxy = 0, sxx = 0;
+  for (size_t i = 0; i < n; ++i) {
+    sxy += (x[i] - mx) * (y[i] - my);
+    sxx += (x[i] - mx) * (x[i] - mx);
+  }
+  if (!(sxx > 0)) return kNaN;
+  return sxy / sxx;
+}
+
+absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
+                                                const std::function<bool()>& should_cancel) {
+  EDDY_RETURN_IF_ERROR(Validate(config));
+  const std::vector<Integrator> integrators = Selected(config);
+  const double duration = Duration(config);
+
+  // Budget, before any work.
+  int64_t applicable = 0;
+  for (Integrator i : integrators) applicable += AppliesTo(i, config.problem) ? 1 : 0;
+  int64_t per_integrator = 0;
+  int64_t finest = 0;
+  for (int n : config.steps) {
+    per_integrator += RowSteps(config, n);
+    finest = std::max<int64_t>(finest, n);
+  }
+  const int64_t reference_steps =
+      config.problem == StudyProblem::kField ? kReferenceRefinement * finest : 0;
+  const int64_t total = applicable * per_integrator + reference_steps;
+  if (total > config.max_total_steps) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the study needs ", total, " steps (", applicable, " integrator(s) x ", per_integrator,
+        reference_steps > 0 ? absl::StrCat(" + reference ", reference_steps) : "",
+        "), more than max_total_steps = ", config.max_total_steps));
+  }
+
+  StudyResult result;
+  result.problem = config.problem;
+  result.duration = duration;
+  result.reference_steps = reference_steps;
+
+  std::vector<State<3>> reference;
+  if (config.problem == StudyProblem::kField) {
+    const State<3> x0{{config.field_start[0], config.field_start[1], config.field_start[2]}};
+    if (Cancelled(should_cancel) ||
+        !FieldReference(config.field_velocity, x0, duration, finest, kReferenceRefinement,
+                        should_cancel, &reference)) {
+      return absl::CancelledError("convergence study cancelled");
+    }
+  }
+
+  for (Integrator integrator : integrators) {
+    if (!AppliesTo(integrator, config.problem)) {
+      IntegratorSummary skipped;
+      skipped.integrator = integrator;
+      skipped.skipped = true;
+      skipped.note = absl::StrCat("skipped: ", IntegratorName(integrator),
+                                  " needs a second-order system x'' = a; the ",
+                                  StudyProblemName(config.problem), " problem is first-order");
+      result.summaries.push_back(std::move(skipped));
+      continue;
+    }
+    std::vector<StudyRow> rows;
+    for (int n : config.steps) {
+      if (Cancelled(should_cancel)) return absl::CancelledError("convergence study cancelled");
+      StudyRow row;
+      if (!RunOne(config, integrator, RowSteps(config, n), duration, reference, finest,
+                  should_cancel, &row)) {
+        return absl::CancelledError("convergence study cancelled");
+      }
+      rows.push_back(std::move(row));
+    }
+    result.summaries.push_back(Summarize(config, duration, integrator, rows));
+    for (StudyRow& row : rows) result.rows.push_back(std::move(row));
+  }
+  return result;
+}
+
+}  // namespace eddy

@@ -1,0 +1,184 @@
+// Convergence studies: run integrators over a list of step counts on a
+// problem with a known answer (or a fine reference) and report errors,
+// invariant drift, the one-step area factor, cost and stability, plus the
+// observed order per integrator. Pure computation: no I/O, no threads.
+//
+// Example:
+//   StudyConfig config;
+//   config.problem = StudyProblem::kOscillator;
+//   config.integrators = {Integrator::kForwardEuler, Integrator::kLeapfrog};
+//   config.steps = {256, 512, 1024, 2048};
+//   absl::StatusOr<StudyResult> result = RunConvergenceStudy(config);
+//   // result->summaries[1].observed_order ≈ 2
+//
+// Problems (all with ω = 1, so one lap / period is 2π):
+//   kCircle      (x, y)' = (−y, x) from (1, 0) (r0 = 1); exact (cos t, sin t).
+//                Second-order-only integrators (symplectic Euler, leapfrog)
+//                run it as the oscillator q'' = −q with q = x, v = q' = −y,
+//                i.e. (q, v) = (1, 0) at t = 0, and map back (x, y) = (q, −v).
+//   kOscillator  x'' = −x, x(0) = 1, v(0) = 0; exact (cos t, −sin t). The
+//                first-order integrators step (x, v)' = (v, −x). Error is the
+//                phase-space norm |(x, v) − exact|.
+//   kDecay       y' = −λ y, y(0) = 1; exact e^{−λ t}. Stiff when h λ > 2.
+//   kField       x' = u(t, x) with a caller-supplied 3D velocity field,
+//                against an RK4 reference with 16× the finest step count.
+//
+// Symplectic Euler and leapfrog apply to kCircle and kOscillator only.
+// For kDecay and kField they are skipped with a note when `integrators` is
+// empty ("all applicable"), and rejected with FAILED_PRECONDITION when
+// requested explicitly.
+//
+// Note (a real effect, not a bug): on these linear problems symplectic
+// Euler's O(h) error is a tilt of its invariant ellipse, which cancels at
+// times that are multiples of π, so after whole laps its final error is
+// O(h²). Use a fractional lap count (e.g. laps = 1.25) to observe order 1;
+// the summary's note says when this applies.
+
+#ifndef EDDY_SERVER_ANALYSIS_STUDY_H_
+#define EDDY_SERVER_ANALYSIS_STUDY_H_
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "server/integrate/integrators.h"
+
+namespace eddy {
+
+enum class StudyProblem { kCircle, kOscillator, kDecay, kField };
+
+// "circle", "oscillator", "decay", "field"; "unknown" outside the enum.
+absl::string_view StudyProblemName(StudyProblem problem);
+// Inverse of StudyProblemName; INVALID_ARGUMENT for unknown names.
+absl::StatusOr<StudyProblem> ParseStudyProblem(absl::string_view name);
+
+// Velocity of the field problem at time t (seconds) and position x (world
+// units): writes v[0..2] and, when jac is non-null, the Jacobian row-major,
+// jac[i][j] = ∂v_i/∂x_j. Backward Euler needs the Jacobian; the other
+// integrators pass jac = nullptr. Called from the study's thread only.
+using FieldVelocityFn =
+    std::function<void(double t, const double x[3], double v[3], double jac[3][3])>;
+
+// StudyConfig: what to run. RunConvergenceStudy validates every field.
+struct StudyConfig {
+  StudyProblem problem = StudyProblem::kCircle;
+  // Integrators to run, distinct; empty = all applicable to the problem.
+  std::vector<Integrator> integrators;
+  // Step counts: per lap for kCircle, per `duration` otherwise. Each in
+  // [1, 10^7]; 1 to 64 entries. The observed order needs >= 2 distinct.
+  std::vector<int> steps = {16, 32, 64, 128, 256};
+  // kCircle: number of laps (period 2π), in (0, 10^4]; a row takes
+  // max(1, round(steps * laps)) steps. kOscillator: default duration 2π·laps.
+  double laps = 1;
+  // Total simulated time for kOscillator, kDecay, kField; 0 = the problem
+  // default (oscillator 2π·laps, decay 1, field 1). 0 or in (0, 10^6].
+  // Ignored for kCircle.
+  double duration = 0;
+  // λ for kDecay, in (0, 10^6] (1/seconds).
+  double decay_rate = 50;
+  // Backward Euler's Newton iteration: tolerance in (0, 1),
+  // max_iterations in [1, 1000].
+  NewtonOptions newton;
+  // Cap on the steps taken over all integrators and rows, including the
+  // kField reference; in [1, 10^12]. Exceeding it is RESOURCE_EXHAUSTED,
+  // before any work.
+  int64_t max_total_steps = 50'000'000;
+  // kField only: the velocity field (required) and the start position
+  // (finite, each |x_i| <= 10^6).
+  FieldVelocityFn field_velocity;
+  std::array<double, 3> field_start = {0, 0, 0};
+};
+
+// One (integrator, step count) run.
+struct StudyRow {
+  Integrator integrator = Integrator::kForwardEuler;
+  int64_t steps = 0;  // steps taken (kCircle: per-lap count × laps, rounded)
+  double h = 0;       // step size (seconds)
+  // Real evaluations of f (or a) during the run, Newton's included; the
+  // finite differences for area_factor are not counted.
+  int64_t force_evaluations = 0;
+  int64_t jacobian_evaluations = 0;  // backward Euler's Newton Jacobians
+  // |y_N − y(T)| (Euclidean, absolute). kField: against the reference.
+  double final_error = 0;
+  // max over steps k of |y_k − y(t_k)|. kField: over the steps whose time
+  // falls on the stored reference grid (all steps when the finest step count
+  // is a multiple of this row's, as with powers of two; always the end).
+  double max_error = 0;
+  // Relative invariant drift at the end, signed: radius (|x_N| − r0)/r0 for
+  // kCircle, energy (E_N − E_0)/E_0 with E = (x² + v²)/2 for kOscillator.
+  // NaN for kDecay and kField (no invariant).
+  double drift = std::numeric_limits<double>::quiet_NaN();
+  // max over steps of |relative drift|; NaN where drift is NaN.
+  double max_drift = std::numeric_limits<double>::quiet_NaN();
+  // max |relative drift| within each lap (period 2π) in order; step k
+  // belongs to the lap containing the middle of [t_{k−1}, t_k]. Empty for
+  // kDecay and kField.
+  std::vector<double> lap_max_drift;
+  // det of the Jacobian of the one-step map at the initial state (phase
+  // space volume factor): 1 for symplectic maps, 1 + h² for forward Euler on
+  // the oscillator, the amplification factor for kDecay. Central finite
+  // differences of the step map: δ = 1 for the linear problems (exact up to
+  // rounding), δ = ε^{1/3}·(1 + |x0|) for kField.
+  double area_factor = 0;
+  double wall_seconds = 0;  // wall time of the run (absl::Now)
+  // kDecay: some |y_k| > 2|y_0|, a non-finite state or a Newton failure.
+  // Other problems: a non-finite state or a Newton failure (forward Euler's
+  // slow growth on the circle is its error, not a blow-up). The run still
+  // completes all steps.
+  bool unstable = false;
+  int64_t newton_failures = 0;  // steps where Newton did not converge
+};
+
+// Per-integrator outcome.
+struct IntegratorSummary {
+  Integrator integrator = Integrator::kForwardEuler;
+  bool skipped = false;  // not applicable to the problem (see note)
+  // Least-squares slope of log(final_error) on log(h) over the rows used:
+  // stable rows with a finite final_error above kRoundingFloor. NaN with
+  // fewer than 2 such rows (distinct h).
+  double observed_order = std::numeric_limits<double>::quiet_NaN();
+  int rows_used = 0;
+  std::optional<double> largest_unstable_h;  // none if no row was unstable
+  std::string note;                          // empty, or why something is skipped/unusual
+};
+
+struct StudyResult {
+  StudyProblem problem = StudyProblem::kCircle;
+  double duration = 0;          // simulated time of every row (seconds)
+  int64_t reference_steps = 0;  // kField: RK4 reference steps; else 0
+  // Grouped by integrator (in summaries' order), each in config.steps order.
+  std::vector<StudyRow> rows;
+  // One per integrator considered, in the order requested (or enum order).
+  std::vector<IntegratorSummary> summaries;
+};
+
+// Errors at or below this are treated as rounding, not truncation, and
+// left out of the order fit (absolute; the problems are O(1) in scale).
+inline constexpr double kRoundingFloor = 1e-13;
+
+// ObservedOrder: least-squares slope of log(err) on log(h). NaN if the
+// sizes differ, fewer than 2 points, any value non-positive or non-finite,
+// or all h equal.
+double ObservedOrder(const std::vector<double>& h, const std::vector<double>& err);
+
+// RunConvergenceStudy validates `config` (INVALID_ARGUMENT naming the field,
+// its value and the allowed range; FAILED_PRECONDITION for an explicitly
+// requested integrator that does not apply; RESOURCE_EXHAUSTED when the
+// total steps would exceed max_total_steps), then runs every row.
+// `should_cancel` (may be null) is polled between rows and every 65536
+// steps; when it returns true the study stops with CANCELLED.
+// Reentrant; calls config.field_velocity and should_cancel on the calling
+// thread only. kField keeps the reference at max(steps) + 1 times (24 bytes
+// each); its 16 * max(steps) steps count towards max_total_steps.
+absl::StatusOr<StudyResult> RunConvergenceStudy(
+    const StudyConfig& config, const std::function<bool()>& should_cancel = nullptr);
+
+}  // namespace eddy
+
+#endif  // EDDY_SERVER_ANALYSIS_STUDY_H_

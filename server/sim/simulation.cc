@@ -1,0 +1,116 @@
+#include "server/sim/simulation.h"
+
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "server/util/status.h"
+
+namespace eddy {
+
+absl::string_view PrecisionName(Precision p) {
+  return p == Precision::kDouble ? "double" : "float";
+}
+
+absl::Status ValidateSimulationConfig(const SimulationConfig& c) {
+  EDDY_RETURN_IF_ERROR(ValidateFieldParams(c.field, "field."));
+  EDDY_RETURN_IF_ERROR(ValidateParticleParams(c.particles, c.field.dimension, "particles."));
+  if (c.precision != Precision::kFloat && c.precision != Precision::kDouble) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("precision = ", static_cast<int>(c.precision), " is unknown"));
+  }
+  return absl::OkStatus();
+}
+
+SimulationConfig DefaultSimulationConfig() {
+  SimulationConfig c;
+  c.field.dimension = 3;
+  CurlNoiseParams curl;
+  curl.fbm.octaves = 4;
+  curl.fbm.frequency = 0.5;
+  c.field.terms.push_back(FieldTerm::CurlNoise(curl));
+  c.particles.count = 4096;
+  c.particles.domain = DomainPolicy::kPeriodic;
+  return c;
+}
+
+namespace {
+
+template <typename T, int D>
+class SimulationImpl final : public Simulation {
+ public:
+  explicit SimulationImpl(const SimulationConfig& config)
+      : Simulation(config),
+        field_(MakeField<T, D>(config.field)),
+        system_(config.particles, *field_) {}
+
+  size_t size() const override { return system_.size(); }
+  int64_t step() const override { return system_.step(); }
+  double time() const override { return system_.time(); }
+  void StepRange(size_t begin, size_t end, StepStats* stats) override {
+    system_.StepRange(*field_, begin, end, stats);
+  }
+  void FinishStep() override { system_.FinishStep(); }
+  uint64_t StateHash() const override { return system_.StateHash(); }
+
+  void CopyPositions(size_t stride, size_t max_count, std::vector<float>* xyz) const override {
+    Copy(stride, max_count, xyz, [this](size_t i, int k) {
+      return static_cast<float>(system_.positions(k)[i]);
+    });
+  }
+
+  void CopyVelocities(size_t stride, size_t max_count, std::vector<float>* xyz) const override {
+    if (system_.inertial()) {
+      Copy(stride, max_count, xyz, [this](size_t i, int k) {
+        return static_cast<float>(system_.velocities(k)[i]);
+      });
+      return;
+    }
+    const T t = static_cast<T>(system_.time());
+    glm::vec<D, T> u(0);
+    size_t last = SIZE_MAX;
+    Copy(stride, max_count, xyz, [&](size_t i, int k) {
+      if (i != last) {
+        glm::vec<D, T> x;
+        for (int a = 0; a < D; ++a) x[a] = system_.positions(a)[i];
+        u = field_->Velocity(x, t);
+        last = i;
+      }
+      return static_cast<float>(u[k]);
+    });
+  }
+
+  void SetField(const FieldParams& field) override {
+    field_ = MakeField<T, D>(field);
+    config_.field = field;
+  }
+  void SetDt(double dt) override {
+    system_.set_dt(dt);
+    config_.particles.dt = dt;
+  }
+
+ private:
+  template <typename Get>
+  void Copy(size_t stride, size_t max_count, std::vector<float>* xyz, Get get) const {
+    size_t taken = 0;
+    for (size_t i = 0; i < system_.size() && taken < max_count; i += stride, ++taken) {
+      for (int k = 0; k < 3; ++k) xyz->push_back(k < D ? get(i, k) : 0.0f);
+    }
+  }
+
+  std::unique_ptr<VelocityField<T, D>> field_;
+  ParticleSystem<T, D> system_;
+};
+
+}  // namespace
+
+std::unique_ptr<Simulation> Simulation::Create(const SimulationConfig& config) {
+  const bool dbl = config.precision == Precision::kDouble;
+  if (config.field.dimension == 2) {
+    if (dbl) return std::make_unique<SimulationImpl<double, 2>>(config);
+    return std::make_unique<SimulationImpl<float, 2>>(config);
+  }
+  if (dbl) return std::make_unique<SimulationImpl<double, 3>>(config);
+  return std::make_unique<SimulationImpl<float, 3>>(config);
+}
+
+}  // namespace eddy

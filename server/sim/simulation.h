@@ -1,0 +1,94 @@
+// Simulation: one session's pure state — a velocity field plus a particle
+// system — behind a precision- and dimension-free interface, so that the
+// service layer can schedule, step and snapshot any session the same way.
+//
+// Not thread-safe as a whole; the contract of StepRange/FinishStep is that
+// of ParticleSystem (disjoint ranges may run concurrently within one step;
+// SetField/SetDt/Copy* only between steps).
+//
+// Example:
+//   SimulationConfig c;                      // 3D curl noise, 4096 tracers, RK4
+//   c.field.terms.push_back(FieldTerm::CurlNoise({}));
+//   EDDY_RETURN_IF_ERROR(ValidateSimulationConfig(c));
+//   std::unique_ptr<Simulation> sim = Simulation::Create(c);
+//   sim->Step();
+
+#ifndef EDDY_SERVER_SIM_SIMULATION_H_
+#define EDDY_SERVER_SIM_SIMULATION_H_
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/string_view.h"
+#include "server/field/field_params.h"
+#include "server/sim/particles.h"
+
+namespace eddy {
+
+enum class Precision { kFloat, kDouble };
+
+absl::string_view PrecisionName(Precision p);  // "float", "double"
+
+struct SimulationConfig {
+  FieldParams field;  // its dimension is the simulation's
+  ParticleParams particles;
+  Precision precision = Precision::kFloat;
+};
+
+// Validates every part (names like "field.terms[0].curl.fbm.octaves",
+// "particles.dt", "precision").
+absl::Status ValidateSimulationConfig(const SimulationConfig& config);
+
+// A config most people would start from: 3D curl noise (4 octaves), 4096
+// tracers in a unit box, RK4, dt = 0.01 s, periodic domain [-2, 2]^3.
+SimulationConfig DefaultSimulationConfig();
+
+class Simulation {
+ public:
+  // REQUIRES: ValidateSimulationConfig(config).ok().
+  static std::unique_ptr<Simulation> Create(const SimulationConfig& config);
+
+  virtual ~Simulation() = default;
+
+  const SimulationConfig& config() const { return config_; }
+  int dimension() const { return config_.field.dimension; }
+  virtual size_t size() const = 0;
+  virtual int64_t step() const = 0;
+  virtual double time() const = 0;
+
+  // See ParticleSystem::StepRange / FinishStep.
+  virtual void StepRange(size_t begin, size_t end, StepStats* stats) = 0;
+  virtual void FinishStep() = 0;
+
+  // One whole step on the calling thread.
+  void Step(StepStats* stats = nullptr) {
+    StepRange(0, size(), stats);
+    FinishStep();
+  }
+
+  virtual uint64_t StateHash() const = 0;
+
+  // Appends 3 floats per selected particle (z = 0 in 2D) to *xyz: particles
+  // 0, stride, 2 stride, ... at most max_count of them. Velocities are the
+  // stored ones for inertial particles and u(x, t) for tracers.
+  // REQUIRES: stride >= 1.
+  virtual void CopyPositions(size_t stride, size_t max_count, std::vector<float>* xyz) const = 0;
+  virtual void CopyVelocities(size_t stride, size_t max_count,
+                              std::vector<float>* xyz) const = 0;
+
+  // Replace the field from the next step on. REQUIRES: the new config's
+  // field validated and of the same dimension.
+  virtual void SetField(const FieldParams& field) = 0;
+  // REQUIRES: dt validated.
+  virtual void SetDt(double dt) = 0;
+
+ protected:
+  explicit Simulation(const SimulationConfig& config) : config_(config) {}
+  SimulationConfig config_;
+};
+
+}  // namespace eddy
+
+#endif  // EDDY_SERVER_SIM_SIMULATION_H_

@@ -1,0 +1,354 @@
+#include "server/integrate/integrators.h"
+
+#include <cmath>
+
+#include "gtest/gtest.h"
+#include "server/integrate/vecn.h"
+
+namespace eddy {
+namespace {
+
+using V1 = VecN<double, 1>;
+using V2 = VecN<double, 2>;
+using V3 = VecN<double, 3>;
+using M1 = MatN<double, 1>;
+using M3 = MatN<double, 3>;
+
+// ---------------------------------------------------------------------------
+// Names and properties.
+
+TEST(IntegratorName, ParseRoundTrip) {
+  for (Integrator i : kAllIntegrators) {
+    absl::StatusOr<Integrator> parsed = ParseIntegrator(IntegratorName(i));
+    ASSERT_TRUE(parsed.ok()) << parsed.status();
+    EXPECT_EQ(*parsed, i);
+  }
+  EXPECT_EQ(IntegratorName(Integrator::kForwardEuler), "euler");
+  EXPECT_EQ(IntegratorName(Integrator::kBackwardEuler), "backward-euler");
+  EXPECT_EQ(IntegratorName(Integrator::kMidpoint), "midpoint");
+  EXPECT_EQ(IntegratorName(Integrator::kRk4), "rk4");
+  EXPECT_EQ(IntegratorName(Integrator::kSymplecticEuler), "symplectic-euler");
+  EXPECT_EQ(IntegratorName(Integrator::kLeapfrog), "leapfrog");
+}
+
+TEST(IntegratorName, UnknownNameIsInvalidArgument) {
+  for (absl::string_view bad : {"", "rk5", "RK4", "euler ", "verlet"}) {
+    absl::StatusOr<Integrator> parsed = ParseIntegrator(bad);
+    ASSERT_FALSE(parsed.ok()) << bad;
+    EXPECT_EQ(parsed.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_NE(parsed.status().message().find("unknown integrator"), absl::string_view::npos);
+  }
+}
+
+TEST(IntegratorProperties, OrdersAndKinds) {
+  const int orders[] = {1, 1, 2, 4, 1, 2};
+  const bool second_only[] = {false, false, false, false, true, true};
+  const int evals[] = {1, 1, 2, 4, 1, 1};
+  int k = 0;
+  for (Integrator i : kAllIntegrators) {
+    EXPECT_EQ(NominalOrder(i), orders[k]) << IntegratorName(i);
+    EXPECT_EQ(IsSecondOrderOnly(i), second_only[k]) << IntegratorName(i);
+    EXPECT_EQ(ForceEvaluationsPerStep(i), evals[k]) << IntegratorName(i);
+    ++k;
+  }
+}
+
+TEST(CheckForceCompatible, LeapfrogWithVelocityDependentForceFails) {
+  absl::Status s = CheckForceCompatible(Integrator::kLeapfrog, true);
+  EXPECT_EQ(s.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(s.message().find("leapfrog requires a force independent of velocity"),
+            absl::string_view::npos)
+      << s;
+  EXPECT_NE(s.message().find("symplectic-euler"), absl::string_view::npos) << s;
+  EXPECT_TRUE(CheckForceCompatible(Integrator::kLeapfrog, false).ok());
+  for (Integrator i : kAllIntegrators) {
+    if (i == Integrator::kLeapfrog) continue;
+    EXPECT_TRUE(CheckForceCompatible(i, true).ok()) << IntegratorName(i);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// VecN / MatN / SolveLinear.
+
+TEST(VecN, Arithmetic) {
+  const V3 a{{1, 2, 3}};
+  const V3 b{{4, -5, 6}};
+  EXPECT_EQ(a + b, (V3{{5, -3, 9}}));
+  EXPECT_EQ(a - b, (V3{{-3, 7, -3}}));
+  EXPECT_EQ(-a, (V3{{-1, -2, -3}}));
+  EXPECT_EQ(2.0 * a, (V3{{2, 4, 6}}));
+  EXPECT_EQ(a / 2.0, (V3{{0.5, 1, 1.5}}));
+  EXPECT_EQ(Dot(a, b), 12.0);  // 4 - 10 + 18
+  EXPECT_DOUBLE_EQ(Norm(V2{{3, 4}}), 5);
+  EXPECT_EQ(V3::Zero(), (V3{{0, 0, 0}}));
+}
+
+TEST(MatN, Products) {
+  M3 a;
+  for (int i = 0; i < 9; ++i) a.m[i] = i + 1;  // [[1,2,3],[4,5,6],[7,8,9]]
+  EXPECT_EQ((a * V3{{1, 0, -1}}), (V3{{-2, -2, -2}}));
+  EXPECT_EQ((a * M3::Identity()).m, a.m);
+  const M3 sq = a * a;
+  EXPECT_EQ(sq(0, 0), 30);   // 1*1 + 2*4 + 3*7
+  EXPECT_EQ(sq(2, 1), 126);  // 7*2 + 8*5 + 9*8
+  EXPECT_EQ((a + 2.0 * M3::Identity())(1, 1), 7);
+}
+
+TEST(SolveLinear, KnownSystemNeedingPivoting) {
+  // a(0,0) = 0: fails without row pivoting. Solution x = (1, -2, 3).
+  M3 a;
+  a.m = {0, 2, 1, 1, 1, 1, 2, 1, -1};
+  const V3 x_true{{1, -2, 3}};
+  const V3 b = a * x_true;
+  V3 x;
+  ASSERT_TRUE(SolveLinear(a, b, &x));
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(x[i], x_true[i], 1e-14);
+  EXPECT_NEAR(Determinant(a), 5.0, 1e-14);  // 0*(-2) - 2*(-3) + 1*(-1)
+}
+
+TEST(SolveLinear, SingularSystemReturnsFalse) {
+  M3 a;
+  a.m = {1, 2, 3, 2, 4, 6, 1, 0, 1};  // row 1 = 2 * row 0
+  V3 x{{7, 7, 7}};
+  EXPECT_FALSE(SolveLinear(a, V3{{1, 2, 3}}, &x));
+  EXPECT_EQ(x, (V3{{7, 7, 7}}));  // untouched
+  EXPECT_FALSE(SolveLinear(M3::Zero(), V3{{1, 0, 0}}, &x));
+  EXPECT_EQ(Determinant(a), 0.0);
+}
+
+// ---------------------------------------------------------------------------
+// One-step local errors against closed forms.
+
+// y' = y from y = 1: each explicit method is a truncated Taylor series of
+// e^h, so one step equals the polynomial and the local error is
+// ~h^{p+1}/(p+1)!.
+TEST(LocalError, ExplicitMethodsOnExponentialMatchTaylorPolynomials) {
+  auto f = [](double, const V1& y) { return y; };
+  for (double h : {0.1, 0.05, 0.025}) {
+    const V1 y0{{1.0}};
+    EXPECT_NEAR(StepForwardEuler(f, 0.0, y0, h)[0], 1 + h, 1e-15);
+    EXPECT_NEAR(StepMidpoint(f, 0.0, y0, h)[0], 1 + h + h * h / 2, 1e-15);
+    EXPECT_NEAR(StepRk4(f, 0.0, y0, h)[0], 1 + h + h * h / 2 + h * h * h / 6 + h * h * h * h / 24,
+                1e-15);
+    const double e = std::exp(h);
+    EXPECT_NEAR((e - StepForwardEuler(f, 0.0, y0, h)[0]) / (h * h / 2), 1, h);
+    EXPECT_NEAR((e - StepMidpoint(f, 0.0, y0, h)[0]) / (h * h * h / 6), 1, h);
+    EXPECT_NEAR((e - StepRk4(f, 0.0, y0, h)[0]) / (h * h * h * h * h / 120), 1, h);
+  }
+}
+
+// Nonlinear and time-dependent: y' = -y^2 + t, checked against a
+// high-accuracy reference (RK4 with 1000 substeps). Halving h must divide
+// the local error by 2^{p+1}.
+TEST(LocalError, HalvingStepDividesLocalErrorByTwoToOrderPlusOne) {
+  auto f = [](double t, const double& y) { return -y * y + t; };
+  auto reference = [&](double h) {
+    double y = 1.0;
+    const int n = 1000;
+    for (int i = 0; i < n; ++i) y = StepRk4(f, i * (h / n), y, h / n);
+    return y;
+  };
+  const double h = 0.01;
+  auto order_of = [&](auto step) {
+    const double e1 = std::abs(step(h) - reference(h));
+    const double e2 = std::abs(step(h / 2) - reference(h / 2));
+    return std::log2(e1 / e2) - 1;  // local error ~ h^{p+1}
+  };
+  EXPECT_NEAR(order_of([&](double k) { return StepForwardEuler(f, 0.0, 1.0, k); }), 1, 0.1);
+  EXPECT_NEAR(order_of([&](double k) { return StepMidpoint(f, 0.0, 1.0, k); }), 2, 0.1);
+  EXPECT_NEAR(order_of([&](double k) { return StepRk4(f, 0.0, 1.0, k); }), 4, 0.1);
+}
+
+// x'' = -x from (x, v) = (1, 0): exact (cos h, -sin h).
+TEST(LocalError, SymplecticEulerAndLeapfrogClosedForms) {
+  for (double h : {0.1, 0.01}) {
+    V1 x{{1.0}}, v{{0.0}};
+    StepSymplecticEuler([](const V1& xx, const V1&, double) { return -xx; }, 0.0, &x, &v, h);
+    EXPECT_DOUBLE_EQ(x[0], 1.0);  // x1 = x0 + h v0
+    EXPECT_DOUBLE_EQ(v[0], -h);   // v1 = v0 - h x1
+    // Local errors: |x| h^2/2, |v| h^3/6.
+    EXPECT_NEAR((x[0] - std::cos(h)) / (h * h / 2), 1, h);
+
+    x = V1{{1.0}};
+    v = V1{{0.0}};
+    StepLeapfrog([](const V1& xx, double) { return -xx; }, 0.0, &x, &v, h);
+    EXPECT_NEAR(x[0], 1 - h * h / 2, 1e-16);
+    EXPECT_NEAR(v[0], -h + h * h * h / 4, 1e-16);
+    // Local errors: x: h^4/24, v: h^3/12.
+    EXPECT_NEAR((std::cos(h) - x[0]) / (h * h * h * h / 24), 1, h);
+    EXPECT_NEAR((v[0] + std::sin(h)) / (h * h * h / 12), 1, h);
+  }
+}
+
+TEST(Leapfrog, CachedVariantUsesOneEvaluationPerStepAndMatches) {
+  int evaluations = 0;
+  auto a = [&evaluations](const V2& x, double t) {
+    ++evaluations;
+    return V2{{-x[0] * (1 + 0.1 * t), -std::sin(x[1])}};
+  };
+  V2 x1{{1, 0.5}}, v1{{0, 0.2}}, x2 = x1, v2 = v1;
+  const double h = 0.01;
+  V2 acc = a(x2, 0.0);
+  evaluations = 0;
+  for (int k = 0; k < 100; ++k) StepLeapfrogCached(a, k * h, &x2, &v2, &acc, h);
+  EXPECT_EQ(evaluations, 100);
+  for (int k = 0; k < 100; ++k) StepLeapfrog(a, k * h, &x1, &v1, h);
+  EXPECT_EQ(x1, x2);
+  EXPECT_EQ(v1, v2);
+}
+
+// ---------------------------------------------------------------------------
+// Backward Euler.
+
+TEST(BackwardEuler, LinearDecayClosedForm) {
+  const double lambda = 50, h = 0.1;
+  auto f = [&](double, const V1& y) { return -lambda * y; };
+  auto j = [&](double, const V1&) { return M1{{-lambda}}; };
+  NewtonReport report;
+  const V1 y1 = StepBackwardEuler(f, j, 0.0, V1{{1.0}}, h, NewtonOptions(), &report);
+  EXPECT_NEAR(y1[0], 1 / (1 + h * lambda), 1e-15);
+  EXPECT_TRUE(report.converged);
+  // Linear: the first update is exact; the second confirms it.
+  EXPECT_EQ(report.iterations, 2);
+  EXPECT_EQ(report.function_evaluations, 2);
+  EXPECT_EQ(report.jacobian_evaluations, 2);
+}
+
+TEST(BackwardEuler, NewtonConvergesOnNonlinearProblem) {
+  // y' = -y^3, y = 1, h = 0.5: y1 solves z + 0.5 z^3 = 1.
+  auto f = [](double, const V1& y) { return V1{{-y[0] * y[0] * y[0]}}; };
+  auto j = [](double, const V1& y) { return M1{{-3 * y[0] * y[0]}}; };
+  NewtonReport report;
+  const V1 z = StepBackwardEuler(f, j, 0.0, V1{{1.0}}, 0.5, NewtonOptions(), &report);
+  EXPECT_TRUE(report.converged);
+  EXPECT_NEAR(z[0] + 0.5 * z[0] * z[0] * z[0], 1.0, 1e-15);
+  EXPECT_GE(report.iterations, 3);   // nonlinear: more than the linear 2
+  EXPECT_LE(report.iterations, 10);  // quadratic convergence
+  EXPECT_EQ(report.function_evaluations, report.iterations);
+  EXPECT_LT(report.residual_norm, 1e-6);
+}
+
+TEST(BackwardEuler, ReportsNonConvergenceWithOneIteration) {
+  // y' = -y^3 from y = 10 with h = 1 (root near 2.0): one Newton step from
+  // z = 10 lands far from the root.
+  auto f = [](double, const V1& y) { return V1{{-y[0] * y[0] * y[0]}}; };
+  auto j = [](double, const V1& y) { return M1{{-3 * y[0] * y[0]}}; };
+  NewtonOptions options;
+  options.max_iterations = 1;
+  NewtonReport report;
+  const V1 z = StepBackwardEuler(f, j, 0.0, V1{{10.0}}, 1.0, options, &report);
+  EXPECT_FALSE(report.converged);
+  EXPECT_EQ(report.iterations, 1);
+  EXPECT_EQ(report.function_evaluations, 1);
+  EXPECT_GT(std::abs(z[0] + z[0] * z[0] * z[0] - 10.0), 1.0);  // not the root
+  EXPECT_TRUE(std::isfinite(z[0]));
+}
+
+TEST(BackwardEuler, TerminatesWhenNewtonDiverges) {
+  // With h = 1, y = 0: G(z) = z - h f(z) = atan(z - 5). Newton on atan from
+  // |z - 5| > 1.39 overshoots with growing amplitude and never converges.
+  auto f = [](double, const V1& y) { return V1{{y[0] - std::atan(y[0] - 5)}}; };
+  auto j = [](double, const V1& y) {
+    const double d = y[0] - 5;
+    return M1{{1 - 1 / (1 + d * d)}};
+  };
+  NewtonOptions options;
+  options.max_iterations = 20;
+  NewtonReport report;
+  StepBackwardEuler(f, j, 0.0, V1{{0.0}}, 1.0, options, &report);
+  EXPECT_FALSE(report.converged);
+  EXPECT_LE(report.iterations, 20);
+  EXPECT_LE(report.function_evaluations, 20);
+}
+
+TEST(BackwardEuler, SingularNewtonMatrixReturnsInput) {
+  // f = y with h = 1: I - h J = 0.
+  auto f = [](double, const V1& y) { return y; };
+  auto j = [](double, const V1&) { return M1::Identity(); };
+  NewtonReport report;
+  const V1 z = StepBackwardEuler(f, j, 0.0, V1{{3.0}}, 1.0, NewtonOptions(), &report);
+  EXPECT_FALSE(report.converged);
+  EXPECT_EQ(report.iterations, 0);
+  EXPECT_EQ(z[0], 3.0);
+}
+
+// ---------------------------------------------------------------------------
+// Dispatchers.
+
+TEST(StepSecondOrder, FirstOrderMethodsMatchSystemForm) {
+  // x'' = -x - 0.5 v (damped) in 1D, stepped through the dispatcher and
+  // directly as the system (x, v)' = (v, -x - 0.5 v).
+  auto a = [](const V1& x, const V1& v, double) { return -x - 0.5 * v; };
+  auto da = [](const V1&, const V1&, double, M1* dx, M1* dv) {
+    *dx = M1{{-1.0}};
+    *dv = M1{{-0.5}};
+  };
+  auto f = [](double, const V2& y) { return V2{{y[1], -y[0] - 0.5 * y[1]}}; };
+  auto j = [](double, const V2&) { return MatN<double, 2>{{0, 1, -1, -0.5}}; };
+  for (Integrator i : {Integrator::kForwardEuler, Integrator::kBackwardEuler, Integrator::kMidpoint,
+                       Integrator::kRk4}) {
+    V1 x{{1.0}}, v{{0.3}};
+    NewtonReport r2;
+    StepSecondOrder(i, a, da, 0.0, &x, &v, 0.1, NewtonOptions(), &r2);
+    NewtonReport r1;
+    const V2 y = StepFirstOrder(i, f, j, 0.0, V2{{1.0, 0.3}}, 0.1, NewtonOptions(), &r1);
+    EXPECT_EQ(x[0], y[0]) << IntegratorName(i);
+    EXPECT_EQ(v[0], y[1]) << IntegratorName(i);
+    EXPECT_EQ(r1.function_evaluations, r2.function_evaluations) << IntegratorName(i);
+    EXPECT_TRUE(r2.converged);
+  }
+  // Backward Euler closed form for the undamped oscillator:
+  // x1 = (x + h v) / (1 + h^2), v1 = (v - h x) / (1 + h^2).
+  auto a0 = [](const V1& x, const V1&, double) { return -x; };
+  auto da0 = [](const V1&, const V1&, double, M1* dx, M1* dv) {
+    *dx = M1{{-1.0}};
+    *dv = M1{{0.0}};
+  };
+  V1 x{{1.0}}, v{{0.3}};
+  const double h = 0.1;
+  StepSecondOrder(Integrator::kBackwardEuler, a0, da0, 0.0, &x, &v, h, NewtonOptions(), nullptr);
+  EXPECT_NEAR(x[0], (1.0 + h * 0.3) / (1 + h * h), 1e-15);
+  EXPECT_NEAR(v[0], (0.3 - h * 1.0) / (1 + h * h), 1e-15);
+}
+
+TEST(StepSecondOrder, SymplecticEulerEvaluatesDragAtOldVelocity) {
+  // a = -v (pure drag): v1 = v0 - h v0, x1 = x0 + h v0.
+  auto a = [](const V3&, const V3& v, double) { return -v; };
+  auto da = [](const V3&, const V3&, double, M3* dx, M3* dv) {
+    *dx = M3::Zero();
+    *dv = -1.0 * M3::Identity();
+  };
+  V3 x{{0, 0, 0}}, v{{1, 2, 3}};
+  NewtonReport r;
+  StepSecondOrder(Integrator::kSymplecticEuler, a, da, 0.0, &x, &v, 0.5, NewtonOptions(), &r);
+  EXPECT_EQ(x, (V3{{0.5, 1, 1.5}}));
+  EXPECT_EQ(v, (V3{{0.5, 1, 1.5}}));
+  EXPECT_EQ(r.function_evaluations, 1);
+}
+
+TEST(StepSecondOrder, LeapfrogCacheGivesOneEvaluationPerStep) {
+  int evaluations = 0;
+  auto a = [&evaluations](const V3& x, const V3&, double) {
+    ++evaluations;
+    return V3{{-x[0], -4 * x[1], 0.0}};
+  };
+  auto da = [](const V3&, const V3&, double, M3*, M3*) {};
+  V3 x{{1, 1, 0}}, v{{0, 0, 1}}, xr = x, vr = v;
+  AccelerationCache<double, 3> cache;
+  int reported = 0;
+  for (int k = 0; k < 10; ++k) {
+    NewtonReport r;
+    StepSecondOrder(Integrator::kLeapfrog, a, da, k * 0.1, &x, &v, 0.1, NewtonOptions(), &r,
+                    &cache);
+    reported += r.function_evaluations;
+  }
+  EXPECT_EQ(evaluations, 11);  // one warm-up, then one per step
+  EXPECT_EQ(reported, 11);
+  auto a_x = [](const V3& xx, double) { return V3{{-xx[0], -4 * xx[1], 0.0}}; };
+  for (int k = 0; k < 10; ++k) StepLeapfrog(a_x, k * 0.1, &xr, &vr, 0.1);
+  EXPECT_EQ(x, xr);
+  EXPECT_EQ(v, vr);
+}
+
+}  // namespace
+}  // namespace eddy

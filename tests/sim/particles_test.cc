@@ -1,0 +1,307 @@
+#include "server/sim/particles.h"
+
+#include <cmath>
+#include <complex>
+#include <set>
+#include <tuple>
+#include <thread>
+#include <vector>
+
+#include "gtest/gtest.h"
+#include "server/field/analytic.h"
+#include "server/field/field_params.h"
+#include "server/sim/simulation.h"
+
+namespace eddy {
+namespace {
+
+SimulationConfig CurlConfig(Integrator integrator, Dynamics dynamics, Precision precision) {
+  SimulationConfig c = DefaultSimulationConfig();
+  c.particles.count = 1001;  // not a multiple of any chunk or block size
+  c.particles.integrator = integrator;
+  c.particles.dynamics = dynamics;
+  c.particles.dt = 0.02;
+  c.particles.domain = DomainPolicy::kRespawn;
+  c.particles.domain_min = {-1.2, -1.2, -1.2};
+  c.particles.domain_max = {1.2, 1.2, 1.2};
+  c.particles.lifetime = 0.25;  // respawns happen within the test's steps
+  c.precision = precision;
+  return c;
+}
+
+// Steps `sim` n times, each step split into `chunks` ranges run on that many
+// threads; returns the state hash.
+uint64_t HashAfter(const SimulationConfig& config, int steps, int chunks) {
+  std::unique_ptr<Simulation> sim = Simulation::Create(config);
+  const size_t n = sim->size();
+  for (int s = 0; s < steps; ++s) {
+    std::vector<std::thread> threads;
+    std::vector<StepStats> stats(chunks);
+    for (int c = 0; c < chunks; ++c) {
+      const size_t begin = n * c / chunks, end = n * (c + 1) / chunks;
+      threads.emplace_back([&, begin, end, c] { sim->StepRange(begin, end, &stats[c]); });
+    }
+    for (auto& t : threads) t.join();
+    sim->FinishStep();
+  }
+  return sim->StateHash();
+}
+
+TEST(ParticleSystem, StateHashIdenticalFor1_2And8ThreadsEveryIntegrator) {
+  struct Case {
+    Integrator integrator;
+    Dynamics dynamics;
+    Precision precision;
+  };
+  const Case cases[] = {
+      {Integrator::kRk4, Dynamics::kAdvection, Precision::kFloat},
+      {Integrator::kRk4, Dynamics::kAdvection, Precision::kDouble},
+      {Integrator::kForwardEuler, Dynamics::kAdvection, Precision::kFloat},
+      {Integrator::kMidpoint, Dynamics::kAdvection, Precision::kFloat},
+      {Integrator::kBackwardEuler, Dynamics::kAdvection, Precision::kDouble},
+      {Integrator::kSymplecticEuler, Dynamics::kInertial, Precision::kFloat},
+      {Integrator::kRk4, Dynamics::kInertial, Precision::kDouble},
+  };
+  for (const Case& c : cases) {
+    const SimulationConfig config = CurlConfig(c.integrator, c.dynamics, c.precision);
+    ASSERT_TRUE(ValidateSimulationConfig(config).ok());
+    const uint64_t h1 = HashAfter(config, 20, 1);
+    EXPECT_EQ(h1, HashAfter(config, 20, 2)) << IntegratorName(c.integrator);
+    EXPECT_EQ(h1, HashAfter(config, 20, 8)) << IntegratorName(c.integrator);
+    // The hash really depends on the state: one more step changes it.
+    EXPECT_NE(h1, HashAfter(config, 21, 1));
+  }
+}
+
+TEST(ParticleSystem, RotationFieldKeepsRadiusWithRk4AndGrowsWithEuler) {
+  FieldParams field;
+  field.dimension = 2;
+  field.terms.push_back(FieldTerm::Rotation({0, 0, 0}, 1.0));
+  const auto f = MakeField<double, 2>(field);
+  ParticleParams p;
+  p.count = 64;
+  p.emitter.kind = EmitterKind::kLine;
+  p.emitter.start = {0.1, 0, 0};
+  p.emitter.end = {1, 0, 0};
+  p.dt = 2 * M_PI / 100;
+  p.integrator = Integrator::kRk4;
+  ASSERT_TRUE(ValidateParticleParams(p, 2).ok());
+  ParticleSystem<double, 2> rk4(p, *f);
+  p.integrator = Integrator::kForwardEuler;
+  ParticleSystem<double, 2> euler(p, *f);
+  std::vector<double> r0(p.count);
+  for (int i = 0; i < p.count; ++i) r0[i] = std::hypot(rk4.positions(0)[i], rk4.positions(1)[i]);
+  for (int s = 0; s < 100; ++s) {
+    rk4.StepRange(*f, 0, rk4.size(), nullptr);
+    rk4.FinishStep();
+    euler.StepRange(*f, 0, euler.size(), nullptr);
+    euler.FinishStep();
+  }
+  const double h = p.dt;
+  for (int i = 0; i < p.count; ++i) {
+    // RK4 on z' = i z multiplies z by R = 1 + ih - h^2/2 - ih^3/6 + h^4/24
+    // per step (its stability polynomial), so z_N = r0 R^N exactly.
+    const std::complex<double> R(1 - h * h / 2 + h * h * h * h / 24, h - h * h * h / 6);
+    const std::complex<double> z = r0[i] * std::pow(R, 100);
+    EXPECT_NEAR(rk4.positions(0)[i], z.real(), 1e-13);
+    EXPECT_NEAR(rk4.positions(1)[i], z.imag(), 1e-13);
+    EXPECT_NEAR(std::abs(z - r0[i]), 0, 1e-6 * r0[i]);  // one lap closes the orbit
+    // Forward Euler's radius grows exactly as (1 + h^2)^(N/2).
+    const double r = std::hypot(euler.positions(0)[i], euler.positions(1)[i]);
+    EXPECT_NEAR(r / r0[i], std::pow(1 + h * h, 50), 1e-12);
+  }
+  EXPECT_NEAR(rk4.time(), 2 * M_PI, 1e-12);
+  EXPECT_EQ(rk4.step(), 100);
+}
+
+TEST(ParticleSystem, InertialParticleRelaxesToUniformFlowWithTimeConstantTau) {
+  FieldParams field;
+  field.dimension = 3;
+  field.terms.push_back(FieldTerm::Uniform({1, 0, 0}));
+  const auto f = MakeField<double, 3>(field);
+  ParticleParams p;
+  p.count = 1;
+  p.emitter.kind = EmitterKind::kSphere;
+  p.emitter.radius = 0;
+  p.dynamics = Dynamics::kInertial;
+  p.response_time = 0.5;
+  p.gravity = {0, 0, -2};
+  p.integrator = Integrator::kRk4;
+  p.dt = 0.01;
+  ASSERT_TRUE(ValidateParticleParams(p, 3).ok());
+  ParticleSystem<double, 3> sys(p, *f);
+  // Starts with the flow: v = (1, 0, 0); then v_z(t) = g τ (1 − e^{−t/τ})
+  // and z(t) = g τ (t − τ (1 − e^{−t/τ})).
+  for (int s = 0; s < 200; ++s) {
+    sys.StepRange(*f, 0, 1, nullptr);
+    sys.FinishStep();
+  }
+  const double t = sys.time(), tau = 0.5, g = -2;
+  EXPECT_NEAR(sys.velocities(0)[0], 1.0, 1e-12);
+  EXPECT_NEAR(sys.velocities(2)[0], g * tau * (1 - std::exp(-t / tau)), 1e-9);
+  EXPECT_NEAR(sys.positions(2)[0], g * tau * (t - tau * (1 - std::exp(-t / tau))), 1e-9);
+  EXPECT_NEAR(sys.positions(0)[0], t, 1e-9);
+}
+
+TEST(ParticleSystem, PeriodicDomainWrapsIntoTheBoxAndRespawnReEmits) {
+  FieldParams field;
+  field.dimension = 2;
+  field.terms.push_back(FieldTerm::Uniform({3, -1, 0}));
+  const auto f = MakeField<float, 2>(field);
+  ParticleParams p;
+  p.count = 500;
+  p.emitter.half_extents = {0.5, 0.5, 0.5};
+  p.domain = DomainPolicy::kPeriodic;
+  p.domain_min = {-1, -1, -1};
+  p.domain_max = {1, 1, 1};
+  p.integrator = Integrator::kForwardEuler;
+  p.dt = 0.1;
+  ParticleSystem<float, 2> periodic(p, *f);
+  const float x0 = periodic.positions(0)[7];
+  for (int s = 0; s < 30; ++s) {
+    periodic.StepRange(*f, 0, periodic.size(), nullptr);
+    periodic.FinishStep();
+  }
+  for (size_t i = 0; i < periodic.size(); ++i) {
+    for (int k = 0; k < 2; ++k) {
+      ASSERT_GE(periodic.positions(k)[i], -1.0f);
+      ASSERT_LT(periodic.positions(k)[i], 1.0f);
+    }
+  }
+  // 30 steps of 0.3 = 9 units along x = 4 periods + 1: x0 + 1 wrapped.
+  float expect = x0 + 9.0f;
+  expect = -1 + std::fmod(expect + 1, 2.0f);
+  EXPECT_NEAR(periodic.positions(0)[7], expect, 1e-4);
+
+  p.domain = DomainPolicy::kRespawn;
+  ParticleSystem<float, 2> respawn(p, *f);
+  StepStats stats;
+  for (int s = 0; s < 30; ++s) {
+    respawn.StepRange(*f, 0, respawn.size(), &stats);
+    respawn.FinishStep();
+  }
+  EXPECT_GT(stats.respawned, 500);
+  for (size_t i = 0; i < respawn.size(); ++i) {
+    for (int k = 0; k < 2; ++k) ASSERT_LE(std::abs(respawn.positions(k)[i]), 1.0f);
+  }
+  EXPECT_EQ(stats.force_evaluations, 500 * 30);
+}
+
+TEST(Emitters, ShapesDeterministicAndInside) {
+  for (EmitterKind kind : {EmitterKind::kBox, EmitterKind::kSphere, EmitterKind::kDisk,
+                           EmitterKind::kLine, EmitterKind::kGrid}) {
+    EmitterParams e;
+    e.kind = kind;
+    e.center = {1, 2, 3};
+    e.half_extents = {0.5, 1, 2};
+    e.radius = 0.75;
+    e.normal = {0, 1, 1};
+    e.start = {0, 0, 0};
+    e.end = {1, 1, 1};
+    e.seed = 77;
+    ASSERT_TRUE(ValidateEmitterParams(e, 3).ok());
+    glm::dvec3 mean(0);
+    const int n = 4096;
+    for (int i = 0; i < n; ++i) {
+      const glm::dvec3 x = EmitPosition(e, 3, i, 0, n);
+      ASSERT_EQ(x, EmitPosition(e, 3, i, 0, n));
+      mean += x / double(n);
+      const glm::dvec3 r = x - glm::dvec3(1, 2, 3);
+      switch (kind) {
+        case EmitterKind::kBox:
+        case EmitterKind::kGrid:
+          ASSERT_LE(std::abs(r.x), 0.5);
+          ASSERT_LE(std::abs(r.y), 1.0);
+          ASSERT_LE(std::abs(r.z), 2.0);
+          break;
+        case EmitterKind::kSphere:
+          ASSERT_LE(glm::length(r), 0.75 + 1e-12);
+          break;
+        case EmitterKind::kDisk:
+          ASSERT_LE(glm::length(r), 0.75 + 1e-12);
+          ASSERT_NEAR(glm::dot(r, glm::normalize(glm::dvec3(0, 1, 1))), 0, 1e-12);
+          break;
+        case EmitterKind::kLine:
+          ASSERT_NEAR(x.x, x.y, 1e-15);
+          ASSERT_NEAR(x.y, x.z, 1e-15);
+          break;
+      }
+    }
+    // Uniform emitters are centred (σ/√n ≈ 0.01).
+    const glm::dvec3 centre = kind == EmitterKind::kLine ? glm::dvec3(0.5) : glm::dvec3(1, 2, 3);
+    EXPECT_LT(glm::length(mean - centre), 0.05) << EmitterKindName(kind);
+    // A new generation moves the particle (except on the grid).
+    if (kind != EmitterKind::kGrid) {
+      EXPECT_NE(EmitPosition(e, 3, 5, 0, n), EmitPosition(e, 3, 5, 1, n));
+    }
+  }
+  // The grid puts 64 particles on a 4^3 lattice of distinct cell centres.
+  EmitterParams grid;
+  grid.kind = EmitterKind::kGrid;
+  std::set<std::tuple<double, double, double>> cells;
+  for (int i = 0; i < 64; ++i) {
+    const glm::dvec3 x = EmitPosition(grid, 3, i, 0, 64);
+    cells.insert({x.x, x.y, x.z});
+    EXPECT_NEAR(std::fmod(std::abs(x.x) * 4, 2.0), 1.0, 1e-12);  // centres at ±0.25, ±0.75
+  }
+  EXPECT_EQ(cells.size(), 64u);
+}
+
+TEST(ParticleParams, BadInputsAreRejectedWithTheRightCode) {
+  ParticleParams ok;
+  EXPECT_TRUE(ValidateParticleParams(ok, 3).ok());
+  auto code = [](ParticleParams p) { return ValidateParticleParams(p, 3).code(); };
+  ParticleParams p = ok;
+  p.count = 0;
+  EXPECT_EQ(code(p), absl::StatusCode::kInvalidArgument);
+  p = ok;
+  p.count = kMaxParticlesPerSystem + 1;
+  EXPECT_EQ(code(p), absl::StatusCode::kInvalidArgument);
+  p = ok;
+  p.dt = -0.1;
+  EXPECT_EQ(code(p), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(ValidateParticleParams(p, 3).message().find("particles.dt = -0.1"), std::string::npos);
+  p = ok;
+  p.dt = std::nan("");
+  EXPECT_EQ(code(p), absl::StatusCode::kInvalidArgument);
+  p = ok;
+  p.dynamics = Dynamics::kInertial;
+  p.integrator = Integrator::kLeapfrog;
+  EXPECT_EQ(code(p), absl::StatusCode::kFailedPrecondition);
+  p = ok;
+  p.integrator = Integrator::kSymplecticEuler;  // advection is first order
+  EXPECT_EQ(code(p), absl::StatusCode::kFailedPrecondition);
+  p = ok;
+  p.integrator = static_cast<Integrator>(42);
+  EXPECT_EQ(code(p), absl::StatusCode::kInvalidArgument);
+  p = ok;
+  p.domain_min[1] = 5;
+  EXPECT_EQ(code(p), absl::StatusCode::kInvalidArgument);
+  p = ok;
+  p.emitter.radius = -1;
+  p.emitter.kind = EmitterKind::kSphere;
+  EXPECT_EQ(code(p), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(Simulation, SnapshotCopiesHonourStrideAndCap) {
+  SimulationConfig c = DefaultSimulationConfig();
+  c.particles.count = 100;
+  auto sim = Simulation::Create(c);
+  std::vector<float> xyz;
+  sim->CopyPositions(7, 1000, &xyz);
+  EXPECT_EQ(xyz.size(), 3u * 15);  // 0, 7, ..., 98
+  xyz.clear();
+  sim->CopyPositions(1, 10, &xyz);
+  EXPECT_EQ(xyz.size(), 30u);
+  std::vector<float> vel;
+  sim->CopyVelocities(1, 10, &vel);
+  ASSERT_EQ(vel.size(), 30u);
+  // Tracer velocity is the field at the particle.
+  CurlNoise3<float> field(c.field.terms[0].curl);
+  const glm::vec3 u = field.Velocity(glm::vec3(xyz[3], xyz[4], xyz[5]), 0.f);
+  EXPECT_EQ(vel[3], u.x);
+  EXPECT_EQ(vel[5], u.z);
+}
+
+}  // namespace
+}  // namespace eddy
