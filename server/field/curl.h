@@ -9,7 +9,8 @@
 // Obstacles modulate ψ before the curl is taken (obstacles.h).
 //
 // Velocity uses analytic first derivatives of the potential (the hand-written
-// FbmGradient3 kernel for steady 3D fields, jets otherwise); the Jacobian
+// FbmGradient3 kernel for steady 3D fields, and in VelocityBatch its block
+// form FbmGradient3Block, bit-identical to it; jets otherwise); the Jacobian
 // uses exact second derivatives (Jet2). Its trace, the divergence, is zero up
 // to rounding.
 //
@@ -22,7 +23,9 @@
 #ifndef EDDY_SERVER_FIELD_CURL_H_
 #define EDDY_SERVER_FIELD_CURL_H_
 
+#include <algorithm>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -63,6 +66,8 @@ class CurlNoise3 final : public VelocityField<T, 3> {
         inv_time_scale_(params.time_scale > 0 ? T(1 / params.time_scale) : T(0)),
         obstacles_(params.obstacles) {}
 
+  // Steady fields evaluate one point with FbmGradient3 and batches with
+  // FbmGradient3Block: the same arithmetic, so the results are identical.
   Vec Velocity(const Vec& x, T t) const override {
     std::array<Jet1<T, 3>, 3> psi;
     Potential1(x, t, &psi);
@@ -85,13 +90,22 @@ class CurlNoise3 final : public VelocityField<T, 3> {
   }
 
   void VelocityBatch(const ConstSoaView<T, 3>& x, T t, const SoaView<T, 3>& v) const override {
-    for (size_t i = 0; i < x.size; ++i) {
-      std::array<Jet1<T, 3>, 3> psi;
-      Potential1(Vec(x.axis[0][i], x.axis[1][i], x.axis[2][i]), t, &psi);
-      const Vec u = Curl(psi);
-      v.axis[0][i] = u.x;
-      v.axis[1][i] = u.y;
-      v.axis[2][i] = u.z;
+    if (TimeDependent()) {
+      for (size_t i = 0; i < x.size; ++i) {
+        std::array<Jet1<T, 3>, 3> psi;
+        Potential1(Vec(x.axis[0][i], x.axis[1][i], x.axis[2][i]), t, &psi);
+        const Vec u = Curl(psi);
+        v.axis[0][i] = u.x;
+        v.axis[1][i] = u.y;
+        v.axis[2][i] = u.z;
+      }
+      return;
+    }
+    constexpr size_t kBlock = FbmGradientBlock<T, 3>::kSize;
+    for (size_t b = 0; b < x.size; b += kBlock) {
+      const int n = static_cast<int>(std::min(kBlock, x.size - b));
+      SteadyVelocityBlock(n, x.axis[0] + b, x.axis[1] + b, x.axis[2] + b, v.axis[0] + b,
+                          v.axis[1] + b, v.axis[2] + b);
     }
   }
 
@@ -135,6 +149,42 @@ class CurlNoise3 final : public VelocityField<T, 3> {
       const std::array<J1, 3> xj = {J1::Variable(x.x, 0), J1::Variable(x.y, 1),
                                     J1::Variable(x.z, 2)};
       ModulatePotential3(obstacles_, xj, psi);
+    }
+  }
+
+  // Velocity of a steady field at n points (x[i], y[i], z[i]): the block
+  // kernel FbmGradient3Block for the potential and its gradient, then the
+  // obstacle modulation (jets, point by point) and the curl.
+  // REQUIRES: 0 <= n <= FbmGradientBlock<T, 3>::kSize.
+  void SteadyVelocityBlock(int n, const T* x, const T* y, const T* z, T* vx, T* vy,
+                           T* vz) const {
+    using J1 = Jet1<T, 3>;
+    const Permutation* const perms[3] = {&perms_[0], &perms_[1], &perms_[2]};
+    FbmGradientBlock<T, 3> b;
+    FbmGradient3Block<T, 3>(bands_, perms, n, x, y, z, &b);
+    if (obstacles_.empty()) {
+      // v = ∇×ψ = (∂2ψ3 − ∂3ψ2, ∂3ψ1 − ∂1ψ3, ∂1ψ2 − ∂2ψ1).
+      const auto& g = b.gradient;
+      for (int i = 0; i < n; ++i) {
+        vx[i] = g[2][1][i] - g[1][2][i];
+        vy[i] = g[0][2][i] - g[2][0][i];
+        vz[i] = g[1][0][i] - g[0][1][i];
+      }
+      return;
+    }
+    for (int i = 0; i < n; ++i) {
+      std::array<J1, 3> psi;
+      for (int c = 0; c < 3; ++c) {
+        psi[c].v = b.value[c][i];
+        for (int k = 0; k < 3; ++k) psi[c].d[k] = b.gradient[c][k][i];
+      }
+      const std::array<J1, 3> xj = {J1::Variable(x[i], 0), J1::Variable(y[i], 1),
+                                    J1::Variable(z[i], 2)};
+      ModulatePotential3(obstacles_, xj, &psi);
+      const Vec u = Curl(psi);
+      vx[i] = u.x;
+      vy[i] = u.y;
+      vz[i] = u.z;
     }
   }
 

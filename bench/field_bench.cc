@@ -1,0 +1,253 @@
+// Field benchmarks: gradient noise and curl noise, 2D and 3D, float.
+//
+// Every benchmark reports items_per_second = points evaluated per second
+// (velocity samples for fields, value+gradient samples for noise) over one
+// batch of kBatch points in [-2, 2]^D.
+//
+// BM_CurlNoise3_GlmFiniteDifference is the reference the fast kernel is
+// measured against: the same 4-octave fBm vector potential built on
+// glm::perlin (classic 3D Perlin noise), with the curl taken by central
+// differences as most published curl-noise code does it.
+
+#include <cstddef>
+#include <vector>
+
+#include "benchmark/benchmark.h"
+#include "bench/bench_points.h"
+#include "glm/glm.hpp"
+#include "glm/gtc/noise.hpp"
+#include "server/field/curl.h"
+#include "server/field/perlin.h"
+
+namespace eddy {
+namespace bench {
+namespace {
+
+constexpr double kExtent = 2;  // points in [-2, 2]^D
+
+// The field of the headline benchmarks: 4 octaves, frequency 1,
+// lacunarity 2, gain 0.5 (the FbmParams defaults but for the octaves).
+CurlNoiseParams FourOctaves() {
+  CurlNoiseParams p;
+  p.seed = 0;
+  p.fbm.octaves = 4;
+  p.fbm.frequency = 1;
+  p.fbm.lacunarity = 2;
+  p.fbm.gain = 0.5;
+  return p;
+}
+
+// Output arrays of one batch of 3D velocities.
+struct Out3 {
+  std::vector<float> axis[3];
+  explicit Out3(size_t n) {
+    for (auto& a : axis) a.resize(n);
+  }
+  SoaView<float, 3> View() {
+    return {{axis[0].data(), axis[1].data(), axis[2].data()}, axis[0].size()};
+  }
+};
+
+ConstSoaView<float, 3> View(const Points<3>& p) {
+  return {{p.axis[0].data(), p.axis[1].data(), p.axis[2].data()}, p.size()};
+}
+
+// --- Noise -----------------------------------------------------------------
+
+// eddy::Perlin3 with its analytic gradient, one point at a time.
+void BM_Perlin3(benchmark::State& state) {
+  const Permutation perm(0);
+  const Points<3> pts(kBatch, kExtent);
+  std::vector<float> value(kBatch);
+  Out3 grad(kBatch);
+  for (auto _ : state) {
+    for (size_t i = 0; i < kBatch; ++i) {
+      glm::vec3 g;
+      value[i] = Perlin3(perm, glm::vec3(pts.axis[0][i], pts.axis[1][i], pts.axis[2][i]), &g);
+      grad.axis[0][i] = g.x;
+      grad.axis[1][i] = g.y;
+      grad.axis[2][i] = g.z;
+    }
+    benchmark::DoNotOptimize(value.data());
+    benchmark::DoNotOptimize(grad.axis[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_Perlin3);
+
+// --- 3D curl noise ---------------------------------------------------------
+
+// The fast path: CurlNoise3<float>::VelocityBatch over one batch.
+void BM_CurlNoise3(benchmark::State& state) {
+  const CurlNoise3<float> field(FourOctaves());
+  const Points<3> pts(kBatch, kExtent);
+  Out3 out(kBatch);
+  for (auto _ : state) {
+    field.VelocityBatch(View(pts), 0.f, out.View());
+    benchmark::DoNotOptimize(out.axis[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_CurlNoise3);
+
+// The same field point by point through the virtual Velocity().
+void BM_CurlNoise3_Pointwise(benchmark::State& state) {
+  const CurlNoise3<float> field(FourOctaves());
+  const VelocityField<float, 3>& f = field;
+  const Points<3> pts(kBatch, kExtent);
+  Out3 out(kBatch);
+  for (auto _ : state) {
+    for (size_t i = 0; i < kBatch; ++i) {
+      const glm::vec3 v =
+          f.Velocity(glm::vec3(pts.axis[0][i], pts.axis[1][i], pts.axis[2][i]), 0.f);
+      out.axis[0][i] = v.x;
+      out.axis[1][i] = v.y;
+      out.axis[2][i] = v.z;
+    }
+    benchmark::DoNotOptimize(out.axis[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_CurlNoise3_Pointwise);
+
+// Reference: 4-octave fBm of glm::perlin, curl by central differences.
+namespace glm_reference {
+
+// fBm with the same bands as FourOctaves(): a_i = 0.5^i, f_i = 2^i.
+inline float Fbm(const glm::vec3& p) {
+  float sum = 0.f, amplitude = 1.f, frequency = 1.f;
+  for (int i = 0; i < 4; ++i) {
+    sum += amplitude * glm::perlin(p * frequency);
+    frequency *= 2.f;
+    amplitude *= 0.5f;
+  }
+  return sum;
+}
+
+// Three decorrelated potential channels: the same noise at offset points.
+const glm::vec3 kChannelOffset[3] = {glm::vec3(0.f), glm::vec3(31.416f, -47.853f, 12.679f),
+                                     glm::vec3(-93.41f, 71.27f, -58.36f)};
+
+// v = ∇×ψ with ∂ψ_i/∂x_j ≈ (ψ_i(x + h e_j) − ψ_i(x − h e_j)) / 2h: the six
+// off-diagonal partials, two fBm evaluations each (12 per sample).
+inline glm::vec3 CurlFd(const glm::vec3& x) {
+  constexpr float h = 1e-3f;
+  constexpr float inv2h = 1.f / (2.f * h);
+  const glm::vec3 dx(h, 0.f, 0.f), dy(0.f, h, 0.f), dz(0.f, 0.f, h);
+  const glm::vec3 x1 = x + kChannelOffset[0];
+  const glm::vec3 x2 = x + kChannelOffset[1];
+  const glm::vec3 x3 = x + kChannelOffset[2];
+  const float d1_dy = (Fbm(x1 + dy) - Fbm(x1 - dy)) * inv2h;
+  const float d1_dz = (Fbm(x1 + dz) - Fbm(x1 - dz)) * inv2h;
+  const float d2_dx = (Fbm(x2 + dx) - Fbm(x2 - dx)) * inv2h;
+  const float d2_dz = (Fbm(x2 + dz) - Fbm(x2 - dz)) * inv2h;
+  const float d3_dx = (Fbm(x3 + dx) - Fbm(x3 - dx)) * inv2h;
+  const float d3_dy = (Fbm(x3 + dy) - Fbm(x3 - dy)) * inv2h;
+  return glm::vec3(d3_dy - d2_dz, d1_dz - d3_dx, d2_dx - d1_dy);
+}
+
+}  // namespace glm_reference
+
+void BM_CurlNoise3_GlmFiniteDifference(benchmark::State& state) {
+  const Points<3> pts(kBatch, kExtent);
+  Out3 out(kBatch);
+  for (auto _ : state) {
+    for (size_t i = 0; i < kBatch; ++i) {
+      const glm::vec3 v =
+          glm_reference::CurlFd(glm::vec3(pts.axis[0][i], pts.axis[1][i], pts.axis[2][i]));
+      out.axis[0][i] = v.x;
+      out.axis[1][i] = v.y;
+      out.axis[2][i] = v.z;
+    }
+    benchmark::DoNotOptimize(out.axis[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_CurlNoise3_GlmFiniteDifference);
+
+// Velocity and exact Jacobian (second derivatives through Jet2).
+void BM_CurlNoise3Jacobian(benchmark::State& state) {
+  const CurlNoise3<float> field(FourOctaves());
+  const Points<3> pts(kBatch, kExtent);
+  Out3 out(kBatch);
+  std::vector<float> trace(kBatch);
+  for (auto _ : state) {
+    for (size_t i = 0; i < kBatch; ++i) {
+      glm::mat3 j;
+      const glm::vec3 v = field.VelocityJacobian(
+          glm::vec3(pts.axis[0][i], pts.axis[1][i], pts.axis[2][i]), 0.f, &j);
+      out.axis[0][i] = v.x;
+      out.axis[1][i] = v.y;
+      out.axis[2][i] = v.z;
+      trace[i] = j[0][0] + j[1][1] + j[2][2];
+    }
+    benchmark::DoNotOptimize(out.axis[0].data());
+    benchmark::DoNotOptimize(trace.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_CurlNoise3Jacobian);
+
+// The field with one sphere obstacle (radius 0.5 at the origin, influence
+// 0.5), so most of the batch lies in or near its influence band.
+void BM_CurlNoise3_Obstacles(benchmark::State& state) {
+  CurlNoiseParams p = FourOctaves();
+  Shape sphere;
+  sphere.kind = ShapeKind::kSphere;
+  sphere.center = {0, 0, 0};
+  sphere.radius = 0.5;
+  p.obstacles.shapes.push_back(sphere);
+  p.obstacles.influence = 0.5;
+  const CurlNoise3<float> field(p);
+  const Points<3> pts(kBatch, kExtent);
+  Out3 out(kBatch);
+  for (auto _ : state) {
+    field.VelocityBatch(View(pts), 0.f, out.View());
+    benchmark::DoNotOptimize(out.axis[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_CurlNoise3_Obstacles);
+
+// Time-varying 3D curl noise (4D noise, generic jet path).
+void BM_CurlNoise3_TimeVarying(benchmark::State& state) {
+  CurlNoiseParams p = FourOctaves();
+  p.time_scale = 1;
+  const CurlNoise3<float> field(p);
+  const Points<3> pts(kBatch, kExtent);
+  Out3 out(kBatch);
+  for (auto _ : state) {
+    field.VelocityBatch(View(pts), 0.25f, out.View());
+    benchmark::DoNotOptimize(out.axis[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_CurlNoise3_TimeVarying);
+
+// --- 2D curl noise ---------------------------------------------------------
+
+void BM_CurlNoise2(benchmark::State& state) {
+  const CurlNoise2<float> field(FourOctaves());
+  const Points<2> pts(kBatch, kExtent);
+  std::vector<float> u(kBatch), v(kBatch);
+  for (auto _ : state) {
+    field.VelocityBatch({{pts.axis[0].data(), pts.axis[1].data()}, kBatch}, 0.f,
+                        {{u.data(), v.data()}, kBatch});
+    benchmark::DoNotOptimize(u.data());
+    benchmark::DoNotOptimize(v.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_CurlNoise2);
+
+}  // namespace
+}  // namespace bench
+}  // namespace eddy
