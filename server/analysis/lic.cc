@@ -1,0 +1,280 @@
+#include "server/analysis/lic.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "server/field/perlin.h"
+#include "server/util/status.h"
+
+namespace eddy {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+using Vec2 = glm::dvec2;
+using Vec3 = glm::dvec3;
+
+// The projection of a 3D field onto a plane (see LicSlice), itself a 2D
+// field. Borrows `field`, which must outlive it.
+class SliceField final : public VelocityField<double, 2> {
+ public:
+  SliceField(const VelocityField<double, 3>& field, const Vec3& origin, const Vec3& u,
+             const Vec3& v)
+      : field_(field), origin_(origin), u_(u), v_(v) {}
+
+  Vec2 Velocity(const Vec2& x, double t) const override {
+    const Vec3 w = field_.Velocity(origin_ + x.x * u_ + x.y * v_, t);
+    return Vec2(glm::dot(w, u_), glm::dot(w, v_));
+  }
+  // J2 = Pᵀ J3 P with P = [u v]: column j is the plane projection of J3·axis_j.
+  Vec2 VelocityJacobian(const Vec2& x, double t, glm::dmat2* jacobian) const override {
+    glm::dmat3 j3;
+    const Vec3 w = field_.VelocityJacobian(origin_ + x.x * u_ + x.y * v_, t, &j3);
+    const Vec3 c0 = j3 * u_, c1 = j3 * v_;
+    (*jacobian)[0] = Vec2(glm::dot(c0, u_), glm::dot(c0, v_));
+    (*jacobian)[1] = Vec2(glm::dot(c1, u_), glm::dot(c1, v_));
+    return Vec2(glm::dot(w, u_), glm::dot(w, v_));
+  }
+  bool TimeDependent() const override { return field_.TimeDependent(); }
+
+ private:
+  const VelocityField<double, 3>& field_;
+  Vec3 origin_, u_, v_;
+};
+
+// Pixel space: p = (px, py) with px in [0, width] left to right and py in
+// [0, height] top to bottom; pixel (i, j) has its centre at (i + ½, j + ½).
+class LicTracer {
+ public:
+  LicTracer(const VelocityField<double, 2>& field, const LicParams& params)
+      : field_(field),
+        params_(params),
+        sx_((params.max[0] - params.min[0]) / params.width),
+        sy_((params.max[1] - params.min[1]) / params.height) {}
+
+  Vec2 World(const Vec2& p) const {
+    return Vec2(params_.min[0] + p.x * sx_, params_.max[1] - p.y * sy_);
+  }
+
+  // The unit direction of the flow at p in pixel space, from its world
+  // velocity v. False where v is zero or not finite.
+  bool DirectionFrom(const Vec2& v, Vec2* d) const {
+    const Vec2 q(v.x / sx_, -v.y / sy_);
+    const double n = std::sqrt(q.x * q.x + q.y * q.y);
+    if (!(n > 0) || !std::isfinite(n)) return false;
+    *d = q / n;
+    return true;
+  }
+  bool Direction(const Vec2& p, Vec2* d) const {
+    return DirectionFrom(field_.Velocity(World(p), params_.time), d);
+  }
+
+  // One step of arc length h along sign·d (sign = ±1); k1 is the direction
+  // at *p (already signed). False (and *p unchanged) if a stage has no
+  // direction.
+  bool Step(const Vec2& k1, double h, double sign, Vec2* p) const {
+    Vec2 k2, k3, k4;
+    if (!Direction(*p + (0.5 * h) * k1, &k2)) return false;
+    k2 *= sign;
+    if (params_.stepper == LicStepper::kRk2) {
+      *p += h * k2;
+      return true;
+    }
+    if (!Direction(*p + (0.5 * h) * k2, &k3)) return false;
+    k3 *= sign;
+    if (!Direction(*p + h * k3, &k4)) return false;
+    k4 *= sign;
+    *p += (h / 6) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    return true;
+  }
+
+ private:
+  const VelocityField<double, 2>& field_;
+  const LicParams& params_;
+  double sx_, sy_;  // world units per pixel along x and y
+};
+
+// White noise in [0, 1), sampled bilinearly between pixel centres.
+class NoiseTexture {
+ public:
+  NoiseTexture(int width, int height, uint64_t seed)
+      : width_(width), height_(height), texel_(static_cast<size_t>(width) * height) {
+    SplitMix64 rng(seed);
+    for (float& t : texel_) t = static_cast<float>(rng.NextDouble());
+  }
+
+  double Sample(const Vec2& p) const {
+    const double x = std::clamp(p.x - 0.5, 0.0, static_cast<double>(width_ - 1));
+    const double y = std::clamp(p.y - 0.5, 0.0, static_cast<double>(height_ - 1));
+    const int i0 = static_cast<int>(x), j0 = static_cast<int>(y);
+    const int i1 = std::min(i0 + 1, width_ - 1), j1 = std::min(j0 + 1, height_ - 1);
+    const double fx = x - i0, fy = y - j0;
+    const double top = At(i0, j0) + fx * (At(i1, j0) - At(i0, j0));
+    const double bottom = At(i0, j1) + fx * (At(i1, j1) - At(i0, j1));
+    return top + fy * (bottom - top);
+  }
+
+ private:
+  double At(int i, int j) const { return texel_[static_cast<size_t>(j) * width_ + i]; }
+  int width_, height_;
+  std::vector<float> texel_;
+};
+
+// Affine map to mean 0.5 and standard deviation `target_std`, clamped to
+// [0, 1]; sums in pixel order.
+void StretchContrast(const std::vector<double>& raw, double target_std, std::vector<float>* out) {
+  double sum = 0;
+  for (double r : raw) sum += r;
+  const double mean = sum / raw.size();
+  double var = 0;
+  for (double r : raw) var += (r - mean) * (r - mean);
+  const double sd = std::sqrt(var / raw.size());
+  const double scale = sd > 0 ? target_std / sd : 0;
+  for (size_t i = 0; i < raw.size(); ++i) {
+    (*out)[i] = static_cast<float>(std::clamp(0.5 + (raw[i] - mean) * scale, 0.0, 1.0));
+  }
+}
+
+}  // namespace
+
+absl::Status ValidateLicParams(const LicParams& p, const std::string& prefix) {
+  EDDY_RETURN_IF_ERROR(CheckIntRange(prefix + "width", p.width, 1, kMaxLicSize));
+  EDDY_RETURN_IF_ERROR(CheckIntRange(prefix + "height", p.height, 1, kMaxLicSize));
+  for (int k = 0; k < 2; ++k) {
+    const std::string lo = absl::StrCat(prefix, "min[", k, "]");
+    const std::string hi = absl::StrCat(prefix, "max[", k, "]");
+    EDDY_RETURN_IF_ERROR(CheckRange(lo, p.min[k], -1e6, 1e6));
+    EDDY_RETURN_IF_ERROR(CheckRange(hi, p.max[k], -1e6, 1e6));
+    if (!(p.max[k] > p.min[k])) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(hi, " = ", p.max[k], " must be > ", lo, " = ", p.min[k]));
+    }
+  }
+  if (!std::isfinite(p.time)) {
+    return absl::InvalidArgumentError(absl::StrCat(prefix, "time = ", p.time, " must be finite"));
+  }
+  EDDY_RETURN_IF_ERROR(CheckRange(prefix + "half_length", p.half_length, 0, 1000));
+  EDDY_RETURN_IF_ERROR(CheckRange(prefix + "step", p.step, 0, 100, Interval::kOpenClosed));
+  EDDY_RETURN_IF_ERROR(CheckRange(absl::StrCat(prefix, "half_length / ", prefix, "step"),
+                                  p.half_length / p.step, 0, 1e4));
+  if (p.stepper != LicStepper::kRk2 && p.stepper != LicStepper::kRk4) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(prefix, "stepper = ", static_cast<int>(p.stepper), " is unknown"));
+  }
+  if (p.kernel != LicKernel::kBox && p.kernel != LicKernel::kHann) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(prefix, "kernel = ", static_cast<int>(p.kernel), " is unknown"));
+  }
+  EDDY_RETURN_IF_ERROR(CheckRange(prefix + "contrast_std", p.contrast_std, 0, 0.5));
+  return absl::OkStatus();
+}
+
+absl::StatusOr<LicImage> RenderLic(const VelocityField<double, 2>& field, const LicParams& params,
+                                   const std::function<bool()>& should_cancel) {
+  EDDY_RETURN_IF_ERROR(ValidateLicParams(params));
+  const int w = params.width, h = params.height;
+  const LicTracer tracer(field, params);
+  const NoiseTexture noise(w, h, params.seed);
+  const double length = params.half_length;
+  const int steps = static_cast<int>(std::floor(length / params.step + 1e-9));
+  auto kernel = [&](double s) {
+    if (params.kernel == LicKernel::kBox || length <= 0) return 1.0;
+    return 0.5 * (1 + std::cos(kPi * s / length));
+  };
+
+  LicImage image;
+  image.width = w;
+  image.height = h;
+  const size_t n = static_cast<size_t>(w) * h;
+  image.intensity.resize(n);
+  image.speed.resize(n);
+  std::vector<double> raw(n);
+  for (int j = 0; j < h; ++j) {
+    if (should_cancel != nullptr && should_cancel()) {
+      return absl::CancelledError(absl::StrCat("LIC cancelled at row ", j, " of ", h));
+    }
+    for (int i = 0; i < w; ++i) {
+      const Vec2 p0(i + 0.5, j + 0.5);
+      const Vec2 v0 = field.Velocity(tracer.World(p0), params.time);
+      const size_t index = static_cast<size_t>(j) * w + i;
+      image.speed[index] = static_cast<float>(std::sqrt(v0.x * v0.x + v0.y * v0.y));
+      double sum = kernel(0) * noise.Sample(p0);
+      double weight = kernel(0);
+      Vec2 d0;
+      if (tracer.DirectionFrom(v0, &d0)) {
+        for (double sign : {1.0, -1.0}) {
+          Vec2 p = p0;
+          Vec2 k1 = sign * d0;
+          for (int k = 1; k <= steps; ++k) {
+            if (k > 1) {
+              if (!tracer.Direction(p, &k1)) break;
+              k1 *= sign;
+            }
+            if (!tracer.Step(k1, params.step, sign, &p)) break;
+            if (!(p.x >= 0 && p.x <= w && p.y >= 0 && p.y <= h)) break;
+            const double kw = kernel(k * params.step);
+            sum += kw * noise.Sample(p);
+            weight += kw;
+          }
+        }
+      }
+      raw[index] = sum / weight;
+    }
+  }
+  if (params.contrast_std > 0) {
+    StretchContrast(raw, params.contrast_std, &image.intensity);
+  } else {
+    for (size_t k = 0; k < n; ++k) image.intensity[k] = static_cast<float>(raw[k]);
+  }
+  return image;
+}
+
+absl::Status ValidateLicSlice(const LicSlice& slice, const std::string& prefix) {
+  for (int k = 0; k < 3; ++k) {
+    EDDY_RETURN_IF_ERROR(
+        CheckRange(absl::StrCat(prefix, "origin[", k, "]"), slice.origin[k], -1e6, 1e6));
+    EDDY_RETURN_IF_ERROR(
+        CheckRange(absl::StrCat(prefix, "u_axis[", k, "]"), slice.u_axis[k], -1e6, 1e6));
+    EDDY_RETURN_IF_ERROR(
+        CheckRange(absl::StrCat(prefix, "v_axis[", k, "]"), slice.v_axis[k], -1e6, 1e6));
+  }
+  const Vec3 u(slice.u_axis[0], slice.u_axis[1], slice.u_axis[2]);
+  const Vec3 v(slice.v_axis[0], slice.v_axis[1], slice.v_axis[2]);
+  const double lu = glm::length(u), lv = glm::length(v);
+  if (!(lu > 1e-12)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(prefix, "u_axis has length ", lu, "; it must be > 1e-12"));
+  }
+  // |sin| of the angle between the axes; Gram–Schmidt needs it away from 0.
+  const double sine = lv > 0 ? glm::length(glm::cross(u, v)) / (lu * lv) : 0;
+  if (!(sine > 1e-6)) {
+    return absl::InvalidArgumentError(absl::StrCat(prefix, "v_axis is zero or parallel to ", prefix,
+                                                   "u_axis (|sin angle| = ", sine,
+                                                   "; it must be > 1e-6)"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<LicImage> RenderLicSlice(const VelocityField<double, 3>& field,
+                                        const LicSlice& slice, const LicParams& params,
+                                        const std::function<bool()>& should_cancel) {
+  EDDY_RETURN_IF_ERROR(ValidateLicSlice(slice));
+  const Vec3 u = glm::normalize(Vec3(slice.u_axis[0], slice.u_axis[1], slice.u_axis[2]));
+  Vec3 v(slice.v_axis[0], slice.v_axis[1], slice.v_axis[2]);
+  v = glm::normalize(v - glm::dot(v, u) * u);
+  const SliceField plane(field, Vec3(slice.origin[0], slice.origin[1], slice.origin[2]), u, v);
+  return RenderLic(plane, params, should_cancel);
+}
+
+std::vector<uint8_t> LicToGray8(const LicImage& image) {
+  std::vector<uint8_t> gray(image.intensity.size());
+  for (size_t i = 0; i < gray.size(); ++i) {
+    const double x = std::clamp(static_cast<double>(image.intensity[i]), 0.0, 1.0);
+    gray[i] = static_cast<uint8_t>(std::lround(255 * x));
+  }
+  return gray;
+}
+
+}  // namespace eddy

@@ -1,0 +1,186 @@
+#include "server/analysis/field_study.h"
+
+#include <cmath>
+#include <memory>
+
+#include "gtest/gtest.h"
+#include "server/field/analytic.h"
+
+namespace eddy {
+namespace {
+
+const IntegratorSummary* FindSummary(const StudyResult& r, Integrator i) {
+  for (const IntegratorSummary& s : r.summaries) {
+    if (s.integrator == i) return &s;
+  }
+  return nullptr;
+}
+
+// Perlin noise is C2 (quintic fade), so curl-noise velocity is only C1: its
+// second derivative jumps across lattice faces. A fixed-step RK4 path that
+// crosses a face makes an O(h^3)-or-worse local error there, so RK4's
+// observed order is 4 only while the smooth O(h^4) error dominates (coarse
+// steps, few crossings) and falls towards 3 and below at fine steps. The
+// tests pin both regimes.
+
+// Smooth and slow: 2 octaves from f_0 = 0.5, a path of ~1 unit in 1 s.
+CurlNoiseParams SmoothNoise() {
+  CurlNoiseParams p;
+  p.seed = 11;
+  p.fbm.octaves = 2;
+  p.fbm.frequency = 0.5;
+  return p;
+}
+
+// One octave at f = 1: band 0 has its lattice faces on the integers.
+CurlNoiseParams OneOctave() {
+  CurlNoiseParams p;
+  p.seed = 11;
+  p.fbm.octaves = 1;
+  p.fbm.frequency = 1;
+  return p;
+}
+
+StudyResult MustRun(const StudyConfig& config) {
+  absl::StatusOr<StudyResult> r = RunConvergenceStudy(config);
+  EXPECT_TRUE(r.ok()) << r.status();
+  return r.ok() ? *std::move(r) : StudyResult();
+}
+
+TEST(FieldStudy, CurlNoiseFieldGivesNominalOrders) {
+  StudyConfig config;
+  ASSERT_TRUE(UseCurlNoiseField(SmoothNoise(), &config).ok());
+  EXPECT_EQ(config.problem, StudyProblem::kField);
+  config.field_start = {0.1, 0.2, 0.3};
+  config.duration = 1;
+  // h = 1/16 .. 1/128: asymptotic for every method (RK4's error falls by
+  // ~16 per halving, 3e-5 to 9e-9), before face crossings take over.
+  config.steps = {16, 32, 64, 128};
+  const StudyResult r = MustRun(config);
+  const IntegratorSummary* rk4 = FindSummary(r, Integrator::kRk4);
+  const IntegratorSummary* midpoint = FindSummary(r, Integrator::kMidpoint);
+  const IntegratorSummary* euler = FindSummary(r, Integrator::kForwardEuler);
+  const IntegratorSummary* backward = FindSummary(r, Integrator::kBackwardEuler);
+  ASSERT_NE(rk4, nullptr);
+  ASSERT_NE(midpoint, nullptr);
+  ASSERT_NE(euler, nullptr);
+  ASSERT_NE(backward, nullptr);
+  EXPECT_EQ(rk4->rows_used, 4);
+  EXPECT_NEAR(rk4->observed_order, 4, 0.3);
+  EXPECT_NEAR(midpoint->observed_order, 2, 0.2);
+  EXPECT_NEAR(euler->observed_order, 1, 0.15);
+  // Backward Euler's Newton iteration uses the analytic Jacobian.
+  EXPECT_NEAR(backward->observed_order, 1, 0.15);
+  for (const StudyRow& row : r.rows) {
+    EXPECT_FALSE(row.unstable) << IntegratorName(row.integrator) << " " << row.steps;
+    EXPECT_EQ(row.newton_failures, 0);
+    // Divergence-free flow: the exact flow map preserves volume, and the
+    // higher-order step maps do so to O(h^3).
+    if (row.integrator == Integrator::kRk4 || row.integrator == Integrator::kMidpoint) {
+      EXPECT_NEAR(row.area_factor, 1, 1e-2) << IntegratorName(row.integrator) << " " << row.steps;
+    }
+  }
+}
+
+TEST(FieldStudy, Rk4KeepsOrderFourInsideOneLatticeCell) {
+  // From the centre of a cell for 0.2 s the path stays inside it, where the
+  // noise is a polynomial: order 4 down to errors of 1e-12.
+  StudyConfig config;
+  ASSERT_TRUE(UseCurlNoiseField(OneOctave(), &config).ok());
+  config.integrators = {Integrator::kRk4};
+  config.field_start = {0.5, 0.5, 0.5};
+  config.duration = 0.2;
+  config.steps = {8, 16, 32, 64, 128};
+  const StudyResult r = MustRun(config);
+  EXPECT_NEAR(r.summaries[0].observed_order, 4, 0.1);
+}
+
+TEST(FieldStudy, Rk4LosesOrderFourAcrossLatticeFaces) {
+  // For 3 s the same field carries the particle across several faces; at
+  // these fine steps the crossings dominate (measured slope ~2), far below 4.
+  StudyConfig config;
+  ASSERT_TRUE(UseCurlNoiseField(OneOctave(), &config).ok());
+  config.integrators = {Integrator::kRk4};
+  config.field_start = {0.5, 0.5, 0.5};
+  config.duration = 3;
+  config.steps = {256, 512, 1024, 2048};
+  const StudyResult r = MustRun(config);
+  EXPECT_EQ(r.summaries[0].rows_used, 4);
+  EXPECT_LT(r.summaries[0].observed_order, 3.5);
+  EXPECT_GT(r.summaries[0].observed_order, 1.5);
+}
+
+TEST(FieldStudy, JacobianIsRowMajorAndMatchesTheField) {
+  const auto field = std::make_shared<const CurlNoise3<double>>(SmoothNoise());
+  const FieldVelocityFn fn = MakeFieldVelocityFn(field);
+  const double x[3] = {0.3, -0.7, 1.1};
+  double v[3], jac[3][3];
+  fn(0, x, v, jac);
+  glm::dmat3 j;
+  const glm::dvec3 u = field->VelocityJacobian(glm::dvec3(0.3, -0.7, 1.1), 0, &j);
+  for (int row = 0; row < 3; ++row) {
+    EXPECT_EQ(v[row], u[row]);
+    for (int col = 0; col < 3; ++col) EXPECT_EQ(jac[row][col], j[col][row]);
+  }
+  double v2[3];
+  fn(0, x, v2, nullptr);
+  // Velocity takes the hand-written gradient kernel, VelocityJacobian the
+  // Jet2 path: equal to rounding, not bit for bit.
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(v2[k], v[k], 1e-14);
+}
+
+TEST(FieldStudy, JacobianOfANonSymmetricFieldIsNotTransposed) {
+  // Rotation about z at rate 1: v = (−y, x, 0), so ∂v_0/∂x_1 = −1.
+  const auto field =
+      std::make_shared<const RotationField<double, 3>>(glm::dvec3(0), glm::dvec3(0, 0, 1), 1.0);
+  const double x[3] = {1, 2, 3};
+  double v[3], jac[3][3];
+  MakeFieldVelocityFn(field)(0, x, v, jac);
+  EXPECT_EQ(v[0], -2);
+  EXPECT_EQ(jac[0][1], -1);
+  EXPECT_EQ(jac[1][0], 1);
+}
+
+TEST(FieldStudy, UseFieldAcceptsSumsAndRejects2d) {
+  FieldParams params;
+  params.dimension = 3;
+  params.terms.push_back(FieldTerm::CurlNoise(SmoothNoise()));
+  params.terms.push_back(FieldTerm::Uniform({0, 0.5, 0}));
+  StudyConfig config;
+  ASSERT_TRUE(UseField(params, &config).ok());
+  EXPECT_EQ(config.problem, StudyProblem::kField);
+  // The study sees the sum: curl noise plus the wind.
+  const CurlNoise3<double> noise(SmoothNoise());
+  const double x[3] = {0.3, -0.7, 1.1};
+  double v[3];
+  config.field_velocity(0, x, v, nullptr);
+  const glm::dvec3 u = noise.Velocity(glm::dvec3(0.3, -0.7, 1.1), 0);
+  EXPECT_DOUBLE_EQ(v[0], u.x);
+  EXPECT_DOUBLE_EQ(v[1], u.y + 0.5);
+  EXPECT_DOUBLE_EQ(v[2], u.z);
+  config.integrators = {Integrator::kRk4};
+  config.steps = {16, 32};
+  EXPECT_TRUE(RunConvergenceStudy(config).ok());
+
+  params.dimension = 2;
+  StudyConfig untouched;
+  const absl::Status s = UseField(params, &untouched);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(s.message(), "field.dimension = 2 is out of range [3, 3] for a field study");
+  EXPECT_EQ(untouched.problem, StudyProblem::kCircle);
+  EXPECT_FALSE(untouched.field_velocity);
+}
+
+TEST(FieldStudy, RejectsInvalidNoiseAndLeavesConfigUnchanged) {
+  CurlNoiseParams p = SmoothNoise();
+  p.fbm.frequency = -1;
+  StudyConfig config;
+  const absl::Status s = UseCurlNoiseField(p, &config);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(s.message(), "field.curl.fbm.frequency = -1 is out of range (0, 10000]");
+  EXPECT_EQ(config.problem, StudyProblem::kCircle);
+  EXPECT_FALSE(config.field_velocity);
+}
+
+}  // namespace
+}  // namespace eddy
