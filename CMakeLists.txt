@@ -19,6 +19,8 @@ option(EDDY_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 find_package(absl REQUIRED)
 find_package(glm REQUIRED)
 find_package(PNG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
 
 # Warnings for eddy's own code (never for third-party headers).
 add_library(eddy_warnings INTERFACE)
@@ -30,6 +32,7 @@ target_compile_options(eddy_warnings INTERFACE -Wall -Wextra -Werror)
 add_library(eddy_numerics INTERFACE)
 target_compile_options(eddy_numerics INTERFACE -ffp-contract=off -fno-fast-math)
 
+add_subdirectory(proto)
 add_subdirectory(server)
 
 if(EDDY_BUILD_TESTS)

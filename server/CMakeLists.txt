@@ -29,6 +29,8 @@ target_link_libraries(eddy_sim
 add_library(eddy_analysis)
 target_sources(eddy_analysis PRIVATE
   analysis/study.cc
+  analysis/diagnostics.cc
+  analysis/field_study.cc
   analysis/lic.cc)
 target_include_directories(eddy_analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(eddy_analysis
@@ -38,3 +40,28 @@ target_link_libraries(eddy_analysis
 # Until the server exists, the main job is a demo of the core.
 add_executable(eddy-demo tools/demo.cc)
 target_link_libraries(eddy-demo PRIVATE eddy_analysis PNG::PNG absl::flags absl::flags_parse eddy_warnings)
+
+# The service layer: the only code that knows protobuf and gRPC.
+add_library(eddy_service)
+target_sources(eddy_service PRIVATE
+  service/grpc_status.cc
+  service/convert.cc
+  service/log.cc
+  service/snapshot.cc
+  service/stream_hub.cc
+  service/session.cc
+  service/scheduler.cc
+  service/session_manager.cc
+  service/sessions_service.cc
+  service/server.cc
+  service/fields_service.cc
+  service/studies_service.cc)
+target_include_directories(eddy_service PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(eddy_service
+  PUBLIC eddy_proto eddy_sim eddy_analysis gRPC::grpc++ gRPC::grpc++_reflection
+         absl::synchronization absl::time
+  PRIVATE eddy_warnings)
+
+add_executable(eddyd main.cc)
+target_link_libraries(eddyd PRIVATE eddy_service absl::flags absl::flags_parse absl::flags_usage
+                      eddy_warnings)

@@ -1,0 +1,93 @@
+// eddyd: the eddy simulation server.
+//
+//   eddyd [--listen=0.0.0.0:50051] [--threads=N] [--max_sessions=64] ...
+//
+// Serves eddy.v1.Sessions, Fields and Studies plus grpc.health.v1 and
+// server reflection. SIGTERM or SIGINT: health goes NOT_SERVING, snapshot
+// streams end with UNAVAILABLE, the server shuts down within
+// --shutdown_grace and the process exits 0.
+
+#include <signal.h>
+
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
+#include "server/service/log.h"
+#include "server/service/server.h"
+
+ABSL_FLAG(std::string, listen, "0.0.0.0:50051", "Address to listen on (host:port; port 0 = any).");
+ABSL_FLAG(int, threads, 0, "Simulation worker threads; 0 = all cores.");
+ABSL_FLAG(std::string, advertise, "",
+          "Address clients should use for this replica's sessions (reported as Session.owner); "
+          "empty = the listen address.");
+ABSL_FLAG(int, max_sessions, 64, "Most sessions this replica hosts at once.");
+ABSL_FLAG(int64_t, max_particles, 2000000, "Most particles in one session.");
+ABSL_FLAG(int, max_viewers, 64, "Most WatchSession streams per session.");
+ABSL_FLAG(int64_t, max_samples, 4194304,
+          "Most samples (points or grid cells, or LIC pixels) in one Fields request.");
+ABSL_FLAG(int64_t, max_study_steps, 50000000, "Most integration steps in one convergence study.");
+ABSL_FLAG(int, max_message_bytes, 64 * 1024 * 1024, "Largest gRPC message sent or received.");
+ABSL_FLAG(double, shutdown_grace, 5.0,
+          "Seconds in-flight calls get to finish on SIGTERM/SIGINT before they are cancelled.");
+
+namespace {
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "eddyd: %s\n", message.c_str());
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "eddy simulation server: sessions of particles in procedural flow fields, streamed over "
+      "gRPC.\nUsage: eddyd [--listen=HOST:PORT] [--threads=N] [limits...]");
+  absl::ParseCommandLine(argc, argv);
+
+  using eddy::service::EddyServer;
+  EddyServer::Options options;
+  options.listen = absl::GetFlag(FLAGS_listen);
+  options.workers = absl::GetFlag(FLAGS_threads);
+  options.advertise = absl::GetFlag(FLAGS_advertise);
+  options.limits.max_sessions = absl::GetFlag(FLAGS_max_sessions);
+  options.limits.max_particles = absl::GetFlag(FLAGS_max_particles);
+  options.limits.max_viewers = absl::GetFlag(FLAGS_max_viewers);
+  options.limits.max_samples = absl::GetFlag(FLAGS_max_samples);
+  options.limits.max_study_steps = absl::GetFlag(FLAGS_max_study_steps);
+  options.limits.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  const double grace = absl::GetFlag(FLAGS_shutdown_grace);
+  if (options.workers < 0) return Fail("--threads must be >= 0");
+  if (options.limits.max_sessions < 1 || options.limits.max_particles < 1 ||
+      options.limits.max_viewers < 1 || options.limits.max_samples < 1 ||
+      options.limits.max_study_steps < 1 || options.limits.max_message_bytes < 1024) {
+    return Fail("every --max_* limit must be positive (--max_message_bytes >= 1024)");
+  }
+  if (!(grace >= 0 && grace <= 3600)) return Fail("--shutdown_grace must be in [0, 3600]");
+
+  // Block the shutdown signals in every thread; one thread waits for them
+  // with sigwait, so no work happens inside a signal handler.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  absl::StatusOr<std::unique_ptr<EddyServer>> server = EddyServer::Start(options);
+  if (!server.ok()) return Fail(std::string(server.status().message()));
+
+  std::thread waiter([&] {
+    int signal_number = 0;
+    sigwait(&signals, &signal_number);
+    eddy::service::LogEvent("received %s", signal_number == SIGTERM ? "SIGTERM" : "SIGINT");
+    (*server)->Shutdown(absl::Seconds(grace));
+  });
+  waiter.join();
+  return 0;
+}

@@ -1,0 +1,16 @@
+// The one place where absl::Status becomes grpc::Status (the codes are the
+// same numbers; the message is kept).
+
+#ifndef EDDY_SERVER_SERVICE_GRPC_STATUS_H_
+#define EDDY_SERVER_SERVICE_GRPC_STATUS_H_
+
+#include "absl/status/status.h"
+#include "grpcpp/support/status.h"
+
+namespace eddy::service {
+
+grpc::Status ToGrpcStatus(const absl::Status& status);
+
+}  // namespace eddy::service
+
+#endif  // EDDY_SERVER_SERVICE_GRPC_STATUS_H_

@@ -1,0 +1,101 @@
+#include "server/service/scheduler.h"
+
+#include <algorithm>
+
+#include "absl/time/clock.h"
+
+namespace eddy::service {
+
+Scheduler::Scheduler(int workers) : workers_(std::max(1, workers)) {
+  for (int i = 0; i < workers_; ++i) threads_.emplace_back([this] { WorkerLoop(); });
+}
+
+Scheduler::~Scheduler() { Stop(); }
+
+void Scheduler::Add(std::shared_ptr<Session> session) {
+  absl::MutexLock lock(&mu_);
+  sessions_.push_back(std::move(session));
+  cv_.SignalAll();
+}
+
+void Scheduler::Remove(const Session* session) {
+  absl::MutexLock lock(&mu_);
+  sessions_.erase(std::remove_if(sessions_.begin(), sessions_.end(),
+                                 [session](const auto& s) { return s.get() == session; }),
+                  sessions_.end());
+  if (cursor_ >= sessions_.size()) cursor_ = 0;
+}
+
+void Scheduler::Wake() {
+  absl::MutexLock lock(&mu_);
+  cv_.SignalAll();
+}
+
+void Scheduler::Stop() {
+  {
+    absl::MutexLock lock(&mu_);
+    if (stopping_) return;
+    stopping_ = true;
+    cv_.SignalAll();
+  }
+  for (std::thread& t : threads_) t.join();
+}
+
+void Scheduler::WorkerLoop() {
+  absl::MutexLock lock(&mu_);
+  while (!stopping_) {
+    if (!chunks_.empty()) {
+      Chunk chunk = std::move(chunks_.front());
+      chunks_.pop_front();
+      StepStats stats;
+      mu_.Unlock();
+      chunk.session->sim()->StepRange(chunk.begin, chunk.end, &stats);
+      mu_.Lock();
+      Session* s = chunk.session.get();
+      s->chunk_stats_ += stats;
+      if (--s->chunks_left_ == 0) {
+        const StepStats total = s->chunk_stats_;
+        mu_.Unlock();
+        s->EndStep(total);
+        mu_.Lock();
+        cv_.SignalAll();  // the session (or its waiters' next request) may be due again
+      }
+      continue;
+    }
+    // Round-robin: the first session after the cursor that wants a step.
+    const absl::Time now = absl::Now();
+    absl::Time earliest = absl::InfiniteFuture();
+    std::shared_ptr<Session> pick;
+    const size_t n = sessions_.size();
+    for (size_t i = 0; i < n; ++i) {
+      const size_t index = (cursor_ + i) % n;
+      absl::Time due;
+      if (sessions_[index]->TryBeginStep(now, &due)) {
+        pick = sessions_[index];
+        cursor_ = (index + 1) % n;
+        break;
+      }
+      earliest = std::min(earliest, due);
+    }
+    if (pick != nullptr) {
+      const size_t particles = pick->sim()->size();
+      const size_t max_chunks = 2 * static_cast<size_t>(workers_);
+      const size_t chunks = std::clamp<size_t>(
+          (particles + kMinChunkParticles - 1) / kMinChunkParticles, 1, max_chunks);
+      pick->chunks_left_ = static_cast<int>(chunks);
+      pick->chunk_stats_ = StepStats();
+      for (size_t c = 0; c < chunks; ++c) {
+        chunks_.push_back({pick, particles * c / chunks, particles * (c + 1) / chunks});
+      }
+      if (chunks > 1) cv_.SignalAll();
+      continue;
+    }
+    if (earliest == absl::InfiniteFuture()) {
+      cv_.Wait(&mu_);
+    } else {
+      cv_.WaitWithDeadline(&mu_, earliest);
+    }
+  }
+}
+
+}  // namespace eddy::service

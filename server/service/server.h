@@ -1,0 +1,70 @@
+// EddyServer: one eddyd replica — the gRPC server with the Sessions,
+// Fields and Studies services, the standard health service
+// (grpc.health.v1) and server reflection, over a SessionManager.
+//
+// Example:
+//   EddyServer::Options options;
+//   options.listen = "127.0.0.1:0";
+//   auto server = EddyServer::Start(options);    // StatusOr
+//   int port = (*server)->port();
+//   ...
+//   (*server)->Shutdown(absl::Seconds(5));
+
+#ifndef EDDY_SERVER_SERVICE_SERVER_H_
+#define EDDY_SERVER_SERVICE_SERVER_H_
+
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "grpcpp/server.h"
+#include "server/service/fields_service.h"
+#include "server/service/limits.h"
+#include "server/service/session_manager.h"
+#include "server/service/sessions_service.h"
+#include "server/service/studies_service.h"
+
+namespace eddy::service {
+
+class EddyServer {
+ public:
+  struct Options {
+    std::string listen = "0.0.0.0:50051";  // host:port; port 0 picks a free one
+    int workers = 0;                       // simulation threads; 0 = all cores
+    ServerLimits limits;
+    // The address clients should use for this replica's sessions (reported
+    // as Session.owner); empty = the listen address with the chosen port.
+    std::string advertise;
+  };
+
+  // Builds and starts the server. UNAVAILABLE if the address cannot be bound.
+  static absl::StatusOr<std::unique_ptr<EddyServer>> Start(const Options& options);
+
+  ~EddyServer();  // Shutdown(absl::ZeroDuration()) if not done
+
+  int port() const { return port_; }
+  const std::string& owner() const { return owner_; }
+  SessionManager& sessions() { return *manager_; }
+
+  // Health goes NOT_SERVING, streams end with UNAVAILABLE, in-flight calls
+  // get until `grace` to finish (then are cancelled), workers stop.
+  // Idempotent; returns when everything has stopped.
+  void Shutdown(absl::Duration grace);
+
+ private:
+  EddyServer() = default;
+
+  int port_ = 0;
+  std::string owner_;
+  bool shut_down_ = false;
+  std::unique_ptr<SessionManager> manager_;
+  std::unique_ptr<SessionsService> sessions_service_;
+  std::unique_ptr<FieldsService> fields_service_;
+  std::unique_ptr<StudiesService> studies_service_;
+  std::unique_ptr<grpc::Server> server_;
+};
+
+}  // namespace eddy::service
+
+#endif  // EDDY_SERVER_SERVICE_SERVER_H_

@@ -1,0 +1,213 @@
+#include "server/service/session.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+
+namespace eddy::service {
+
+Session::Session(std::string id, const SimulationConfig& config, const RunSettings& run,
+                 std::string owner)
+    : id_(std::move(id)),
+      owner_(std::move(owner)),
+      hub_(std::make_shared<StreamHub>(id_)),
+      sim_(Simulation::Create(config)),
+      run_(run),
+      next_due_(absl::Now()),
+      rate_window_start_(absl::Now()) {}
+
+void Session::RunBetweenSteps(const std::function<void()>& fn) {
+  absl::MutexLock lock(&mu_);
+  if (!busy_) {
+    fn();
+    return;
+  }
+  bool done = false;
+  between_steps_.push_back([&fn, &done] {
+    fn();
+    done = true;
+  });
+  mu_.Await(absl::Condition(&done));
+}
+
+void Session::Describe(v1::Session* out) {
+  RunBetweenSteps([&]() ABSL_NO_THREAD_SAFETY_ANALYSIS {
+    out->set_id(id_);
+    ToProto(sim_->config(), run_, out->mutable_config());
+    out->set_run_state(run_.run_state);
+    out->set_target_rate(run_.target_rate);
+    out->set_step(sim_->step());
+    out->set_time(sim_->time());
+    out->set_state_hash(sim_->StateHash());
+    const bool stale = absl::Now() - rate_window_start_ > absl::Seconds(2);
+    out->set_measured_rate(stale ? 0.0 : measured_rate_);
+    out->set_snapshots_published(published_);
+    out->set_viewers(hub_->size());
+    out->set_respawned(respawned_);
+    out->set_newton_failures(newton_failures_);
+    out->set_owner(owner_);
+  });
+}
+
+absl::Status Session::Apply(const SessionUpdate& u) {
+  absl::Status result;
+  RunBetweenSteps([&]() ABSL_NO_THREAD_SAFETY_ANALYSIS {
+    if (closed_) {
+      result = close_status_;
+      return;
+    }
+    if (u.field.has_value() && u.field->dimension != sim_->dimension()) {
+      result = absl::FailedPreconditionError(
+          absl::StrCat("field.dimension = ", u.field->dimension, " differs from the session's ",
+                       sim_->dimension(), "; a session keeps its dimension"));
+      return;
+    }
+    if (u.field.has_value()) sim_->SetField(*u.field);
+    if (u.dt.has_value()) sim_->SetDt(*u.dt);
+    if (u.target_rate.has_value()) run_.target_rate = *u.target_rate;
+    if (u.run_state.has_value()) {
+      if (*u.run_state == v1::RUN_STATE_RUNNING && run_.run_state != v1::RUN_STATE_RUNNING) {
+        next_due_ = absl::Now();
+      }
+      run_.run_state = *u.run_state;
+    }
+  });
+  return result;
+}
+
+absl::StatusOr<int64_t> Session::RequestSteps(int64_t steps) {
+  absl::MutexLock lock(&mu_);
+  if (closed_) return close_status_;
+  // Steps already requested are taken first; ours come after them.
+  sync_pending_ += steps;
+  return step_ + sync_pending_;
+}
+
+absl::Status Session::WaitForStep(int64_t target, int64_t steps, absl::Time deadline,
+                                  const std::function<bool()>& cancelled) {
+  absl::MutexLock lock(&mu_);
+  auto reached = [this, target]() ABSL_NO_THREAD_SAFETY_ANALYSIS {
+    return step_ >= target || closed_;
+  };
+  while (true) {
+    const absl::Time poll = std::min(deadline, absl::Now() + absl::Milliseconds(20));
+    if (mu_.AwaitWithDeadline(absl::Condition(&reached), poll)) break;
+    const bool expired = absl::Now() >= deadline;
+    if (expired || (cancelled && cancelled())) {
+      // Withdraw what is left of this request (it was queued last).
+      const int64_t left = std::min({steps, target - step_, sync_pending_});
+      sync_pending_ -= std::max<int64_t>(0, left);
+      if (!expired) return absl::CancelledError("cancelled by the client");
+      return absl::DeadlineExceededError(
+          absl::StrCat("deadline expired at step ", step_, " with ", left,
+                       " of the requested steps not taken; the steps taken stay taken"));
+    }
+  }
+  if (step_ >= target) return absl::OkStatus();
+  return close_status_;
+}
+
+void Session::Close(const absl::Status& status) {
+  {
+    absl::MutexLock lock(&mu_);
+    if (!closed_) {
+      closed_ = true;
+      close_status_ = status;
+    }
+  }
+  hub_->CloseAll(status);
+}
+
+void Session::ReleaseAfterStop() {
+  absl::MutexLock lock(&mu_);
+  busy_ = false;
+  std::vector<std::function<void()>> queued;
+  queued.swap(between_steps_);
+  for (const auto& fn : queued) fn();
+}
+
+bool Session::TryBeginStep(absl::Time now, absl::Time* next_due) {
+  absl::MutexLock lock(&mu_);
+  *next_due = absl::InfiniteFuture();
+  if (busy_ || closed_) return false;
+  const bool running = run_.run_state == v1::RUN_STATE_RUNNING;
+  const bool runnable = sync_pending_ > 0 || run_.run_state == v1::RUN_STATE_AS_FAST_AS_POSSIBLE ||
+                        (running && now >= next_due_);
+  if (!runnable) {
+    if (running) *next_due = next_due_;
+    return false;
+  }
+  if (running && sync_pending_ == 0) {
+    // One paced step consumed; if far behind (e.g. after a pause or an
+    // overloaded machine) restart the pace instead of bursting to catch up.
+    next_due_ += absl::Seconds(1.0 / run_.target_rate);
+    if (next_due_ < now - absl::Milliseconds(250)) next_due_ = now;
+  }
+  busy_ = true;
+  return true;
+}
+
+void Session::EndStep(const StepStats& stats) {
+  sim_->FinishStep();
+  respawned_ += stats.respawned;
+  newton_failures_ += stats.newton_failures;
+  bool idle_after;
+  int every;
+  {
+    absl::MutexLock lock(&mu_);
+    if (sync_pending_ > 0) --sync_pending_;
+    idle_after = run_.run_state == v1::RUN_STATE_PAUSED && sync_pending_ == 0;
+    every = run_.snapshot_every;
+  }
+  if (idle_after || sim_->step() % every == 0) MaybePublish(/*force=*/idle_after);
+
+  absl::MutexLock lock(&mu_);
+  step_ = sim_->step();
+  const absl::Time now = absl::Now();
+  ++rate_window_steps_;
+  const absl::Duration window = now - rate_window_start_;
+  if (window >= absl::Seconds(1)) {
+    measured_rate_ = rate_window_steps_ / absl::ToDoubleSeconds(window);
+    rate_window_start_ = now;
+    rate_window_steps_ = 0;
+  }
+  busy_ = false;
+  std::vector<std::function<void()>> queued;
+  queued.swap(between_steps_);
+  for (const auto& fn : queued) fn();
+}
+
+void Session::MaybePublish(bool force) {
+  const StreamHub::Demand demand = hub_->CurrentDemand(sim_->size());
+  if (demand.viewers == 0) return;
+  const int64_t step = sim_->step();
+  if (step == last_published_step_) return;
+  const absl::Time now = absl::Now();
+  if (!force && now - last_publish_ < absl::Seconds(1.0 / demand.max_rate_hz)) return;
+
+  auto frame = std::make_shared<Frame>();
+  frame->session_id = id_;
+  frame->sequence = ++published_;
+  frame->step = step;
+  frame->time = sim_->time();
+  frame->dimension = sim_->dimension();
+  frame->total_particles = sim_->size();
+  const ParticleParams& p = sim_->config().particles;
+  frame->bounds_min = p.domain_min;
+  frame->bounds_max = p.domain_max;
+  if (frame->dimension == 2) frame->bounds_min[2] = frame->bounds_max[2] = 0;
+  frame->positions.reserve(3 * sim_->size());
+  sim_->CopyPositions(1, sim_->size(), &frame->positions);
+  if (demand.velocities) {
+    frame->velocities.reserve(3 * sim_->size());
+    sim_->CopyVelocities(1, sim_->size(), &frame->velocities);
+  }
+  for (const EncodingKey& key : demand.keys) EncodeBody(key, frame.get());
+  last_published_step_ = step;
+  last_publish_ = now;
+  hub_->Publish(frame);
+}
+
+}  // namespace eddy::service

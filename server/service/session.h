@@ -1,0 +1,123 @@
+// Session: one hosted simulation, its run settings, counters and viewers.
+//
+// Threading. The Scheduler steps a session on its workers: TryBeginStep
+// marks it busy, the workers run its chunks (StepRange on disjoint ranges),
+// and EndStep finishes the step, publishes a snapshot if due and clears
+// busy. Everything else (describe, update, delete) runs "between steps":
+// immediately when the session is idle, otherwise queued and run by EndStep
+// — so requests never see a half-done step, never race with the workers,
+// and are never starved by a session that runs as fast as possible.
+
+#ifndef EDDY_SERVER_SERVICE_SESSION_H_
+#define EDDY_SERVER_SERVICE_SESSION_H_
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/status/status.h"
+#include "absl/synchronization/mutex.h"
+#include "absl/time/time.h"
+#include "eddy/v1/sessions.pb.h"
+#include "server/service/convert.h"
+#include "server/service/stream_hub.h"
+#include "server/sim/simulation.h"
+
+namespace eddy::service {
+
+class Scheduler;
+
+// A validated UpdateSession request.
+struct SessionUpdate {
+  std::optional<v1::RunState> run_state;
+  std::optional<double> target_rate;
+  std::optional<double> dt;
+  std::optional<FieldParams> field;
+};
+
+class Session {
+ public:
+  Session(std::string id, const SimulationConfig& config, const RunSettings& run,
+          std::string owner);
+
+  const std::string& id() const { return id_; }
+  const std::shared_ptr<StreamHub>& hub() const { return hub_; }
+
+  // Fills `out` (between steps).
+  void Describe(v1::Session* out);
+
+  // Applies a validated update between steps. FAILED_PRECONDITION if a new
+  // field's dimension differs; NOT_FOUND once deleted.
+  absl::Status Apply(const SessionUpdate& update);
+
+  // Asks for `steps` more steps now; returns the step number to wait for.
+  // NOT_FOUND once deleted; UNAVAILABLE while draining.
+  absl::StatusOr<int64_t> RequestSteps(int64_t steps);
+  // Waits until step() >= target. DEADLINE_EXCEEDED at `deadline` or
+  // CANCELLED when `cancelled()` turns true (polled); the steps not taken
+  // yet are withdrawn. NOT_FOUND if deleted meanwhile, UNAVAILABLE on
+  // shutdown.
+  // `steps` is the count that RequestSteps was given.
+  absl::Status WaitForStep(int64_t target, int64_t steps, absl::Time deadline,
+                           const std::function<bool()>& cancelled);
+
+  // Marks the session gone: waiters wake, streams end with `status`.
+  void Close(const absl::Status& status);
+
+  // After the Scheduler has stopped (no worker touches the session any
+  // more): runs requests queued for the end of a step that will not come.
+  void ReleaseAfterStop();
+
+ private:
+  friend class Scheduler;
+
+  // --- Scheduler interface ---
+  // Under the scheduler's mutex. True (and busy) if the session should step
+  // now; otherwise *next_due is when it will want to (InfiniteFuture: not
+  // until something changes).
+  bool TryBeginStep(absl::Time now, absl::Time* next_due);
+  // The simulation; valid for StepRange calls while busy.
+  Simulation* sim() { return sim_.get(); }
+  // After the last chunk of a step; clears busy and runs queued requests.
+  void EndStep(const StepStats& stats);
+
+  void RunBetweenSteps(const std::function<void()>& fn);
+  void MaybePublish(bool force);
+
+  const std::string id_;
+  const std::string owner_;
+  const std::shared_ptr<StreamHub> hub_;
+  std::unique_ptr<Simulation> sim_;
+
+  // Owned by the stepping thread while busy_; otherwise read under mu_.
+  int64_t respawned_ = 0;
+  int64_t newton_failures_ = 0;
+  uint64_t published_ = 0;
+  int64_t last_published_step_ = -1;
+  absl::Time last_publish_ = absl::InfinitePast();
+
+  // Guarded by the Scheduler's mutex (see scheduler.h).
+  int chunks_left_ = 0;
+  StepStats chunk_stats_;
+
+  mutable absl::Mutex mu_;
+  bool busy_ ABSL_GUARDED_BY(mu_) = false;
+  bool closed_ ABSL_GUARDED_BY(mu_) = false;
+  absl::Status close_status_ ABSL_GUARDED_BY(mu_);
+  RunSettings run_ ABSL_GUARDED_BY(mu_);
+  int64_t sync_pending_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t step_ ABSL_GUARDED_BY(mu_) = 0;
+  absl::Time next_due_ ABSL_GUARDED_BY(mu_);
+  absl::Time rate_window_start_ ABSL_GUARDED_BY(mu_);
+  int64_t rate_window_steps_ ABSL_GUARDED_BY(mu_) = 0;
+  double measured_rate_ ABSL_GUARDED_BY(mu_) = 0;
+  std::vector<std::function<void()>> between_steps_ ABSL_GUARDED_BY(mu_);
+};
+
+}  // namespace eddy::service
+
+#endif  // EDDY_SERVER_SERVICE_SESSION_H_

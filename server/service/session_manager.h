@@ -1,0 +1,69 @@
+// SessionManager: the registry of one replica's sessions, over the
+// Scheduler. Every method takes a request already in core form (or a
+// proto it validates via convert.h) and returns absl::Status codes as
+// DESIGN.md lists them. Thread-safe.
+
+#ifndef EDDY_SERVER_SERVICE_SESSION_MANAGER_H_
+#define EDDY_SERVER_SERVICE_SESSION_MANAGER_H_
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/status/statusor.h"
+#include "absl/synchronization/mutex.h"
+#include "absl/time/time.h"
+#include "eddy/v1/sessions.pb.h"
+#include "server/service/limits.h"
+#include "server/service/scheduler.h"
+#include "server/service/session.h"
+
+namespace eddy::service {
+
+class SessionManager {
+ public:
+  // `owner` is this replica's advertised address, reported in every Session.
+  SessionManager(const ServerLimits& limits, int workers, std::string owner);
+  ~SessionManager();
+
+  const ServerLimits& limits() const { return limits_; }
+  // Sets the owner reported by sessions created from now on (at start-up,
+  // once the port is known).
+  void set_owner(const std::string& owner) ABSL_LOCKS_EXCLUDED(mu_);
+  int workers() const { return scheduler_.workers(); }
+
+  absl::StatusOr<v1::Session> Create(const v1::SessionConfig& config);
+  absl::StatusOr<v1::Session> Get(const std::string& id);
+  std::vector<v1::Session> List();
+  absl::StatusOr<v1::Session> Update(const v1::UpdateSessionRequest& request);
+  // Runs `steps` steps; see Sessions.StepSession in sessions.proto.
+  absl::StatusOr<v1::Session> Step(const std::string& id, int64_t steps, absl::Time deadline,
+                                   const std::function<bool()>& cancelled);
+  absl::Status Delete(const std::string& id);
+
+  // The session, or NOT_FOUND / UNAVAILABLE (draining).
+  absl::StatusOr<std::shared_ptr<Session>> Find(const std::string& id);
+
+  // Drains: new requests get UNAVAILABLE, streams end with UNAVAILABLE, the
+  // workers stop. Idempotent.
+  void Shutdown();
+
+ private:
+  std::string NewId() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+
+  const ServerLimits limits_;
+  Scheduler scheduler_;
+
+  absl::Mutex mu_;
+  std::string owner_ ABSL_GUARDED_BY(mu_);
+  bool draining_ ABSL_GUARDED_BY(mu_) = false;
+  std::map<std::string, std::shared_ptr<Session>> sessions_ ABSL_GUARDED_BY(mu_);
+  uint64_t id_state_ ABSL_GUARDED_BY(mu_);
+};
+
+}  // namespace eddy::service
+
+#endif  // EDDY_SERVER_SERVICE_SESSION_MANAGER_H_

@@ -1,0 +1,81 @@
+// Snapshots: the immutable state a session publishes, and its wire encoding.
+//
+// A Frame is copied from the simulation once per publication. Its wire
+// bodies — a serialized eddy.v1.Snapshot without the per-viewer `skipped`
+// field — are encoded once per distinct viewer option set (stride,
+// encoding, velocities, speed) and shared by every viewer through
+// ref-counted grpc::Slices. A viewer's message is the concatenation
+// [header with `skipped`][shared body]: protobuf parses concatenated
+// messages as one merged message, so the large payload is never copied per
+// viewer.
+
+#ifndef EDDY_SERVER_SERVICE_SNAPSHOT_H_
+#define EDDY_SERVER_SERVICE_SNAPSHOT_H_
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "eddy/v1/sessions.pb.h"
+#include "grpcpp/support/byte_buffer.h"
+#include "grpcpp/support/slice.h"
+
+namespace eddy::service {
+
+// What one viewer asked for (from WatchSessionRequest, validated).
+struct ViewerOptions {
+  double max_rate_hz = 30;  // (0, 1000]
+  int64_t stride = 1;       // [1, 1e9]
+  int64_t max_particles = 0;  // 0 = no cap
+  v1::Encoding encoding = v1::ENCODING_FLOAT32;
+  bool velocities = false;
+  bool speed = false;
+};
+
+absl::StatusOr<ViewerOptions> ViewerOptionsFromProto(const v1::WatchSessionRequest& request);
+
+// The encoding-relevant part of ViewerOptions for a session of `total`
+// particles: the effective stride (grown to honour max_particles).
+struct EncodingKey {
+  int64_t stride = 1;
+  int encoding = v1::ENCODING_FLOAT32;
+  bool velocities = false;
+  bool speed = false;
+
+  static EncodingKey For(const ViewerOptions& options, uint64_t total);
+  bool operator<(const EncodingKey& o) const {
+    return std::tie(stride, encoding, velocities, speed) <
+           std::tie(o.stride, o.encoding, o.velocities, o.speed);
+  }
+};
+
+// One published state. Immutable once published (shared by viewers).
+struct Frame {
+  std::string session_id;
+  uint64_t sequence = 0;  // 1, 2, ... per session
+  int64_t step = 0;
+  double time = 0;
+  int dimension = 3;
+  uint64_t total_particles = 0;
+  std::array<double, 3> bounds_min = {0, 0, 0};
+  std::array<double, 3> bounds_max = {0, 0, 0};
+  std::vector<float> positions;   // xyz per particle (all particles)
+  std::vector<float> velocities;  // xyz per particle, when some viewer asked
+  std::map<EncodingKey, grpc::Slice> bodies;  // filled by EncodeBody before publication
+};
+
+// Encodes `frame` for `key` (REQUIRES: velocities present if the key needs
+// them) and stores it in frame->bodies. Called before the frame is shared.
+void EncodeBody(const EncodingKey& key, Frame* frame);
+
+// The message for one viewer: header (sequence gap) + the shared body.
+// REQUIRES: frame.bodies contains key.
+grpc::ByteBuffer ViewerMessage(const Frame& frame, const EncodingKey& key, uint64_t skipped);
+
+}  // namespace eddy::service
+
+#endif  // EDDY_SERVER_SERVICE_SNAPSHOT_H_

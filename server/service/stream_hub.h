@@ -1,0 +1,113 @@
+// StreamHub and WatchReactor: the viewers of one session.
+//
+// The simulation side calls StreamHub::Publish(frame) and never waits: each
+// viewer (a WatchReactor, gRPC's callback API) keeps at most one frame in
+// flight and one pending; a newer frame replaces the pending one (latest
+// wins), and the gap in sequence numbers is reported to the viewer as
+// `skipped`. A viewer that stops reading therefore holds at most two frames.
+// Rate limits are per viewer; a pending frame held back by the rate limit is
+// sent by a timer, so the last state always arrives.
+//
+// Lock order: StreamHub::mu_ before WatchReactor::mu_.
+
+#ifndef EDDY_SERVER_SERVICE_STREAM_HUB_H_
+#define EDDY_SERVER_SERVICE_STREAM_HUB_H_
+
+#include <memory>
+#include <set>
+#include <string>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/status/status.h"
+#include "absl/synchronization/mutex.h"
+#include "absl/time/time.h"
+#include "grpcpp/alarm.h"
+#include "grpcpp/support/byte_buffer.h"
+#include "grpcpp/support/server_callback.h"
+#include "server/service/snapshot.h"
+
+namespace eddy::service {
+
+class StreamHub;
+
+class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
+ public:
+  WatchReactor(std::shared_ptr<StreamHub> hub, const ViewerOptions& options);
+
+  // Registers with the hub; finishes at once with `status` if that fails.
+  void Start(int max_viewers);
+
+  // A new frame (from the publishing thread). Never blocks on the network.
+  void Offer(const std::shared_ptr<const Frame>& frame);
+  // Ends the stream with `status` once the write in flight (if any) is done.
+  void Close(const grpc::Status& status);
+
+  const ViewerOptions& options() const { return options_; }
+
+  void OnWriteDone(bool ok) override;
+  void OnCancel() override;
+  void OnDone() override;
+
+ private:
+  void MaybeWriteLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void FinishLocked(const grpc::Status& status) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+
+  const std::shared_ptr<StreamHub> hub_;
+  const ViewerOptions options_;
+  const absl::Duration min_interval_;
+
+  absl::Mutex mu_;
+  std::shared_ptr<const Frame> pending_ ABSL_GUARDED_BY(mu_);
+  std::shared_ptr<const Frame> in_flight_ ABSL_GUARDED_BY(mu_);
+  grpc::ByteBuffer buffer_ ABSL_GUARDED_BY(mu_);  // the message being written
+  bool writing_ ABSL_GUARDED_BY(mu_) = false;
+  bool finished_ ABSL_GUARDED_BY(mu_) = false;  // Finish() called
+  bool close_requested_ ABSL_GUARDED_BY(mu_) = false;
+  grpc::Status close_status_ ABSL_GUARDED_BY(mu_);
+  bool done_ ABSL_GUARDED_BY(mu_) = false;  // OnDone ran
+  bool alarm_armed_ ABSL_GUARDED_BY(mu_) = false;
+  grpc::Alarm alarm_;
+  uint64_t last_sequence_ ABSL_GUARDED_BY(mu_) = 0;
+  uint64_t skipped_total_ ABSL_GUARDED_BY(mu_) = 0;
+  uint64_t sent_ ABSL_GUARDED_BY(mu_) = 0;
+  absl::Time last_write_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
+};
+
+class StreamHub {
+ public:
+  explicit StreamHub(std::string session_id) : session_id_(std::move(session_id)) {}
+
+  const std::string& session_id() const { return session_id_; }
+
+  // RESOURCE_EXHAUSTED at max_viewers; the close status once closed.
+  absl::Status Add(WatchReactor* viewer, int max_viewers);
+  void Remove(WatchReactor* viewer);
+
+  // What current viewers need from the next frame.
+  struct Demand {
+    int viewers = 0;
+    std::set<EncodingKey> keys;
+    bool velocities = false;
+    double max_rate_hz = 0;  // the fastest viewer's rate
+  };
+  Demand CurrentDemand(uint64_t total_particles) const;
+
+  // Offers `frame` (bodies encoded for every key of CurrentDemand) to all.
+  void Publish(const std::shared_ptr<const Frame>& frame);
+
+  // Ends every stream with `status` and refuses new viewers with it.
+  void CloseAll(const absl::Status& status);
+
+  int size() const;
+
+ private:
+  const std::string session_id_;
+  mutable absl::Mutex mu_;
+  std::set<WatchReactor*> viewers_ ABSL_GUARDED_BY(mu_);
+  bool closed_ ABSL_GUARDED_BY(mu_) = false;
+  absl::Status close_status_ ABSL_GUARDED_BY(mu_);
+};
+
+}  // namespace eddy::service
+
+#endif  // EDDY_SERVER_SERVICE_STREAM_HUB_H_

@@ -1,0 +1,613 @@
+// Sessions over a real loopback channel against an in-process EddyServer:
+// happy paths checked against the core, bad inputs, streaming (latest wins,
+// stalled viewers, cancellation, deletion, shutdown), many sessions and
+// viewers, limits and determinism.
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "eddy/v1/sessions.grpc.pb.h"
+#include "grpcpp/grpcpp.h"
+#include "gtest/gtest.h"
+#include "server/service/convert.h"
+#include "server/service/server.h"
+#include "server/sim/simulation.h"
+
+namespace eddy::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class TestServer {
+ public:
+  explicit TestServer(int workers = 2, ServerLimits limits = ServerLimits()) {
+    EddyServer::Options options;
+    options.listen = "127.0.0.1:0";
+    options.workers = workers;
+    options.limits = limits;
+    auto started = EddyServer::Start(options);
+    EXPECT_TRUE(started.ok()) << started.status();
+    server_ = std::move(started).value();
+    channel_ = grpc::CreateChannel(absl::StrCat("127.0.0.1:", server_->port()),
+                                   grpc::InsecureChannelCredentials());
+    stub_ = v1::Sessions::NewStub(channel_);
+  }
+
+  v1::Sessions::Stub& stub() { return *stub_; }
+  EddyServer& server() { return *server_; }
+  std::shared_ptr<grpc::Channel> channel() { return channel_; }
+
+  // A fresh stub on its own channel (a separate HTTP/2 connection), so one
+  // stalled stream's flow control cannot affect another viewer.
+  std::unique_ptr<v1::Sessions::Stub> NewConnection() {
+    grpc::ChannelArguments args;
+    args.SetInt("grpc.use_local_subchannel_pool", 1);
+    args.SetString("test-connection", absl::StrCat(next_connection_++));
+    return v1::Sessions::NewStub(grpc::CreateCustomChannel(
+        absl::StrCat("127.0.0.1:", server_->port()), grpc::InsecureChannelCredentials(), args));
+  }
+
+ private:
+  std::unique_ptr<EddyServer> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::Sessions::Stub> stub_;
+  int next_connection_ = 0;
+};
+
+std::unique_ptr<grpc::ClientContext> Context(double seconds = 20) {
+  auto c = std::make_unique<grpc::ClientContext>();
+  c->set_deadline(std::chrono::system_clock::now() +
+                  std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000)));
+  return c;
+}
+
+v1::SessionConfig PausedConfig(int64_t particles) {
+  v1::SessionConfig c;
+  c.set_particle_count(particles);
+  c.set_run_state(v1::RUN_STATE_PAUSED);
+  return c;
+}
+
+v1::Session Create(TestServer& t, const v1::SessionConfig& config) {
+  v1::CreateSessionRequest req;
+  *req.mutable_config() = config;
+  v1::Session s;
+  const grpc::Status st = t.stub().CreateSession(Context().get(), req, &s);
+  EXPECT_TRUE(st.ok()) << st.error_message();
+  return s;
+}
+
+grpc::Status Step(TestServer& t, const std::string& id, int64_t steps, v1::Session* out) {
+  v1::StepSessionRequest req;
+  req.set_id(id);
+  req.set_steps(steps);
+  return t.stub().StepSession(Context().get(), req, out);
+}
+
+v1::Session Get(TestServer& t, const std::string& id) {
+  v1::GetSessionRequest req;
+  req.set_id(id);
+  v1::Session s;
+  EXPECT_TRUE(t.stub().GetSession(Context().get(), req, &s).ok());
+  return s;
+}
+
+// Polls until the session reports `n` viewers (a stream's handler runs
+// asynchronously after the client starts the call).
+void WaitForViewers(TestServer& t, const std::string& id, int n) {
+  for (int i = 0; i < 500 && Get(t, id).viewers() != n; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(Get(t, id).viewers(), n);
+}
+
+// The core's own run of the same config (the oracle for the service).
+uint64_t CoreHashAfter(const v1::SessionConfig& config, int steps) {
+  RunSettings run;
+  auto c = SimulationConfigFromProto(config, ServerLimits(), &run);
+  EXPECT_TRUE(c.ok());
+  auto sim = Simulation::Create(*c);
+  for (int i = 0; i < steps; ++i) sim->Step();
+  return sim->StateHash();
+}
+
+std::vector<float> DecodeFloats(const std::string& bytes) {
+  std::vector<float> v(bytes.size() / 4);
+  std::memcpy(v.data(), bytes.data(), v.size() * 4);
+  return v;
+}
+
+TEST(SessionsService, CreateGetListStepUpdateDeleteAgainstTheCore) {
+  TestServer t;
+  const v1::SessionConfig config = PausedConfig(1000);
+  const v1::Session created = Create(t, config);
+  EXPECT_EQ(created.id().substr(0, 2), "s-");
+  EXPECT_EQ(created.step(), 0);
+  EXPECT_EQ(created.config().particle_count(), 1000);
+  EXPECT_EQ(created.config().integrator(), v1::INTEGRATOR_RK4);  // defaults filled in
+  EXPECT_EQ(created.owner(), absl::StrCat("127.0.0.1:", t.server().port()));
+  EXPECT_EQ(created.state_hash(), CoreHashAfter(config, 0));
+
+  v1::Session stepped;
+  ASSERT_TRUE(Step(t, created.id(), 7, &stepped).ok());
+  EXPECT_EQ(stepped.step(), 7);
+  EXPECT_NEAR(stepped.time(), 0.07, 1e-12);
+  EXPECT_EQ(stepped.state_hash(), CoreHashAfter(config, 7));
+  // Paused: nothing moves on its own.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(Get(t, created.id()).step(), 7);
+
+  v1::ListSessionsResponse list;
+  ASSERT_TRUE(t.stub().ListSessions(Context().get(), {}, &list).ok());
+  ASSERT_EQ(list.sessions_size(), 1);
+  EXPECT_EQ(list.sessions(0).id(), created.id());
+
+  v1::UpdateSessionRequest up;
+  up.set_id(created.id());
+  up.set_run_state(v1::RUN_STATE_RUNNING);
+  up.set_target_rate(200);
+  v1::Session updated;
+  ASSERT_TRUE(t.stub().UpdateSession(Context().get(), up, &updated).ok());
+  EXPECT_EQ(updated.run_state(), v1::RUN_STATE_RUNNING);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const int64_t after = Get(t, created.id()).step();
+  EXPECT_GT(after, 7 + 20);  // ~60 paced steps in 0.3 s
+
+  v1::DeleteSessionRequest del;
+  del.set_id(created.id());
+  v1::DeleteSessionResponse dr;
+  ASSERT_TRUE(t.stub().DeleteSession(Context().get(), del, &dr).ok());
+  v1::GetSessionRequest get;
+  get.set_id(created.id());
+  v1::Session gone;
+  EXPECT_EQ(t.stub().GetSession(Context().get(), get, &gone).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+}
+
+TEST(SessionsService, UpdateChangesDtAndFieldLive) {
+  TestServer t;
+  v1::SessionConfig config = PausedConfig(200);
+  const v1::Session s = Create(t, config);
+  v1::UpdateSessionRequest up;
+  up.set_id(s.id());
+  up.set_dt(0.05);
+  v1::FieldTerm* wind = up.mutable_field()->add_terms();
+  wind->set_kind(v1::FIELD_KIND_UNIFORM);
+  wind->mutable_velocity()->set_x(1.0);
+  v1::Session out;
+  ASSERT_TRUE(t.stub().UpdateSession(Context().get(), up, &out).ok());
+  EXPECT_EQ(out.config().dt(), 0.05);
+  ASSERT_TRUE(Step(t, s.id(), 2, &out).ok());
+  EXPECT_NEAR(out.time(), 0.1, 1e-12);
+  // The core with the same (updated) config gives the same state.
+  v1::SessionConfig updated = config;
+  updated.set_dt(0.05);
+  *updated.mutable_field() = up.field();
+  EXPECT_EQ(out.state_hash(), CoreHashAfter(updated, 2));
+}
+
+struct BadCase {
+  std::string name;
+  std::function<void(v1::SessionConfig*)> edit;
+  grpc::StatusCode code;
+  std::string needle;
+};
+
+TEST(SessionsService, BadConfigsAreRejectedWithTheRightCodeAndChangeNothing) {
+  ServerLimits limits;
+  limits.max_particles = 100000;
+  TestServer t(2, limits);
+  const v1::Session keep = Create(t, PausedConfig(100));
+  v1::Session stepped;
+  ASSERT_TRUE(Step(t, keep.id(), 3, &stepped).ok());
+  const double nan = std::nan("");
+  const std::vector<BadCase> cases = {
+      {"zero particles", [](auto* c) { c->set_particle_count(0); },
+       grpc::StatusCode::INVALID_ARGUMENT, "config.particle_count = 0"},
+      {"huge particles", [](auto* c) { c->set_particle_count(int64_t(1) << 40); },
+       grpc::StatusCode::INVALID_ARGUMENT, "config.particle_count"},
+      {"over limit", [](auto* c) { c->set_particle_count(100001); },
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "--max_particles"},
+      {"negative dt", [](auto* c) { c->set_dt(-0.01); }, grpc::StatusCode::INVALID_ARGUMENT,
+       "config.dt = -0.01"},
+      {"zero dt", [](auto* c) { c->set_dt(0); }, grpc::StatusCode::INVALID_ARGUMENT, "config.dt"},
+      {"nan dt", [nan](auto* c) { c->set_dt(nan); }, grpc::StatusCode::INVALID_ARGUMENT,
+       "must be finite"},
+      {"octaves", [](auto* c) {
+         auto* t = c->mutable_field()->add_terms();
+         t->set_kind(v1::FIELD_KIND_CURL_NOISE);
+         t->mutable_curl()->mutable_fbm()->set_octaves(13);
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "config.field.terms[0].curl.fbm.octaves = 13"},
+      {"unknown integrator", [](auto* c) { c->set_integrator(static_cast<v1::Integrator>(77)); },
+       grpc::StatusCode::INVALID_ARGUMENT, "config.integrator = 77"},
+      {"unknown field kind", [](auto* c) { c->mutable_field()->add_terms(); },
+       grpc::StatusCode::INVALID_ARGUMENT, "config.field.terms[0].kind = 0"},
+      {"leapfrog with drag", [](auto* c) {
+         c->set_dynamics(v1::DYNAMICS_INERTIAL);
+         c->set_integrator(v1::INTEGRATOR_LEAPFROG);
+       },
+       grpc::StatusCode::FAILED_PRECONDITION, "leapfrog"},
+      {"symplectic tracers", [](auto* c) { c->set_integrator(v1::INTEGRATOR_SYMPLECTIC_EULER); },
+       grpc::StatusCode::FAILED_PRECONDITION, "first order"},
+      {"inf gravity", [](auto* c) {
+         c->set_dynamics(v1::DYNAMICS_INERTIAL);
+         c->mutable_gravity()->set_y(std::numeric_limits<double>::infinity());
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "gravity[1] = inf"},
+      {"dimension", [](auto* c) { c->mutable_field()->set_dimension(4); },
+       grpc::StatusCode::INVALID_ARGUMENT, "config.field.dimension = 4"},
+      {"empty domain", [](auto* c) {
+         c->mutable_domain_box()->mutable_min()->set_x(1);
+         c->mutable_domain_box()->mutable_max()->set_x(1);
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "domain_min[0]"},
+  };
+  for (const BadCase& bad : cases) {
+    v1::SessionConfig config = PausedConfig(100);
+    bad.edit(&config);
+    v1::CreateSessionRequest req;
+    *req.mutable_config() = config;
+    v1::Session out;
+    const grpc::Status st = t.stub().CreateSession(Context().get(), req, &out);
+    EXPECT_EQ(st.error_code(), bad.code) << bad.name << ": " << st.error_message();
+    EXPECT_NE(st.error_message().find(bad.needle), std::string::npos)
+        << bad.name << ": " << st.error_message();
+  }
+  // Bad updates and steps, and unknown sessions.
+  auto update = [&](std::function<void(v1::UpdateSessionRequest*)> edit) {
+    v1::UpdateSessionRequest up;
+    up.set_id(keep.id());
+    edit(&up);
+    v1::Session out;
+    return t.stub().UpdateSession(Context().get(), up, &out).error_code();
+  };
+  EXPECT_EQ(update([](auto* u) { u->set_dt(-1); }), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(update([](auto* u) { u->set_target_rate(0); }), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(update([](auto* u) { u->set_run_state(static_cast<v1::RunState>(9)); }),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(update([](auto* u) {
+              u->set_dt(0.5);  // valid, but the field below is not: nothing changes
+              u->mutable_field()->set_dimension(2);
+              auto* t = u->mutable_field()->add_terms();
+              t->set_kind(v1::FIELD_KIND_UNIFORM);
+            }),
+            grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(update([](auto* u) { u->set_id("s-nope"); }), grpc::StatusCode::NOT_FOUND);
+  v1::Session out;
+  EXPECT_EQ(Step(t, keep.id(), 0, &out).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Step(t, keep.id(), -5, &out).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Step(t, "s-000000000000", 1, &out).error_code(), grpc::StatusCode::NOT_FOUND);
+  v1::DeleteSessionRequest del;
+  del.set_id("nope");
+  v1::DeleteSessionResponse dr;
+  EXPECT_EQ(t.stub().DeleteSession(Context().get(), del, &dr).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+
+  // Nothing changed: one session, still at step 3 with the same state and dt.
+  v1::ListSessionsResponse list;
+  ASSERT_TRUE(t.stub().ListSessions(Context().get(), {}, &list).ok());
+  ASSERT_EQ(list.sessions_size(), 1);
+  const v1::Session now = Get(t, keep.id());
+  EXPECT_EQ(now.step(), 3);
+  EXPECT_EQ(now.state_hash(), stepped.state_hash());
+  EXPECT_EQ(now.config().dt(), 0.01);
+  EXPECT_EQ(now.run_state(), v1::RUN_STATE_PAUSED);
+}
+
+TEST(SessionsService, SessionAndViewerLimitsNameTheirFlags) {
+  ServerLimits limits;
+  limits.max_sessions = 2;
+  limits.max_viewers = 1;
+  TestServer t(1, limits);
+  const v1::Session a = Create(t, PausedConfig(10));
+  Create(t, PausedConfig(10));
+  v1::CreateSessionRequest req;
+  *req.mutable_config() = PausedConfig(10);
+  v1::Session out;
+  const grpc::Status st = t.stub().CreateSession(Context().get(), req, &out);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(st.error_message().find("--max_sessions"), std::string::npos);
+
+  v1::WatchSessionRequest w;
+  w.set_id(a.id());
+  auto c1 = Context();
+  auto first = t.stub().WatchSession(c1.get(), w);
+  WaitForViewers(t, a.id(), 1);
+  v1::Session stepped;
+  ASSERT_TRUE(Step(t, a.id(), 1, &stepped).ok());
+  v1::Snapshot snap;
+  ASSERT_TRUE(first->Read(&snap));  // the first viewer is in
+  auto c2 = Context();
+  auto second = t.stub().WatchSession(c2.get(), w);
+  EXPECT_FALSE(second->Read(&snap));
+  const grpc::Status refused = second->Finish();
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(refused.error_message().find("--max_viewers"), std::string::npos);
+  c1->TryCancel();
+}
+
+TEST(WatchSession, SnapshotsCarryTheStateInBothEncodings) {
+  TestServer t;
+  v1::SessionConfig config = PausedConfig(500);
+  const v1::Session s = Create(t, config);
+  for (v1::Encoding encoding : {v1::ENCODING_FLOAT32, v1::ENCODING_QUANTIZED16}) {
+    v1::WatchSessionRequest w;
+    w.set_id(s.id());
+    w.set_encoding(encoding);
+    w.set_stride(3);
+    w.set_include_velocities(true);
+    w.set_include_speed(true);
+    w.set_max_rate_hz(1000);
+    auto ctx = Context();
+    auto reader = t.stub().WatchSession(ctx.get(), w);
+    WaitForViewers(t, s.id(), 1);
+    v1::Session stepped;
+    ASSERT_TRUE(Step(t, s.id(), 4, &stepped).ok());
+    v1::Snapshot snap;
+    // Take snapshots until the one of the last step (paused: it is forced out).
+    do {
+      ASSERT_TRUE(reader->Read(&snap));
+    } while (snap.step() < stepped.step());
+    EXPECT_EQ(snap.session_id(), s.id());
+    EXPECT_EQ(snap.dimension(), 3u);
+    EXPECT_EQ(snap.total_particles(), 500u);
+    EXPECT_EQ(snap.stride(), 3u);
+    EXPECT_EQ(snap.particle_count(), 167u);  // 0, 3, ..., 498
+    EXPECT_EQ(snap.encoding(), encoding);
+
+    // The oracle: the core stepped as often.
+    RunSettings run;
+    auto core_config = SimulationConfigFromProto(config, ServerLimits(), &run);
+    auto sim = Simulation::Create(*core_config);
+    for (int64_t i = 0; i < snap.step(); ++i) sim->Step();
+    std::vector<float> xyz, vel;
+    sim->CopyPositions(3, 1000, &xyz);
+    sim->CopyVelocities(3, 1000, &vel);
+    ASSERT_EQ(xyz.size(), 3u * 167);
+    if (encoding == v1::ENCODING_FLOAT32) {
+      EXPECT_EQ(DecodeFloats(snap.positions()), xyz);
+      EXPECT_EQ(DecodeFloats(snap.velocities()), vel);
+      const std::vector<float> speed = DecodeFloats(snap.speed());
+      ASSERT_EQ(speed.size(), 167u);
+      EXPECT_NEAR(speed[5], std::sqrt(vel[15] * vel[15] + vel[16] * vel[16] + vel[17] * vel[17]),
+                  1e-6);
+    } else {
+      ASSERT_EQ(snap.positions().size(), 2u * 3 * 167);
+      const double lo = snap.bounds().min().x(), hi = snap.bounds().max().x();
+      EXPECT_EQ(lo, -2);
+      EXPECT_EQ(hi, 2);
+      for (size_t i = 0; i < xyz.size(); ++i) {
+        const auto* b = reinterpret_cast<const uint8_t*>(snap.positions().data()) + 2 * i;
+        const double q = b[0] | (b[1] << 8);
+        const double x = lo + q / 65535 * (hi - lo);
+        ASSERT_NEAR(x, xyz[i], 0.5 * (hi - lo) / 65535 + 1e-6) << i;  // half a quantum
+      }
+    }
+    ctx->TryCancel();
+    WaitForViewers(t, s.id(), 0);
+  }
+}
+
+// Reads until `n` snapshots arrived; returns their sequence numbers.
+std::vector<uint64_t> ReadSequences(grpc::ClientReader<v1::Snapshot>* reader, int n) {
+  std::vector<uint64_t> seq;
+  v1::Snapshot snap;
+  while (static_cast<int>(seq.size()) < n && reader->Read(&snap)) seq.push_back(snap.sequence());
+  return seq;
+}
+
+int64_t ResidentKiB() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stoll(line.substr(6));
+  }
+  return -1;
+}
+
+TEST(WatchSession, StalledViewerDoesNotSlowItsSessionAndFastViewerKeepsReceiving) {
+  TestServer t;
+  // Two identical paced sessions; one gets a viewer that never reads, plus a
+  // fast viewer. Both must keep their pace (compared with each other, so
+  // machine load affects both alike).
+  v1::SessionConfig config = PausedConfig(2000);
+  config.set_run_state(v1::RUN_STATE_RUNNING);
+  config.set_target_rate(100);
+  const v1::Session watched = Create(t, config);
+  const v1::Session alone = Create(t, config);
+
+  auto stalled_stub = t.NewConnection();
+  v1::WatchSessionRequest w;
+  w.set_id(watched.id());
+  w.set_max_rate_hz(1000);
+  auto stalled_ctx = Context(60);
+  auto stalled = stalled_stub->WatchSession(stalled_ctx.get(), w);  // never read
+
+  auto fast_stub = t.NewConnection();
+  auto fast_ctx = Context(60);
+  auto fast = fast_stub->WatchSession(fast_ctx.get(), w);
+
+  const int64_t w0 = Get(t, watched.id()).step(), a0 = Get(t, alone.id()).step();
+  const auto start = Clock::now();
+  const std::vector<uint64_t> seq = ReadSequences(fast.get(), 100);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  const int64_t dw = Get(t, watched.id()).step() - w0, da = Get(t, alone.id()).step() - a0;
+
+  ASSERT_EQ(seq.size(), 100u);
+  for (size_t i = 1; i < seq.size(); ++i) ASSERT_GT(seq[i], seq[i - 1]);
+  EXPECT_NEAR(double(dw) / double(da), 1.0, 0.10) << dw << " vs " << da;
+  EXPECT_GT(dw, 0.5 * 100 * seconds);  // the pace holds (loosely: CI may be busy)
+  stalled_ctx->TryCancel();
+  fast_ctx->TryCancel();
+}
+
+TEST(WatchSession, StalledViewerCostsBoundedMemory) {
+  TestServer t;
+  v1::SessionConfig config = PausedConfig(100000);  // 1.2 MB per snapshot
+  config.set_run_state(v1::RUN_STATE_AS_FAST_AS_POSSIBLE);
+  config.set_integrator(v1::INTEGRATOR_EULER);
+  auto* term = config.mutable_field()->add_terms();
+  term->set_kind(v1::FIELD_KIND_UNIFORM);
+  term->mutable_velocity()->set_x(0.1);
+  const v1::Session s = Create(t, config);
+  auto stalled_stub = t.NewConnection();
+  v1::WatchSessionRequest w;
+  w.set_id(s.id());
+  w.set_max_rate_hz(1000);
+  auto ctx = Context(60);
+  auto stalled = stalled_stub->WatchSession(ctx.get(), w);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const int64_t rss0 = ResidentKiB();
+  const uint64_t published0 = Get(t, s.id()).snapshots_published();
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const int64_t rss1 = ResidentKiB();
+  const uint64_t published = Get(t, s.id()).snapshots_published() - published0;
+  // Hundreds of 1.2 MB snapshots were published; if a stalled viewer queued
+  // them, memory would grow by published * 1.2 MB.
+  EXPECT_GT(published, 50u);
+  EXPECT_LT(rss1 - rss0, 64 * 1024) << "published " << published;
+  ctx->TryCancel();
+}
+
+TEST(WatchSession, CancelDeleteAndShutdownEndStreamsCleanly) {
+  auto t = std::make_unique<TestServer>();
+  v1::SessionConfig config = PausedConfig(100);
+  config.set_run_state(v1::RUN_STATE_RUNNING);
+  config.set_target_rate(200);
+  const v1::Session a = Create(*t, config), b = Create(*t, config), c = Create(*t, config);
+  v1::WatchSessionRequest w;
+  w.set_max_rate_hz(100);
+
+  // Cancel mid-stream: the server frees the viewer.
+  w.set_id(a.id());
+  auto ca = Context();
+  auto ra = t->stub().WatchSession(ca.get(), w);
+  EXPECT_EQ(ReadSequences(ra.get(), 3).size(), 3u);
+  ca->TryCancel();
+  v1::Snapshot snap;
+  while (ra->Read(&snap)) {
+  }
+  EXPECT_EQ(ra->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  for (int i = 0; i < 100 && Get(*t, a.id()).viewers() != 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(Get(*t, a.id()).viewers(), 0);
+
+  // Delete mid-stream: NOT_FOUND naming the deletion.
+  w.set_id(b.id());
+  auto cb = Context();
+  auto rb = t->stub().WatchSession(cb.get(), w);
+  EXPECT_EQ(ReadSequences(rb.get(), 2).size(), 2u);
+  v1::DeleteSessionRequest del;
+  del.set_id(b.id());
+  v1::DeleteSessionResponse dr;
+  ASSERT_TRUE(t->stub().DeleteSession(Context().get(), del, &dr).ok());
+  while (rb->Read(&snap)) {
+  }
+  const grpc::Status deleted = rb->Finish();
+  EXPECT_EQ(deleted.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_NE(deleted.error_message().find("was deleted"), std::string::npos);
+
+  // Shutdown with open streams: UNAVAILABLE, within the grace period.
+  w.set_id(c.id());
+  std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+  std::vector<std::unique_ptr<grpc::ClientReader<v1::Snapshot>>> readers;
+  for (int i = 0; i < 4; ++i) {
+    contexts.push_back(Context());
+    readers.push_back(t->stub().WatchSession(contexts.back().get(), w));
+    EXPECT_EQ(ReadSequences(readers.back().get(), 1).size(), 1u);
+  }
+  const auto start = Clock::now();
+  t->server().Shutdown(absl::Seconds(2));
+  const double took = std::chrono::duration<double>(Clock::now() - start).count();
+  EXPECT_LT(took, 2.5);
+  for (auto& r : readers) {
+    while (r->Read(&snap)) {
+    }
+    EXPECT_EQ(r->Finish().error_code(), grpc::StatusCode::UNAVAILABLE);
+  }
+}
+
+TEST(WatchSession, ManySessionsAndViewersAllSeeIncreasingSequences) {
+  TestServer t;
+  constexpr int kSessions = 32, kViewersPerSession = 4, kFrames = 10;
+  std::vector<std::string> ids;
+  for (int i = 0; i < kSessions; ++i) {
+    v1::SessionConfig config = PausedConfig(256);
+    config.set_run_state(v1::RUN_STATE_RUNNING);
+    config.set_target_rate(100);
+    ids.push_back(Create(t, config).id());
+  }
+  std::atomic<int> failures{0}, finished{0};
+  std::vector<std::thread> threads;
+  for (int v = 0; v < kSessions * kViewersPerSession; ++v) {
+    threads.emplace_back([&, v] {
+      v1::WatchSessionRequest w;
+      w.set_id(ids[v % kSessions]);
+      w.set_max_rate_hz(50);
+      w.set_encoding(v % 2 ? v1::ENCODING_QUANTIZED16 : v1::ENCODING_FLOAT32);
+      auto ctx = Context(30);
+      auto reader = t.stub().WatchSession(ctx.get(), w);
+      const std::vector<uint64_t> seq = ReadSequences(reader.get(), kFrames);
+      bool ok = seq.size() == static_cast<size_t>(kFrames);
+      for (size_t i = 1; i < seq.size(); ++i) ok = ok && seq[i] > seq[i - 1];
+      if (!ok) ++failures;
+      ctx->TryCancel();
+      v1::Snapshot snap;
+      while (reader->Read(&snap)) {
+      }
+      reader->Finish();
+      ++finished;
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(finished.load(), kSessions * kViewersPerSession);
+}
+
+TEST(SessionsService, StateHashIsTheSameWithOneAndTwoWorkers) {
+  v1::SessionConfig config = PausedConfig(40000);  // several chunks per step
+  config.set_lifetime(0.2);
+  uint64_t hashes[2];
+  for (int workers : {1, 2}) {
+    TestServer t(workers);
+    const v1::Session s = Create(t, config);
+    v1::Session out;
+    ASSERT_TRUE(Step(t, s.id(), 30, &out).ok());
+    hashes[workers - 1] = out.state_hash();
+    EXPECT_EQ(out.step(), 30);
+  }
+  EXPECT_EQ(hashes[0], hashes[1]);
+  EXPECT_EQ(hashes[0], CoreHashAfter(config, 30));
+}
+
+TEST(SessionsService, StepSessionHonoursItsDeadline) {
+  TestServer t;
+  const v1::Session s = Create(t, PausedConfig(200000));
+  v1::StepSessionRequest req;
+  req.set_id(s.id());
+  req.set_steps(10000000);
+  auto ctx = Context(0.3);
+  v1::Session out;
+  const auto start = Clock::now();
+  const grpc::Status st = t.stub().StepSession(ctx.get(), req, &out);
+  const double took = std::chrono::duration<double>(Clock::now() - start).count();
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  EXPECT_LT(took, 5.0);
+  // The withdrawn steps do not run on afterwards.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const int64_t a = Get(t, s.id()).step();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(Get(t, s.id()).step(), a);
+}
+
+}  // namespace
+}  // namespace eddy::service
