@@ -66,8 +66,11 @@ int main(int argc, char** argv) {
   if (options.workers < 0) return Fail("--threads must be >= 0");
   if (options.limits.max_sessions < 1 || options.limits.max_particles < 1 ||
       options.limits.max_viewers < 1 || options.limits.max_samples < 1 ||
-      options.limits.max_study_steps < 1 || options.limits.max_message_bytes < 1024) {
-    return Fail("every --max_* limit must be positive (--max_message_bytes >= 1024)");
+      options.limits.max_study_steps < 1 || options.limits.max_study_steps > 1000000000000 ||
+      options.limits.max_message_bytes < 1024) {
+    return Fail(
+        "every --max_* limit must be positive (--max_message_bytes >= 1024, "
+        "--max_study_steps <= 1e12)");
   }
   if (!(grace >= 0 && grace <= 3600)) return Fail("--shutdown_grace must be in [0, 3600]");
 

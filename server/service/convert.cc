@@ -365,7 +365,8 @@ bool CallWatch::Interrupted() {
 absl::Status CallWatch::status(const std::string& what) const {
   switch (reason_) {
     case absl::StatusCode::kDeadlineExceeded:
-      return absl::DeadlineExceededError(absl::StrCat(what, ": the deadline passed; stopped early"));
+      return absl::DeadlineExceededError(
+          absl::StrCat(what, ": the deadline passed; stopped early"));
     case absl::StatusCode::kCancelled:
       return absl::CancelledError(absl::StrCat(what, ": the call was cancelled"));
     default:

@@ -57,14 +57,13 @@ void ToProto(const SimulationConfig& config, const RunSettings& run, v1::Session
 // RUN_STATE_UNSPECIFIED is rejected here (callers decide what unset means).
 absl::Status CheckRunState(int value, const std::string& name);
 
-
 // CallWatch: whether a server call should stop early, because its client
 // cancelled it or its deadline passed. Long handlers poll it every few
 // thousand samples (or per row) and return its status. Not thread-safe: one
 // per handler invocation, used on the handler's thread.
 //
 //   CallWatch watch(*context);
-//   if (watch.Interrupted()) return ToGrpcStatus(watch.status());
+//   if (watch.Interrupted()) return ToGrpcStatus(watch.status("RunConvergence"));
 //   RunConvergenceStudy(config, watch.ShouldCancel());
 class CallWatch {
  public:

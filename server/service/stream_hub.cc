@@ -17,9 +17,12 @@ WatchReactor::WatchReactor(std::shared_ptr<StreamHub> hub, const ViewerOptions& 
 
 void WatchReactor::Start(int max_viewers) {
   const absl::Status added = hub_->Add(this, max_viewers);
-  absl::MutexLock lock(&mu_);
   if (!added.ok()) {
-    FinishLocked(ToGrpcStatus(added));
+    {
+      absl::MutexLock lock(&mu_);
+      finished_ = true;
+    }
+    Finish(ToGrpcStatus(added));
     return;
   }
   LogEvent("viewer joined session %s (max %.0f Hz, stride %d)", hub_->session_id(),
@@ -27,47 +30,51 @@ void WatchReactor::Start(int max_viewers) {
 }
 
 void WatchReactor::Offer(const std::shared_ptr<const Frame>& frame) {
-  absl::MutexLock lock(&mu_);
-  if (finished_ || close_requested_) return;
-  pending_ = frame;  // latest wins; a replaced frame shows up in `skipped`
-  MaybeWriteLocked();
+  Action action;
+  {
+    absl::MutexLock lock(&mu_);
+    if (finished_ || close_requested_) return;
+    pending_ = frame;  // latest wins; a replaced frame shows up in `skipped`
+    action = NextActionLocked();
+  }
+  Perform(action);
 }
 
-void WatchReactor::MaybeWriteLocked() {
-  if (writing_ || finished_ || pending_ == nullptr) return;
-  if (close_requested_) {
-    FinishLocked(close_status_);
-    return;
+void WatchReactor::Close(const grpc::Status& status) {
+  Action action;
+  {
+    absl::MutexLock lock(&mu_);
+    if (finished_ || close_requested_) return;
+    close_requested_ = true;
+    close_status_ = status;
+    pending_ = nullptr;
+    action = NextActionLocked();
   }
+  Perform(action);
+}
+
+WatchReactor::Action WatchReactor::NextActionLocked() {
+  if (writing_ || finished_ || done_) return Action::kNone;
+  if (close_requested_) {
+    finished_ = true;
+    return Action::kFinish;
+  }
+  if (pending_ == nullptr) return Action::kNone;
   const absl::Time now = absl::Now();
   const absl::Time allowed = last_write_ + min_interval_;
-  if (now < allowed) {
-    // Above this viewer's rate: keep the frame pending and send it when the
-    // interval has passed (unless a newer frame replaces it first).
-    if (!alarm_armed_) {
-      alarm_armed_ = true;
-      alarm_.Set(absl::ToChronoTime(allowed), [this](bool /*fired*/) {
-        mu_.Lock();
-        alarm_armed_ = false;
-        if (done_) {  // OnDone ran while the alarm was armed: we delete
-          mu_.Unlock();
-          delete this;
-          return;
-        }
-        MaybeWriteLocked();
-        mu_.Unlock();
-      });
-    }
-    return;
+  if (now < allowed) {  // above this viewer's rate: send when allowed
+    if (alarm_armed_) return Action::kNone;
+    alarm_armed_ = true;
+    alarm_time_ = allowed;
+    return Action::kArm;
   }
   const EncodingKey key = EncodingKey::For(options_, pending_->total_particles);
   if (pending_->bodies.count(key) == 0) {
     // Published before this viewer joined: wait for the next frame.
     pending_ = nullptr;
-    return;
+    return Action::kNone;
   }
-  const uint64_t skipped =
-      last_sequence_ == 0 ? 0 : pending_->sequence - last_sequence_ - 1;
+  const uint64_t skipped = last_sequence_ == 0 ? 0 : pending_->sequence - last_sequence_ - 1;
   skipped_total_ += skipped;
   last_sequence_ = pending_->sequence;
   buffer_ = ViewerMessage(*pending_, key, skipped);
@@ -76,62 +83,104 @@ void WatchReactor::MaybeWriteLocked() {
   writing_ = true;
   last_write_ = now;
   ++sent_;
-  StartWrite(&buffer_);
+  return Action::kWrite;
+}
+
+void WatchReactor::Perform(Action action) {
+  switch (action) {
+    case Action::kNone:
+      return;
+    case Action::kWrite:
+      StartWrite(&buffer_);
+      return;
+    case Action::kFinish: {
+      grpc::Status status;
+      {
+        absl::MutexLock lock(&mu_);
+        status = close_status_;
+      }
+      Finish(status);
+      return;
+    }
+    case Action::kArm: {
+      absl::Time when;
+      {
+        absl::MutexLock lock(&mu_);
+        when = alarm_time_;
+      }
+      alarm_.Set(absl::ToChronoTime(when), [this](bool /*fired*/) { OnAlarm(); });
+      return;
+    }
+  }
+}
+
+void WatchReactor::OnAlarm() {
+  mu_.Lock();
+  alarm_armed_ = false;
+  if (done_) {
+    // OnDone ran while the alarm was armed; whoever finishes last deletes.
+    const bool delete_now = !cancelling_alarm_;
+    mu_.Unlock();
+    if (delete_now) delete this;
+    return;
+  }
+  const Action action = NextActionLocked();
+  mu_.Unlock();
+  Perform(action);
 }
 
 void WatchReactor::OnWriteDone(bool ok) {
-  absl::MutexLock lock(&mu_);
-  writing_ = false;
-  in_flight_ = nullptr;
-  if (finished_) return;
-  if (!ok) {  // the stream broke (client gone or call cancelled)
-    FinishLocked(grpc::Status(grpc::StatusCode::CANCELLED, "write failed"));
-    return;
+  Action action;
+  {
+    absl::MutexLock lock(&mu_);
+    writing_ = false;
+    in_flight_ = nullptr;
+    if (!ok && !close_requested_) {  // the stream broke (client gone, call cancelled)
+      close_requested_ = true;
+      close_status_ = grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cancelled");
+    }
+    action = NextActionLocked();
   }
-  if (close_requested_) {
-    FinishLocked(close_status_);
-    return;
-  }
-  MaybeWriteLocked();
-}
-
-void WatchReactor::Close(const grpc::Status& status) {
-  absl::MutexLock lock(&mu_);
-  if (finished_ || close_requested_) return;
-  close_requested_ = true;
-  close_status_ = status;
-  pending_ = nullptr;
-  if (!writing_) FinishLocked(status);
+  Perform(action);
 }
 
 void WatchReactor::OnCancel() {
-  absl::MutexLock lock(&mu_);
-  if (finished_) return;
-  close_requested_ = true;
-  close_status_ = grpc::Status(grpc::StatusCode::CANCELLED, "cancelled by the client");
-  pending_ = nullptr;
-  if (!writing_) FinishLocked(close_status_);
-}
-
-void WatchReactor::FinishLocked(const grpc::Status& status) {
-  if (finished_) return;
-  finished_ = true;
-  pending_ = nullptr;
-  Finish(status);
+  Action action;
+  {
+    absl::MutexLock lock(&mu_);
+    if (!close_requested_) {
+      close_requested_ = true;
+      close_status_ = grpc::Status(grpc::StatusCode::CANCELLED, "cancelled by the client");
+    }
+    pending_ = nullptr;
+    action = NextActionLocked();
+  }
+  Perform(action);
 }
 
 void WatchReactor::OnDone() {
   hub_->Remove(this);
-  bool wait_for_alarm;
+  bool armed;
   {
     absl::MutexLock lock(&mu_);
     done_ = true;
     LogEvent("viewer left session %s: %d snapshots sent, %d skipped", hub_->session_id(), sent_,
              skipped_total_);
-    wait_for_alarm = alarm_armed_;
-    if (wait_for_alarm) alarm_.Cancel();  // its callback deletes this
+    armed = alarm_armed_;
+    cancelling_alarm_ = armed;
   }
-  if (!wait_for_alarm) delete this;
+  if (!armed) {
+    delete this;
+    return;
+  }
+  alarm_.Cancel();  // its callback runs (now or soon) with fired = false
+  bool alarm_finished;
+  {
+    absl::MutexLock lock(&mu_);
+    cancelling_alarm_ = false;
+    alarm_finished = !alarm_armed_;
+  }
+  if (alarm_finished) delete this;
 }
 
 absl::Status StreamHub::Add(WatchReactor* viewer, int max_viewers) {

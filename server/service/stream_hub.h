@@ -1,12 +1,17 @@
 // StreamHub and WatchReactor: the viewers of one session.
 //
-// The simulation side calls StreamHub::Publish(frame) and never waits: each
-// viewer (a WatchReactor, gRPC's callback API) keeps at most one frame in
-// flight and one pending; a newer frame replaces the pending one (latest
-// wins), and the gap in sequence numbers is reported to the viewer as
-// `skipped`. A viewer that stops reading therefore holds at most two frames.
-// Rate limits are per viewer; a pending frame held back by the rate limit is
-// sent by a timer, so the last state always arrives.
+// The simulation side calls StreamHub::Publish(frame) and never waits: it
+// only swaps a pointer. Each viewer (a WatchReactor, gRPC's callback API)
+// keeps at most one frame in flight and one pending; a newer frame replaces
+// the pending one (latest wins), and the gap in sequence numbers reaches the
+// viewer as `skipped`. A viewer that stops reading therefore holds at most
+// two frames.
+//
+// gRPC operations (StartWrite, Finish, Alarm::Set) are claimed under the
+// reactor's lock and started after it is released. gRPC never runs a
+// reaction (OnWriteDone, OnDone) inline from the call that started it, so
+// the publisher may start a write; a frame held back by the viewer's rate
+// limit is sent by the reactor's alarm, so the last state always arrives.
 //
 // Lock order: StreamHub::mu_ before WatchReactor::mu_.
 
@@ -49,8 +54,14 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   void OnDone() override;
 
  private:
-  void MaybeWriteLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void FinishLocked(const grpc::Status& status) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // What to do once mu_ is released.
+  enum class Action { kNone, kWrite, kFinish, kArm };
+  // Decides the next operation and claims it (sets writing_, finished_ or
+  // alarm_armed_ with alarm_time_).
+  Action NextActionLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Starts the claimed operation. REQUIRES: mu_ not held.
+  void Perform(Action action) ABSL_LOCKS_EXCLUDED(mu_);
+  void OnAlarm() ABSL_LOCKS_EXCLUDED(mu_);
 
   const std::shared_ptr<StreamHub> hub_;
   const ViewerOptions options_;
@@ -59,13 +70,17 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   absl::Mutex mu_;
   std::shared_ptr<const Frame> pending_ ABSL_GUARDED_BY(mu_);
   std::shared_ptr<const Frame> in_flight_ ABSL_GUARDED_BY(mu_);
-  grpc::ByteBuffer buffer_ ABSL_GUARDED_BY(mu_);  // the message being written
+  // The message being written; written only by the thread that claimed the
+  // write (writing_ false -> true), read by gRPC until OnWriteDone.
+  grpc::ByteBuffer buffer_;
   bool writing_ ABSL_GUARDED_BY(mu_) = false;
-  bool finished_ ABSL_GUARDED_BY(mu_) = false;  // Finish() called
+  bool finished_ ABSL_GUARDED_BY(mu_) = false;  // Finish() claimed
   bool close_requested_ ABSL_GUARDED_BY(mu_) = false;
   grpc::Status close_status_ ABSL_GUARDED_BY(mu_);
   bool done_ ABSL_GUARDED_BY(mu_) = false;  // OnDone ran
   bool alarm_armed_ ABSL_GUARDED_BY(mu_) = false;
+  absl::Time alarm_time_ ABSL_GUARDED_BY(mu_);
+  bool cancelling_alarm_ ABSL_GUARDED_BY(mu_) = false;  // OnDone is inside Cancel()
   grpc::Alarm alarm_;
   uint64_t last_sequence_ ABSL_GUARDED_BY(mu_) = 0;
   uint64_t skipped_total_ ABSL_GUARDED_BY(mu_) = 0;

@@ -1,0 +1,60 @@
+// FieldsService: the eddy.v1.Fields RPCs (sample noise, sample velocity,
+// render LIC) as a synchronous gRPC service. Each handler converts and
+// validates the request once, calls the numerical core
+// (server/field, server/analysis) and converts the result back.
+//
+// The handlers block while they compute, so they belong on the sync
+// server's thread pool (never on a callback reactor). Long work polls the
+// call every few thousand samples (every row for LIC) and stops with
+// DEADLINE_EXCEEDED or CANCELLED.
+//
+// Sampling semantics (fields.proto has the contract):
+//   - Grid sample i has, with i = i_0 + counts[0] (i_1 + counts[1] (i_2 + ...))
+//     (axis 0 fastest), coordinate k
+//       x_k = min[k] + i_k * ((max[k] - min[k]) / (counts[k] - 1)),
+//     or min[k] when counts[k] = 1.
+//   - Coordinates (points, grid bounds) must be finite with |x| <= 1e9.
+//   - NOISE_KIND_PERLIN is one octave of Perlin2/3/4 of Permutation(seed).
+//   - NOISE_KIND_FBM in 2D and 3D is FbmNoise<D> (steady) of the FbmSpec's
+//     bands on Permutation(seed). In 4D it is the same sum over bands with
+//     the fourth axis treated like the spatial ones: band i samples
+//     PerlinNoise4 at f_i x + i * shift (all four axes scaled by the band
+//     frequency f_i, unlike a curl field's time axis, which is shared by
+//     all bands); the turbulence region acts on (x, y, z) only.
+//   - Limits: the number of samples (LIC: width * height) is at most
+//     --max_samples, and the estimated response (8 bytes per double; LIC 5
+//     bytes per pixel) at most --max_message_bytes; both RESOURCE_EXHAUSTED.
+//
+// Example:
+//   FieldsService fields(limits);
+//   grpc::ServerBuilder builder;
+//   builder.RegisterService(&fields);
+
+#ifndef EDDY_SERVER_SERVICE_FIELDS_SERVICE_H_
+#define EDDY_SERVER_SERVICE_FIELDS_SERVICE_H_
+
+#include "eddy/v1/fields.grpc.pb.h"
+#include "server/service/limits.h"
+
+namespace eddy::service {
+
+// Thread-safe: handlers share only the immutable limits.
+class FieldsService final : public eddy::v1::Fields::Service {
+ public:
+  explicit FieldsService(const ServerLimits& limits) : limits_(limits) {}
+
+  grpc::Status SampleNoise(grpc::ServerContext* context, const v1::SampleNoiseRequest* request,
+                           v1::SampleNoiseResponse* response) override;
+  grpc::Status SampleVelocity(grpc::ServerContext* context,
+                              const v1::SampleVelocityRequest* request,
+                              v1::SampleVelocityResponse* response) override;
+  grpc::Status RenderLic(grpc::ServerContext* context, const v1::RenderLicRequest* request,
+                         v1::RenderLicResponse* response) override;
+
+ private:
+  const ServerLimits limits_;
+};
+
+}  // namespace eddy::service
+
+#endif  // EDDY_SERVER_SERVICE_FIELDS_SERVICE_H_

@@ -1,0 +1,44 @@
+// StudiesService: the eddy.v1.Studies RPC (integrator convergence studies)
+// as a synchronous gRPC service over RunConvergenceStudy (analysis/study.h).
+//
+// The handler blocks while the study runs, so it belongs on the sync
+// server's thread pool. The study polls the call between rows and every
+// 65536 steps and stops with DEADLINE_EXCEEDED or CANCELLED. The total
+// steps (the field problem's reference included) are capped by
+// --max_study_steps (RESOURCE_EXHAUSTED, before any work).
+//
+// Request mapping (studies.proto has the contract): the field problem
+// integrates a particle in the 3D curl-noise field `field`
+// (UseCurlNoiseField) from `field_start`; `field` and `field_start` are
+// ignored by the other problems. INTEGRATOR_UNSPECIFIED entries in
+// `integrators` are rejected (an empty list means all that apply).
+//
+// Example:
+//   StudiesService studies(limits);
+//   grpc::ServerBuilder builder;
+//   builder.RegisterService(&studies);
+
+#ifndef EDDY_SERVER_SERVICE_STUDIES_SERVICE_H_
+#define EDDY_SERVER_SERVICE_STUDIES_SERVICE_H_
+
+#include "eddy/v1/studies.grpc.pb.h"
+#include "server/service/limits.h"
+
+namespace eddy::service {
+
+// Thread-safe: handlers share only the immutable limits.
+class StudiesService final : public eddy::v1::Studies::Service {
+ public:
+  explicit StudiesService(const ServerLimits& limits) : limits_(limits) {}
+
+  grpc::Status RunConvergence(grpc::ServerContext* context,
+                              const v1::RunConvergenceRequest* request,
+                              v1::RunConvergenceResponse* response) override;
+
+ private:
+  const ServerLimits limits_;
+};
+
+}  // namespace eddy::service
+
+#endif  // EDDY_SERVER_SERVICE_STUDIES_SERVICE_H_

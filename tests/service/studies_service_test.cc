@@ -1,0 +1,316 @@
+// StudiesService over a real loopback channel: observed orders against the
+// maths, response mapping, edge validation, the step limit, deadlines and
+// cancellation.
+
+#include "server/service/studies_service.h"
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "eddy/v1/studies.grpc.pb.h"
+#include "grpcpp/grpcpp.h"
+#include "gtest/gtest.h"
+#include "server/service/limits.h"
+
+namespace eddy::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// An in-process eddyd serving Studies on 127.0.0.1 (a free port).
+class StudiesServer {
+ public:
+  explicit StudiesServer(const ServerLimits& limits = ServerLimits()) : service_(limits) {
+    grpc::ServerBuilder builder;
+    int port = 0;
+    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+    builder.RegisterService(&service_);
+    server_ = builder.BuildAndStart();
+    stub_ = v1::Studies::NewStub(
+        grpc::CreateChannel(absl::StrCat("127.0.0.1:", port), grpc::InsecureChannelCredentials()));
+  }
+  ~StudiesServer() { Shutdown(); }
+
+  // RunConvergence with an optional deadline (0 = none).
+  grpc::Status Run(const v1::RunConvergenceRequest& request, v1::RunConvergenceResponse* response,
+                   int deadline_ms = 0) {
+    grpc::ClientContext context;
+    if (deadline_ms > 0) {
+      context.set_deadline(std::chrono::system_clock::now() +
+                           std::chrono::milliseconds(deadline_ms));
+    }
+    return stub_->RunConvergence(&context, request, response);
+  }
+  v1::Studies::Stub& stub() { return *stub_; }
+
+  // Waits for running handlers to return (no cancellation).
+  double Shutdown() {
+    const auto start = Clock::now();
+    if (server_ != nullptr) server_->Shutdown();
+    server_.reset();
+    return std::chrono::duration<double>(Clock::now() - start).count();
+  }
+
+ private:
+  StudiesService service_;
+  std::unique_ptr<grpc::Server> server_;
+  std::unique_ptr<v1::Studies::Stub> stub_;
+};
+
+const v1::IntegratorSummary* Summary(const v1::RunConvergenceResponse& response,
+                                     v1::Integrator integrator) {
+  for (const v1::IntegratorSummary& s : response.summaries()) {
+    if (s.integrator() == integrator) return &s;
+  }
+  return nullptr;
+}
+
+void ExpectError(const grpc::Status& status, grpc::StatusCode code, const std::string& field) {
+  EXPECT_EQ(status.error_code(), code) << status.error_message();
+  EXPECT_NE(status.error_message().find(field), std::string::npos)
+      << "message \"" << status.error_message() << "\" does not name " << field;
+}
+
+// Halving h divides an order-p error by 2^p: RK4 ≈ 4, Euler ≈ 1.
+TEST(RunConvergence, CircleObservesRk4OrderFourAndEulerOrderOne) {
+  StudiesServer server;
+  v1::RunConvergenceRequest request;  // problem unset = circle
+  request.add_integrators(v1::INTEGRATOR_EULER);
+  request.add_integrators(v1::INTEGRATOR_RK4);
+  // Asymptotic for both: Euler's error is still non-linear in h at 16 steps
+  // per lap; RK4's stays well above rounding at 1024 (~1e-9).
+  const int steps[] = {64, 128, 256, 512, 1024};
+  for (int n : steps) request.add_steps(n);
+  v1::RunConvergenceResponse response;
+  const grpc::Status status = server.Run(request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(response.problem(), v1::STUDY_PROBLEM_CIRCLE);
+  EXPECT_NEAR(response.duration(), 2 * kPi, 1e-12);
+  EXPECT_EQ(response.reference_steps(), 0);
+  ASSERT_EQ(response.rows_size(), 10);
+  ASSERT_EQ(response.summaries_size(), 2);
+  for (int i = 0; i < 10; ++i) {
+    const v1::StudyRow& row = response.rows(i);
+    EXPECT_EQ(row.integrator(), i < 5 ? v1::INTEGRATOR_EULER : v1::INTEGRATOR_RK4);
+    EXPECT_EQ(row.steps(), steps[i % 5]);
+    EXPECT_NEAR(row.h(), 2 * kPi / steps[i % 5], 1e-15);
+    EXPECT_EQ(row.force_evaluations(), (i < 5 ? 1 : 4) * steps[i % 5]);
+    EXPECT_TRUE(std::isfinite(row.drift()));  // the circle's radius drift
+    EXPECT_FALSE(row.unstable());
+  }
+  // Forward Euler's radius grows: (1 + h²)^(N/2) − 1 > 0.
+  EXPECT_GT(response.rows(0).drift(), 0);
+  const v1::IntegratorSummary* euler = Summary(response, v1::INTEGRATOR_EULER);
+  const v1::IntegratorSummary* rk4 = Summary(response, v1::INTEGRATOR_RK4);
+  ASSERT_NE(euler, nullptr);
+  ASSERT_NE(rk4, nullptr);
+  EXPECT_NEAR(rk4->observed_order(), 4, 0.15);
+  EXPECT_NEAR(euler->observed_order(), 1, 0.15);
+  EXPECT_EQ(rk4->rows_used(), 5);
+  EXPECT_FALSE(rk4->has_largest_unstable_h());
+}
+
+TEST(RunConvergence, FieldProblemObservesRk4OrderFour) {
+  StudiesServer server;
+  v1::RunConvergenceRequest request;
+  request.set_problem(v1::STUDY_PROBLEM_FIELD);
+  request.add_integrators(v1::INTEGRATOR_RK4);
+  for (int n : {16, 32, 64, 128}) request.add_steps(n);
+  // Smooth and slow (2 octaves from f_0 = 0.5): a path of ~1 unit that stays
+  // asymptotic before lattice-face crossings (the noise is only C2) lower
+  // RK4's order; as in tests/analysis/field_study_test.cc.
+  request.mutable_field()->set_seed(11);
+  request.mutable_field()->mutable_fbm()->set_octaves(2);
+  request.mutable_field()->mutable_fbm()->set_frequency(0.5);
+  request.mutable_field_start()->set_x(0.1);
+  request.mutable_field_start()->set_y(0.2);
+  request.mutable_field_start()->set_z(0.3);
+  v1::RunConvergenceResponse response;
+  const grpc::Status status = server.Run(request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(response.problem(), v1::STUDY_PROBLEM_FIELD);
+  EXPECT_EQ(response.duration(), 1);
+  EXPECT_EQ(response.reference_steps(), 16 * 128);
+  ASSERT_EQ(response.rows_size(), 4);
+  for (const v1::StudyRow& row : response.rows()) {
+    EXPECT_TRUE(std::isnan(row.drift()));  // no invariant: NaN crosses the wire
+    EXPECT_GT(row.final_error(), 0);
+  }
+  ASSERT_EQ(response.summaries_size(), 1);
+  EXPECT_NEAR(response.summaries(0).observed_order(), 4, 0.3);
+}
+
+TEST(RunConvergence, DecayMapsInstabilitySkipsAndNaNOrders) {
+  StudiesServer server;
+  v1::RunConvergenceRequest request;  // all integrators that apply
+  request.set_problem(v1::STUDY_PROBLEM_DECAY);
+  for (int n : {16, 32, 64, 128}) request.add_steps(n);  // h λ = 3.1, 1.6, 0.8, 0.4
+  v1::RunConvergenceResponse response;
+  const grpc::Status status = server.Run(request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  const v1::IntegratorSummary* euler = Summary(response, v1::INTEGRATOR_EULER);
+  const v1::IntegratorSummary* backward = Summary(response, v1::INTEGRATOR_BACKWARD_EULER);
+  const v1::IntegratorSummary* leapfrog = Summary(response, v1::INTEGRATOR_LEAPFROG);
+  ASSERT_NE(euler, nullptr);
+  ASSERT_NE(backward, nullptr);
+  ASSERT_NE(leapfrog, nullptr);
+  ASSERT_TRUE(euler->has_largest_unstable_h());
+  EXPECT_DOUBLE_EQ(euler->largest_unstable_h(), 1.0 / 16);
+  EXPECT_FALSE(backward->has_largest_unstable_h());
+  EXPECT_TRUE(leapfrog->skipped());
+  EXPECT_FALSE(leapfrog->note().empty());
+  EXPECT_TRUE(std::isnan(leapfrog->observed_order()));
+  EXPECT_EQ(response.rows(0).integrator(), v1::INTEGRATOR_EULER);
+  EXPECT_TRUE(response.rows(0).unstable());
+}
+
+TEST(RunConvergenceValidation, BadInputsNameTheirField) {
+  StudiesServer server;
+  v1::RunConvergenceResponse response;
+  const auto kInvalid = grpc::StatusCode::INVALID_ARGUMENT;
+  {
+    v1::RunConvergenceRequest r;
+    r.add_integrators(v1::INTEGRATOR_RK4);
+    r.add_integrators(v1::INTEGRATOR_UNSPECIFIED);
+    ExpectError(server.Run(r, &response), kInvalid, "integrators[1]");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.add_integrators(static_cast<v1::Integrator>(42));
+    ExpectError(server.Run(r, &response), kInvalid, "integrators[0]");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.add_integrators(v1::INTEGRATOR_RK4);
+    r.add_integrators(v1::INTEGRATOR_RK4);
+    ExpectError(server.Run(r, &response), kInvalid, "integrators[1]");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(static_cast<v1::StudyProblem>(9));
+    ExpectError(server.Run(r, &response), kInvalid, "problem");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.add_steps(16);
+    r.add_steps(0);
+    ExpectError(server.Run(r, &response), kInvalid, "steps[1]");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_laps(NAN);
+    ExpectError(server.Run(r, &response), kInvalid, "laps");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(v1::STUDY_PROBLEM_DECAY);
+    r.set_duration(0);  // set explicitly: (0, 1e6]
+    ExpectError(server.Run(r, &response), kInvalid, "duration");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(v1::STUDY_PROBLEM_DECAY);
+    r.set_decay_rate(-1);
+    ExpectError(server.Run(r, &response), kInvalid, "decay_rate");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_newton_tolerance(2);
+    ExpectError(server.Run(r, &response), kInvalid, "newton_tolerance");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_newton_max_iterations(0);
+    ExpectError(server.Run(r, &response), kInvalid, "newton_max_iterations");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(v1::STUDY_PROBLEM_FIELD);
+    r.mutable_field_start()->set_y(INFINITY);
+    ExpectError(server.Run(r, &response), kInvalid, "field_start.y");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(v1::STUDY_PROBLEM_FIELD);
+    r.mutable_field()->mutable_fbm()->set_octaves(50);
+    ExpectError(server.Run(r, &response), kInvalid, "field.fbm.octaves");
+  }
+  {
+    v1::RunConvergenceRequest r;  // leapfrog needs x'' = a; decay is first-order
+    r.set_problem(v1::STUDY_PROBLEM_DECAY);
+    r.add_integrators(v1::INTEGRATOR_LEAPFROG);
+    ExpectError(server.Run(r, &response), grpc::StatusCode::FAILED_PRECONDITION, "leapfrog");
+  }
+}
+
+TEST(RunConvergenceLimits, OverMaxStudyStepsIsResourceExhausted) {
+  ServerLimits limits;
+  limits.max_study_steps = 10000;
+  StudiesServer server(limits);
+  v1::RunConvergenceRequest request;
+  request.add_integrators(v1::INTEGRATOR_RK4);
+  request.add_steps(20000);
+  v1::RunConvergenceResponse response;
+  ExpectError(server.Run(request, &response), grpc::StatusCode::RESOURCE_EXHAUSTED,
+              "max_study_steps");
+  // The field problem's reference counts: 16 · 1000 = 16000 > 10000.
+  request.set_problem(v1::STUDY_PROBLEM_FIELD);
+  request.set_steps(0, 1000);
+  ExpectError(server.Run(request, &response), grpc::StatusCode::RESOURCE_EXHAUSTED,
+              "max_study_steps");
+  request.set_problem(v1::STUDY_PROBLEM_CIRCLE);
+  request.set_steps(0, 10000);  // at the limit
+  EXPECT_TRUE(server.Run(request, &response).ok());
+}
+
+constexpr double kPromptSeconds = 3;
+
+// 10^9 RK4 steps (about half a minute) on a server that allows them; the
+// deadline or cancellation stops the study at its next poll (every 65536
+// steps).
+v1::RunConvergenceRequest LongStudy() {
+  v1::RunConvergenceRequest request;
+  request.add_integrators(v1::INTEGRATOR_RK4);
+  request.add_steps(10'000'000);
+  request.set_laps(100);
+  return request;
+}
+
+ServerLimits GenerousLimits() {
+  ServerLimits limits;
+  limits.max_study_steps = 1'000'000'000'000;
+  return limits;
+}
+
+TEST(RunConvergenceDeadline, LongStudyStopsAtTheDeadline) {
+  StudiesServer server(GenerousLimits());
+  v1::RunConvergenceResponse response;
+  const auto start = Clock::now();
+  const grpc::Status status = server.Run(LongStudy(), &response, /*deadline_ms=*/10);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - start).count(), kPromptSeconds);
+  EXPECT_LT(server.Shutdown(), kPromptSeconds);
+}
+
+TEST(RunConvergenceDeadline, CancelledStudyStops) {
+  StudiesServer server(GenerousLimits());
+  v1::RunConvergenceResponse response;
+  grpc::ClientContext context;
+  std::thread canceller([&context] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    context.TryCancel();
+  });
+  const grpc::Status status = server.stub().RunConvergence(&context, LongStudy(), &response);
+  canceller.join();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << status.error_message();
+  EXPECT_LT(server.Shutdown(), kPromptSeconds);
+}
+
+}  // namespace
+}  // namespace eddy::service
