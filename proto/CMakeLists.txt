@@ -3,7 +3,9 @@ set(EDDY_PROTO_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/eddy/v1/types.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/eddy/v1/sessions.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/eddy/v1/fields.proto
-  ${CMAKE_CURRENT_SOURCE_DIR}/eddy/v1/studies.proto)
+  ${CMAKE_CURRENT_SOURCE_DIR}/eddy/v1/studies.proto
+  # The standard health service; Debian ships no C++ client stub for it.
+  ${CMAKE_CURRENT_SOURCE_DIR}/grpc/health/v1/health.proto)
 
 add_library(eddy_proto)
 target_sources(eddy_proto PRIVATE ${EDDY_PROTO_FILES})

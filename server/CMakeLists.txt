@@ -64,4 +64,5 @@ target_link_libraries(eddy_service
 
 add_executable(eddyd main.cc)
 target_link_libraries(eddyd PRIVATE eddy_service absl::flags absl::flags_parse absl::flags_usage
+                      absl::flags_usage_internal
                       eddy_warnings)

@@ -9,6 +9,7 @@
 
 #include <signal.h>
 
+#include <cctype>
 #include <cstdio>
 #include <string>
 #include <thread>
@@ -16,6 +17,8 @@
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
+#include "absl/flags/usage_config.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
 #include "server/service/log.h"
@@ -26,6 +29,9 @@ ABSL_FLAG(int, threads, 0, "Simulation worker threads; 0 = all cores.");
 ABSL_FLAG(std::string, advertise, "",
           "Address clients should use for this replica's sessions (reported as Session.owner); "
           "empty = the listen address.");
+ABSL_FLAG(std::string, replica, "",
+          "This replica's name (e.g. the Kubernetes pod name); session ids become "
+          "NAME/s-... so clients route session calls to the owning replica.");
 ABSL_FLAG(int, max_sessions, 64, "Most sessions this replica hosts at once.");
 ABSL_FLAG(int64_t, max_particles, 2000000, "Most particles in one session.");
 ABSL_FLAG(int, max_viewers, 64, "Most WatchSession streams per session.");
@@ -46,6 +52,13 @@ int Fail(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // --help lists the flags of this file.
+  absl::FlagsUsageConfig usage;
+  usage.contains_help_flags = [](absl::string_view file) {
+    return absl::StrContains(file, "server/main.cc");
+  };
+  usage.contains_helpshort_flags = usage.contains_help_flags;
+  absl::SetFlagsUsageConfig(usage);
   absl::SetProgramUsageMessage(
       "eddy simulation server: sessions of particles in procedural flow fields, streamed over "
       "gRPC.\nUsage: eddyd [--listen=HOST:PORT] [--threads=N] [limits...]");
@@ -56,6 +69,12 @@ int main(int argc, char** argv) {
   options.listen = absl::GetFlag(FLAGS_listen);
   options.workers = absl::GetFlag(FLAGS_threads);
   options.advertise = absl::GetFlag(FLAGS_advertise);
+  options.replica = absl::GetFlag(FLAGS_replica);
+  for (char c : options.replica) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.')) {
+      return Fail("--replica may hold only letters, digits, '-' and '.' (a DNS label)");
+    }
+  }
   options.limits.max_sessions = absl::GetFlag(FLAGS_max_sessions);
   options.limits.max_particles = absl::GetFlag(FLAGS_max_particles);
   options.limits.max_viewers = absl::GetFlag(FLAGS_max_viewers);

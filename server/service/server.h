@@ -36,6 +36,9 @@ class EddyServer {
     // The address clients should use for this replica's sessions (reported
     // as Session.owner); empty = the listen address with the chosen port.
     std::string advertise;
+    // This replica's name (e.g. the StatefulSet pod name); prefixes session
+    // ids as "<replica>/s-...". Empty = plain "s-..." ids.
+    std::string replica;
   };
 
   // Builds and starts the server. UNAVAILABLE if the address cannot be bound.

@@ -22,8 +22,12 @@ absl::Status UnknownSession(const std::string& id) {
 
 }  // namespace
 
-SessionManager::SessionManager(const ServerLimits& limits, int workers, std::string owner)
-    : limits_(limits), scheduler_(workers), owner_(std::move(owner)) {
+SessionManager::SessionManager(const ServerLimits& limits, int workers, std::string owner,
+                               std::string replica)
+    : limits_(limits),
+      replica_(std::move(replica)),
+      scheduler_(workers),
+      owner_(std::move(owner)) {
   std::random_device rd;
   id_state_ = (static_cast<uint64_t>(rd()) << 32) ^ rd();
 }
@@ -38,7 +42,8 @@ void SessionManager::set_owner(const std::string& owner) {
 std::string SessionManager::NewId() {
   while (true) {
     SplitMix64 rng(id_state_++);
-    std::string id = absl::StrFormat("s-%012x", rng.Next() & 0xFFFFFFFFFFFFull);
+    std::string id = absl::StrFormat("%s%ss-%012x", replica_, replica_.empty() ? "" : "/",
+                                     rng.Next() & 0xFFFFFFFFFFFFull);
     if (sessions_.count(id) == 0) return id;
   }
 }

@@ -26,7 +26,11 @@ namespace eddy::service {
 class SessionManager {
  public:
   // `owner` is this replica's advertised address, reported in every Session.
-  SessionManager(const ServerLimits& limits, int workers, std::string owner);
+  // A non-empty `replica` (e.g. a StatefulSet pod name) prefixes every
+  // session id as "<replica>/s-<12 hex>", so a client holding only the id
+  // knows which replica owns the session.
+  SessionManager(const ServerLimits& limits, int workers, std::string owner,
+                 std::string replica = "");
   ~SessionManager();
 
   const ServerLimits& limits() const { return limits_; }
@@ -55,6 +59,7 @@ class SessionManager {
   std::string NewId() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   const ServerLimits limits_;
+  const std::string replica_;
   Scheduler scheduler_;
 
   absl::Mutex mu_;

@@ -27,11 +27,13 @@ using Clock = std::chrono::steady_clock;
 
 class TestServer {
  public:
-  explicit TestServer(int workers = 2, ServerLimits limits = ServerLimits()) {
+  explicit TestServer(int workers = 2, ServerLimits limits = ServerLimits(),
+                      std::string replica = "") {
     EddyServer::Options options;
     options.listen = "127.0.0.1:0";
     options.workers = workers;
     options.limits = limits;
+    options.replica = replica;
     auto started = EddyServer::Start(options);
     EXPECT_TRUE(started.ok()) << started.status();
     server_ = std::move(started).value();
@@ -169,6 +171,14 @@ TEST(SessionsService, CreateGetListStepUpdateDeleteAgainstTheCore) {
   v1::Session gone;
   EXPECT_EQ(t.stub().GetSession(Context().get(), get, &gone).error_code(),
             grpc::StatusCode::NOT_FOUND);
+}
+
+TEST(SessionsService, ReplicaNamePrefixesSessionIds) {
+  TestServer t(1, ServerLimits(), "eddyd-3");
+  const v1::Session s = Create(t, PausedConfig(10));
+  EXPECT_EQ(s.id().rfind("eddyd-3/s-", 0), 0u) << s.id();
+  EXPECT_EQ(s.id().size(), std::string("eddyd-3/s-").size() + 12);
+  EXPECT_EQ(Get(t, s.id()).id(), s.id());
 }
 
 TEST(SessionsService, UpdateChangesDtAndFieldLive) {
