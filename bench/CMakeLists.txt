@@ -9,3 +9,11 @@ add_executable(eddy_bench
   sim_bench.cc)
 target_link_libraries(eddy_bench PRIVATE
   eddy_field eddy_sim benchmark::benchmark benchmark::benchmark_main eddy_warnings)
+
+# eddy_service_bench: the service over loopback against an in-process eddyd
+# (streaming vs a raw gRPC stream, viewer fan-out CPU, StepSession vs the
+# core).
+#   ./build/bench/eddy_service_bench --benchmark_min_time=1
+add_executable(eddy_service_bench service_bench.cc)
+target_link_libraries(eddy_service_bench PRIVATE
+  eddy_service benchmark::benchmark eddy_warnings)

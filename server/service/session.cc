@@ -198,13 +198,19 @@ void Session::MaybePublish(bool force) {
   frame->bounds_min = p.domain_min;
   frame->bounds_max = p.domain_max;
   if (frame->dimension == 2) frame->bounds_min[2] = frame->bounds_max[2] = 0;
-  frame->positions.reserve(3 * sim_->size());
-  sim_->CopyPositions(1, sim_->size(), &frame->positions);
+  // The raw copies live in per-session scratch buffers, reused from one
+  // publication to the next; a published frame keeps only its encodings.
+  scratch_positions_.clear();
+  sim_->CopyPositions(1, sim_->size(), &scratch_positions_);
+  frame->positions.swap(scratch_positions_);
   if (demand.velocities) {
-    frame->velocities.reserve(3 * sim_->size());
-    sim_->CopyVelocities(1, sim_->size(), &frame->velocities);
+    scratch_velocities_.clear();
+    sim_->CopyVelocities(1, sim_->size(), &scratch_velocities_);
+    frame->velocities.swap(scratch_velocities_);
   }
   for (const EncodingKey& key : demand.keys) EncodeBody(key, frame.get());
+  frame->positions.swap(scratch_positions_);
+  frame->velocities.swap(scratch_velocities_);
   last_published_step_ = step;
   last_publish_ = now;
   hub_->Publish(frame);

@@ -99,6 +99,8 @@ class Session {
   uint64_t published_ = 0;
   int64_t last_published_step_ = -1;
   absl::Time last_publish_ = absl::InfinitePast();
+  std::vector<float> scratch_positions_;
+  std::vector<float> scratch_velocities_;
 
   // Guarded by the Scheduler's mutex (see scheduler.h).
   int chunks_left_ = 0;

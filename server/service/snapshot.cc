@@ -1,28 +1,51 @@
 #include "server/service/snapshot.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <vector>
 
+#include "absl/base/thread_annotations.h"
+#include "absl/synchronization/mutex.h"
+#include "google/protobuf/io/coded_stream.h"
 #include "server/util/status.h"
 
 namespace eddy::service {
 namespace {
 
-// Little-endian uint16 quantisation of v in [lo, hi] (clamped).
-void PutQuantized(float v, double lo, double hi, std::string* out) {
+// Little-endian uint16 quantisation of v in [lo, hi] (clamped), at out.
+inline uint8_t* PutQuantized(float v, double lo, double hi, uint8_t* out) {
   double s = hi > lo ? (v - lo) / (hi - lo) : 0.0;
   if (!(s >= 0)) s = 0;  // NaN too
   if (s > 1) s = 1;
   const uint16_t q = static_cast<uint16_t>(std::lround(s * 65535.0));
-  out->push_back(static_cast<char>(q & 0xFF));
-  out->push_back(static_cast<char>(q >> 8));
+  out[0] = static_cast<uint8_t>(q & 0xFF);
+  out[1] = static_cast<uint8_t>(q >> 8);
+  return out + 2;
 }
 
-void PutFloat(float v, std::string* out) {
-  char b[4];
-  std::memcpy(b, &v, 4);  // the host is little-endian (x86-64, arm64)
-  out->append(b, 4);
+inline uint8_t* PutFloat(float v, uint8_t* out) {
+  std::memcpy(out, &v, 4);  // the host is little-endian (x86-64, arm64)
+  return out + 4;
+}
+
+// Writes `count` triples xyz[3 i stride ..] as float32 or quantised to
+// [lo[k], hi[k]] per component.
+uint8_t* PutTriples(const float* xyz, size_t count, size_t stride, bool quantized,
+                    const double lo[3], const double hi[3], uint8_t* out) {
+  if (!quantized && stride == 1) {
+    std::memcpy(out, xyz, count * 12);
+    return out + count * 12;
+  }
+  for (size_t i = 0; i < count; ++i) {
+    const float* p = &xyz[3 * i * stride];
+    for (int k = 0; k < 3; ++k) {
+      out = quantized ? PutQuantized(p[k], lo[k], hi[k], out) : PutFloat(p[k], out);
+    }
+  }
+  return out;
 }
 
 grpc::Slice SerializeToSlice(const google::protobuf::MessageLite& m) {
@@ -30,6 +53,94 @@ grpc::Slice SerializeToSlice(const google::protobuf::MessageLite& m) {
   grpc::Slice slice(n);
   m.SerializeWithCachedSizesToArray(const_cast<uint8_t*>(slice.begin()));
   return slice;
+}
+
+// Large bodies come from a small pool of recycled buffers. A body lives
+// until the last viewer's write of it completes, so with several viewers
+// several bodies are alive at once, and malloc keeps handing their memory
+// back to the kernel and faulting it in again (~300 page faults per
+// 100k-particle body). Up to kMaxFreeBytes of free buffers are kept.
+class BodyPool {
+ public:
+  // Never destroyed: slices may be released after main returns.
+  static BodyPool& Instance() {
+    static BodyPool* const pool = new BodyPool();
+    return *pool;
+  }
+
+  grpc::Slice Take(size_t size) {
+    if (size < kMinPooled) return grpc::Slice(size);
+    Block* block = nullptr;
+    {
+      absl::MutexLock lock(&mu_);
+      // The smallest free buffer that fits without wasting more than half.
+      auto best = free_.end();
+      for (auto it = free_.begin(); it != free_.end(); ++it) {
+        if ((*it)->capacity >= size && (*it)->capacity / 2 <= size &&
+            (best == free_.end() || (*it)->capacity < (*best)->capacity)) {
+          best = it;
+        }
+      }
+      if (best != free_.end()) {
+        block = *best;
+        free_bytes_ -= block->capacity;
+        free_.erase(best);
+      }
+    }
+    if (block == nullptr) {
+      const size_t capacity = (size + kPage - 1) / kPage * kPage;
+      // Not value-initialised: every byte is written by EncodeBody.
+      block = new Block{this, capacity, std::unique_ptr<uint8_t[]>(new uint8_t[capacity])};
+    }
+    return grpc::Slice(block->data.get(), size, &BodyPool::Release, block);
+  }
+
+ private:
+  static constexpr size_t kMinPooled = 64 << 10;
+  static constexpr size_t kPage = 4096;
+  static constexpr size_t kMaxFreeBytes = 64 << 20;
+
+  struct Block {
+    BodyPool* pool;
+    size_t capacity;
+    std::unique_ptr<uint8_t[]> data;
+  };
+
+  static void Release(void* user_data) {
+    Block* block = static_cast<Block*>(user_data);
+    BodyPool* pool = block->pool;
+    {
+      absl::MutexLock lock(&pool->mu_);
+      if (pool->free_bytes_ + block->capacity <= kMaxFreeBytes) {
+        pool->free_bytes_ += block->capacity;
+        pool->free_.push_back(block);
+        return;
+      }
+    }
+    delete block;
+  }
+
+  absl::Mutex mu_;
+  std::vector<Block*> free_ ABSL_GUARDED_BY(mu_);
+  size_t free_bytes_ ABSL_GUARDED_BY(mu_) = 0;
+};
+
+// A length-delimited field (wire type 2, number < 16) written by hand, so
+// that the large payloads go straight into the body: tag, length, bytes.
+// Proto3 omits an empty bytes field.
+size_t BytesFieldSize(size_t payload) {
+  using google::protobuf::io::CodedOutputStream;
+  return payload == 0 ? 0 : 1 + CodedOutputStream::VarintSize64(payload) + payload;
+}
+
+uint8_t* PutBytesFieldHeader(int number, size_t payload, uint8_t* out) {
+  using google::protobuf::io::CodedOutputStream;
+  *out++ = static_cast<uint8_t>((number << 3) | 2);
+  return CodedOutputStream::WriteVarint64ToArray(payload, out);
+}
+
+uint8_t* PutMessage(const google::protobuf::MessageLite& m, uint8_t* out) {
+  return m.SerializeWithCachedSizesToArray(out);
 }
 
 }  // namespace
@@ -75,17 +186,22 @@ EncodingKey EncodingKey::For(const ViewerOptions& o, uint64_t total) {
   return k;
 }
 
+// The body is the serialization of a Snapshot without `skipped`, byte for
+// byte what SerializeToString would give (fields in number order: 1-11,
+// positions 12, velocities 13, velocity_scale 14, speed 15, max_speed 16),
+// but written in one pass into one buffer: the bytes fields are never built
+// as strings and copied again.
 void EncodeBody(const EncodingKey& key, Frame* f) {
-  v1::Snapshot s;
-  s.set_session_id(f->session_id);
-  s.set_sequence(f->sequence);
-  s.set_step(f->step);
-  s.set_time(f->time);
-  s.set_dimension(f->dimension);
-  s.set_total_particles(f->total_particles);
-  s.set_stride(key.stride);
-  s.set_encoding(static_cast<v1::Encoding>(key.encoding));
-  v1::Box* b = s.mutable_bounds();
+  v1::Snapshot head;  // fields 1-11
+  head.set_session_id(f->session_id);
+  head.set_sequence(f->sequence);
+  head.set_step(f->step);
+  head.set_time(f->time);
+  head.set_dimension(f->dimension);
+  head.set_total_particles(f->total_particles);
+  head.set_stride(key.stride);
+  head.set_encoding(static_cast<v1::Encoding>(key.encoding));
+  v1::Box* b = head.mutable_bounds();
   b->mutable_min()->set_x(f->bounds_min[0]);
   b->mutable_min()->set_y(f->bounds_min[1]);
   b->mutable_min()->set_z(f->bounds_min[2]);
@@ -96,21 +212,13 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
   const bool quantized = key.encoding == v1::ENCODING_QUANTIZED16;
   const size_t stride = static_cast<size_t>(key.stride);
   const size_t count = f->total_particles == 0 ? 0 : (f->total_particles - 1) / stride + 1;
-  s.set_particle_count(static_cast<uint32_t>(count));
+  head.set_particle_count(static_cast<uint32_t>(count));
+  const size_t value_bytes = quantized ? 2 : 4;
+  const size_t triples_bytes = count * 3 * value_bytes;
 
-  std::string* pos = s.mutable_positions();
-  pos->reserve(count * 3 * (quantized ? 2 : 4));
-  for (size_t i = 0; i < count; ++i) {
-    const float* p = &f->positions[3 * i * stride];
-    for (int k = 0; k < 3; ++k) {
-      if (quantized) {
-        PutQuantized(p[k], f->bounds_min[k], f->bounds_max[k], pos);
-      } else {
-        PutFloat(p[k], pos);
-      }
-    }
-  }
-  if (key.velocities || key.speed) {
+  const bool with_velocity_data = key.velocities || key.speed;
+  v1::Snapshot velocity_scale, max_speed;  // fields 14 and 16 alone
+  if (with_velocity_data) {
     double vmax = 0, smax = 0;
     for (size_t i = 0; i < count; ++i) {
       const float* v = &f->velocities[3 * i * stride];
@@ -121,27 +229,44 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
       }
       if (std::isfinite(s2)) smax = std::max(smax, std::sqrt(s2));
     }
-    s.set_velocity_scale(vmax);
-    s.set_max_speed(smax);
-    if (key.velocities) {
-      std::string* vel = s.mutable_velocities();
-      for (size_t i = 0; i < count; ++i) {
-        const float* v = &f->velocities[3 * i * stride];
-        for (int k = 0; k < 3; ++k) {
-          quantized ? PutQuantized(v[k], -vmax, vmax, vel) : PutFloat(v[k], vel);
-        }
-      }
-    }
-    if (key.speed) {
-      std::string* sp = s.mutable_speed();
-      for (size_t i = 0; i < count; ++i) {
-        const float* v = &f->velocities[3 * i * stride];
-        const float speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        quantized ? PutQuantized(speed, 0, smax, sp) : PutFloat(speed, sp);
-      }
+    velocity_scale.set_velocity_scale(vmax);
+    max_speed.set_max_speed(smax);
+  }
+  const size_t velocities_bytes = key.velocities ? triples_bytes : 0;
+  const size_t speed_bytes = key.speed ? count * value_bytes : 0;
+
+  const size_t size = head.ByteSizeLong() + BytesFieldSize(triples_bytes) +
+                      BytesFieldSize(velocities_bytes) + velocity_scale.ByteSizeLong() +
+                      BytesFieldSize(speed_bytes) + max_speed.ByteSizeLong();
+  grpc::Slice body = BodyPool::Instance().Take(size);
+  uint8_t* out = const_cast<uint8_t*>(body.begin());
+  out = PutMessage(head, out);
+  if (triples_bytes > 0) {
+    out = PutBytesFieldHeader(12, triples_bytes, out);
+    const double lo[3] = {f->bounds_min[0], f->bounds_min[1], f->bounds_min[2]};
+    const double hi[3] = {f->bounds_max[0], f->bounds_max[1], f->bounds_max[2]};
+    out = PutTriples(f->positions.data(), count, stride, quantized, lo, hi, out);
+  }
+  if (velocities_bytes > 0) {
+    out = PutBytesFieldHeader(13, velocities_bytes, out);
+    const double vmax = velocity_scale.velocity_scale();
+    const double lo[3] = {-vmax, -vmax, -vmax};
+    const double hi[3] = {vmax, vmax, vmax};
+    out = PutTriples(f->velocities.data(), count, stride, quantized, lo, hi, out);
+  }
+  out = PutMessage(velocity_scale, out);
+  if (speed_bytes > 0) {
+    out = PutBytesFieldHeader(15, speed_bytes, out);
+    const double smax = max_speed.max_speed();
+    for (size_t i = 0; i < count; ++i) {
+      const float* v = &f->velocities[3 * i * stride];
+      const float speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+      out = quantized ? PutQuantized(speed, 0, smax, out) : PutFloat(speed, out);
     }
   }
-  f->bodies.emplace(key, SerializeToSlice(s));
+  out = PutMessage(max_speed, out);
+  assert(out == body.end());
+  f->bodies.emplace(key, std::move(body));
 }
 
 grpc::ByteBuffer ViewerMessage(const Frame& frame, const EncodingKey& key, uint64_t skipped) {

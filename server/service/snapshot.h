@@ -63,6 +63,7 @@ struct Frame {
   uint64_t total_particles = 0;
   std::array<double, 3> bounds_min = {0, 0, 0};
   std::array<double, 3> bounds_max = {0, 0, 0};
+  // Raw state, used while encoding and emptied before publication.
   std::vector<float> positions;   // xyz per particle (all particles)
   std::vector<float> velocities;  // xyz per particle, when some viewer asked
   std::map<EncodingKey, grpc::Slice> bodies;  // filled by EncodeBody before publication

@@ -35,7 +35,10 @@ void WatchReactor::Offer(const std::shared_ptr<const Frame>& frame) {
     absl::MutexLock lock(&mu_);
     if (finished_ || close_requested_) return;
     pending_ = frame;  // latest wins; a replaced frame shows up in `skipped`
-    action = NextActionLocked();
+    // Not on the publishing (simulation) thread: the alarm's callback runs
+    // on a gRPC thread and starts the write there, so the kernel's send of
+    // a large snapshot is never charged to the simulation.
+    action = NextActionLocked(/*defer_write=*/true);
   }
   Perform(action);
 }
@@ -53,7 +56,7 @@ void WatchReactor::Close(const grpc::Status& status) {
   Perform(action);
 }
 
-WatchReactor::Action WatchReactor::NextActionLocked() {
+WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
   if (writing_ || finished_ || done_) return Action::kNone;
   if (close_requested_) {
     finished_ = true;
@@ -62,10 +65,10 @@ WatchReactor::Action WatchReactor::NextActionLocked() {
   if (pending_ == nullptr) return Action::kNone;
   const absl::Time now = absl::Now();
   const absl::Time allowed = last_write_ + min_interval_;
-  if (now < allowed) {  // above this viewer's rate: send when allowed
+  if (now < allowed || defer_write) {  // above this viewer's rate, or deferred
     if (alarm_armed_) return Action::kNone;
     alarm_armed_ = true;
-    alarm_time_ = allowed;
+    alarm_time_ = std::max(now, allowed);
     return Action::kArm;
   }
   const EncodingKey key = EncodingKey::For(options_, pending_->total_particles);

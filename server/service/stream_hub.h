@@ -8,10 +8,12 @@
 // two frames.
 //
 // gRPC operations (StartWrite, Finish, Alarm::Set) are claimed under the
-// reactor's lock and started after it is released. gRPC never runs a
-// reaction (OnWriteDone, OnDone) inline from the call that started it, so
-// the publisher may start a write; a frame held back by the viewer's rate
-// limit is sent by the reactor's alarm, so the last state always arrives.
+// reactor's lock and started after it is released (gRPC never runs a
+// reaction such as OnWriteDone inline from the call that started it). The
+// publisher never writes: it arms the reactor's alarm, whose callback starts
+// the write on a gRPC thread. The same alarm holds back frames above the
+// viewer's rate and sends the latest one when allowed, so the last state
+// always arrives.
 //
 // Lock order: StreamHub::mu_ before WatchReactor::mu_.
 
@@ -57,8 +59,9 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   // What to do once mu_ is released.
   enum class Action { kNone, kWrite, kFinish, kArm };
   // Decides the next operation and claims it (sets writing_, finished_ or
-  // alarm_armed_ with alarm_time_).
-  Action NextActionLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // alarm_armed_ with alarm_time_). With `defer_write`, a write that could
+  // start now is handed to the alarm instead.
+  Action NextActionLocked(bool defer_write = false) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Starts the claimed operation. REQUIRES: mu_ not held.
   void Perform(Action action) ABSL_LOCKS_EXCLUDED(mu_);
   void OnAlarm() ABSL_LOCKS_EXCLUDED(mu_);

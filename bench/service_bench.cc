@@ -1,0 +1,763 @@
+// Service benchmarks: an in-process eddyd (EddyServer on 127.0.0.1:0) driven
+// over a real loopback channel.
+//
+//   BM_RawStreamSameSize / BM_StreamSnapshots100k
+//       One viewer reading a 100k-particle float32 snapshot stream (raw
+//       ByteBuffers, no client-side parse) vs a minimal callback generic
+//       gRPC service streaming pre-built messages of the same size and the
+//       same shape ([small header slice][shared body slice]) as fast as the
+//       client reads. items_per_second = messages/s; bytes_per_second.
+//       Target: snapshots >= 0.8 x raw (counter `vs_raw`).
+//   BM_StreamVsRawPaired
+//       Both streams open at once, measured in alternating windows (robust
+//       to load from other processes); counter `vs_raw`.
+//   BM_StreamSessionFixedCost/encode:0, /encode:1
+//       That session's step, and its publication copy + encode, in-process
+//       (no network): the per-snapshot work the raw stream does not do.
+//   BM_FanOutCpuPerSnapshot/1, /8
+//       Server process CPU (CLOCK_PROCESS_CPUTIME_ID) per published snapshot
+//       with 1 or 8 viewers of one session. The viewers run in a child
+//       process (this binary in --viewer mode, started with posix_spawn) so
+//       their CPU is not counted. Target: /8 <= 1.5 x /1 (counter `vs_1`).
+//   BM_SessionStepInProcess / BM_SessionStepThroughServer
+//       The same 20k-particle curl-noise RK4 session stepped by
+//       Simulation::Step vs StepSession over loopback (EddyServer workers =
+//       1). items_per_second = steps/s. Target: server >= 0.9 x in-process
+//       (counter `vs_in_process`).
+//
+//   ./build/bench/eddy_service_bench --benchmark_min_time=1
+//
+// A summary line per target is printed after the run.
+
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "benchmark/benchmark.h"
+#include "eddy/v1/sessions.grpc.pb.h"
+#include "grpcpp/generic/async_generic_service.h"
+#include "grpcpp/grpcpp.h"
+#include "grpcpp/support/sync_stream.h"
+#include "server/service/convert.h"
+#include "server/service/server.h"
+#include "server/service/snapshot.h"
+#include "server/sim/simulation.h"
+
+extern char** environ;
+
+namespace eddy::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr int kStreamParticles = 100'000;
+constexpr int kStepParticles = 20'000;
+constexpr int kStepsPerCall = 4;
+constexpr double kFanOutRateHz = 30;  // published snapshots/s in the fan-out runs
+
+const char* g_argv0 = nullptr;
+// Results kept for the ratios: every run of each benchmark (with
+// --benchmark_repetitions the summary uses medians).
+std::map<std::string, std::vector<double>> g_results;
+
+double Median(const std::string& key) {
+  auto it = g_results.find(key);
+  if (it == g_results.end() || it->second.empty()) return 0;
+  std::vector<double> v = it->second;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+}
+
+double Last(const std::string& key) {
+  auto it = g_results.find(key);
+  return it == g_results.end() || it->second.empty() ? 0 : it->second.back();
+}
+
+// ---------------------------------------------------------------------------
+// Client helpers
+
+std::shared_ptr<grpc::Channel> NewChannel(const std::string& target, int tag) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(-1);
+  args.SetInt("grpc.use_local_subchannel_pool", 1);
+  args.SetString("bench-connection", absl::StrCat(tag));  // its own HTTP/2 connection
+  return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+}
+
+grpc::ByteBuffer Serialized(const google::protobuf::MessageLite& m) {
+  const std::string bytes = m.SerializeAsString();
+  grpc::Slice slice(bytes);
+  return grpc::ByteBuffer(&slice, 1);
+}
+
+// A server-streaming call read as raw ByteBuffers (no parse on the client).
+std::unique_ptr<grpc::ClientReader<grpc::ByteBuffer>> RawStream(grpc::Channel* channel,
+                                                                const char* method,
+                                                                grpc::ClientContext* context,
+                                                                const grpc::ByteBuffer& request) {
+  const grpc::internal::RpcMethod rpc(method, grpc::internal::RpcMethod::SERVER_STREAMING);
+  return std::unique_ptr<grpc::ClientReader<grpc::ByteBuffer>>(
+      grpc::internal::ClientReaderFactory<grpc::ByteBuffer>::Create(channel, rpc, context,
+                                                                    request));
+}
+
+constexpr char kWatchMethod[] = "/eddy.v1.Sessions/WatchSession";
+constexpr char kRawMethod[] = "/bench.Raw/Stream";
+
+grpc::ByteBuffer WatchRequest(const std::string& id) {
+  v1::WatchSessionRequest w;
+  w.set_id(id);
+  w.set_max_rate_hz(1000);  // the API's maximum
+  return Serialized(w);
+}
+
+double ProcessCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+double ProcessMinorFaults() {
+  rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_minflt);
+}
+
+double ProcessUserSeconds() {
+  rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6;
+}
+
+double ProcessSysSeconds() {
+  rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
+}
+
+// ---------------------------------------------------------------------------
+// The in-process eddyd
+
+std::unique_ptr<EddyServer> StartEddy(int workers) {
+  EddyServer::Options options;
+  options.listen = "127.0.0.1:0";
+  options.workers = workers;
+  auto started = EddyServer::Start(options);
+  if (!started.ok()) {
+    std::fprintf(stderr, "EddyServer::Start: %s\n", started.status().ToString().c_str());
+    std::abort();
+  }
+  return std::move(started).value();
+}
+
+std::string CreateSession(EddyServer& server, const v1::SessionConfig& config) {
+  auto created = server.sessions().Create(config);
+  if (!created.ok()) {
+    std::fprintf(stderr, "Create: %s\n", created.status().ToString().c_str());
+    std::abort();
+  }
+  return created->id();
+}
+
+v1::Session GetSession(EddyServer& server, const std::string& id) {
+  auto s = server.sessions().Get(id);
+  if (!s.ok()) std::abort();
+  return *s;
+}
+
+// 100k tracers in a uniform flow, forward Euler, publishing every step: the
+// cheapest possible step, so that the snapshot path dominates.
+v1::SessionConfig StreamConfig(v1::RunState run_state, double target_rate) {
+  v1::SessionConfig c;
+  c.set_particle_count(kStreamParticles);
+  v1::FieldTerm* t = c.mutable_field()->add_terms();
+  t->set_kind(v1::FIELD_KIND_UNIFORM);
+  t->mutable_velocity()->set_x(0.1);
+  t->mutable_velocity()->set_y(0.05);
+  c.set_integrator(v1::INTEGRATOR_EULER);
+  c.set_snapshot_every(1);
+  c.set_run_state(run_state);
+  if (run_state == v1::RUN_STATE_RUNNING) c.set_target_rate(target_rate);
+  return c;
+}
+
+// ---------------------------------------------------------------------------
+// The raw reference: a callback generic service that streams pre-built
+// messages as fast as the client reads them.
+
+// A message of the size and shape of one viewer's snapshot of a
+// kStreamParticles session: the real encoder's body, shared.
+grpc::Slice SnapshotSizedBody() {
+  Frame f;
+  f.session_id = "s-000000000000";
+  f.sequence = 1;
+  f.step = 1;
+  f.time = 0.01;
+  f.total_particles = kStreamParticles;
+  f.bounds_min = {-2, -2, -2};
+  f.bounds_max = {2, 2, 2};
+  f.positions.assign(3 * kStreamParticles, 0.5f);
+  const EncodingKey key;
+  EncodeBody(key, &f);
+  return f.bodies.at(key);
+}
+
+class RawStreamReactor final : public grpc::ServerGenericBidiReactor {
+ public:
+  explicit RawStreamReactor(const grpc::Slice& body) : body_(body) { StartRead(&request_); }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {
+      Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "no request"));
+      return;
+    }
+    WriteNext();
+  }
+  void OnWriteDone(bool ok) override {
+    if (!ok) {
+      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "write failed"));
+      return;
+    }
+    WriteNext();
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  void WriteNext() {
+    // Same per-message work as a viewer: a fresh header slice + the shared body.
+    v1::Snapshot header;
+    header.set_skipped(++sent_ & 1);
+    const grpc::Slice slices[2] = {grpc::Slice(header.SerializeAsString()), body_};
+    buffer_ = grpc::ByteBuffer(slices, 2);
+    StartWrite(&buffer_);
+  }
+
+  const grpc::Slice body_;
+  grpc::ByteBuffer request_;
+  grpc::ByteBuffer buffer_;
+  uint64_t sent_ = 0;
+};
+
+class RawStreamService final : public grpc::CallbackGenericService {
+ public:
+  RawStreamService() : body_(SnapshotSizedBody()) {}
+  grpc::ServerGenericBidiReactor* CreateReactor(grpc::GenericCallbackServerContext*) override {
+    return new RawStreamReactor(body_);
+  }
+
+ private:
+  const grpc::Slice body_;
+};
+
+// Reads one stream until the benchmark is done; the shared measuring loop.
+void ReadLoop(benchmark::State& state, grpc::ClientReader<grpc::ByteBuffer>* reader,
+              const char* what) {
+  grpc::ByteBuffer message;
+  for (int i = 0; i < 20; ++i) {  // warm up (connection windows, allocator)
+    if (!reader->Read(&message)) {
+      state.SkipWithError(absl::StrCat(what, ": stream ended during warm-up").c_str());
+      return;
+    }
+  }
+  int64_t bytes = 0;
+  for (auto _ : state) {
+    if (!reader->Read(&message)) {
+      state.SkipWithError(absl::StrCat(what, ": stream ended").c_str());
+      break;
+    }
+    bytes += static_cast<int64_t>(message.Length());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetBytesProcessed(bytes);
+  state.counters["message_bytes"] =
+      state.iterations() > 0 ? static_cast<double>(bytes) / state.iterations() : 0;
+}
+
+void BM_RawStreamSameSize(benchmark::State& state) {
+  RawStreamService service;
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+  builder.SetMaxSendMessageSize(64 << 20);
+  builder.RegisterCallbackGenericService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  {
+    auto channel = NewChannel(absl::StrCat("127.0.0.1:", port), 0);
+    grpc::ClientContext context;
+    auto reader = RawStream(channel.get(), kRawMethod, &context, Serialized(v1::Snapshot()));
+    ReadLoop(state, reader.get(), "raw");
+    context.TryCancel();
+    reader->Finish();
+  }
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  server->Wait();
+}
+BENCHMARK(BM_RawStreamSameSize)->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+// Arg 0: RUN_STATE_AS_FAST_AS_POSSIBLE (steps between publications too);
+// Arg 1: RUN_STATE_RUNNING at 1000 steps/s (= the viewer's max rate, so every
+// step is published and the worker idles in between).
+void BM_StreamSnapshots100k(benchmark::State& state) {
+  const bool paced = state.range(0) == 1;
+  std::unique_ptr<EddyServer> server = StartEddy(/*workers=*/1);
+  const std::string id = CreateSession(
+      *server, StreamConfig(paced ? v1::RUN_STATE_RUNNING : v1::RUN_STATE_AS_FAST_AS_POSSIBLE,
+                            1000));
+  {
+    auto channel = NewChannel(absl::StrCat("127.0.0.1:", server->port()), 0);
+    grpc::ClientContext context;
+    auto reader = RawStream(channel.get(), kWatchMethod, &context, WatchRequest(id));
+    // Check once that this is the snapshot we mean to measure.
+    grpc::ByteBuffer first;
+    std::vector<grpc::Slice> slices;
+    std::string bytes;
+    v1::Snapshot snapshot;
+    if (!reader->Read(&first) || !first.Dump(&slices).ok()) {
+      state.SkipWithError("no snapshot");
+    } else {
+      for (const grpc::Slice& s : slices) {
+        bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+      }
+      if (!snapshot.ParseFromString(bytes) || snapshot.particle_count() != kStreamParticles) {
+        state.SkipWithError("unexpected snapshot");
+      }
+    }
+    const v1::Session before = GetSession(*server, id);
+    const Clock::time_point start = Clock::now();
+    ReadLoop(state, reader.get(), "watch");
+    const v1::Session after = GetSession(*server, id);
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    state.counters["steps_per_s"] = (after.step() - before.step()) / seconds;
+    state.counters["published_per_s"] =
+        (after.snapshots_published() - before.snapshots_published()) / seconds;
+    context.TryCancel();
+    reader->Finish();
+  }
+  server->Shutdown(absl::Seconds(2));
+}
+BENCHMARK(BM_StreamSnapshots100k)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("paced")
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
+// The same comparison with both streams open at once and measured in
+// alternating 250 ms windows (raw, then the session running as fast as
+// possible, then paused again), so that load from other processes affects
+// both alike. Each window starts with 50 ms of uncounted reading, which
+// drains what flow control let the idle stream buffer.
+void BM_StreamVsRawPaired(benchmark::State& state) {
+  RawStreamService service;
+  grpc::ServerBuilder builder;
+  int raw_port = 0;
+  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &raw_port);
+  builder.SetMaxSendMessageSize(64 << 20);
+  builder.RegisterCallbackGenericService(&service);
+  std::unique_ptr<grpc::Server> raw_server = builder.BuildAndStart();
+  std::unique_ptr<EddyServer> server = StartEddy(/*workers=*/1);
+  const std::string id = CreateSession(*server, StreamConfig(v1::RUN_STATE_PAUSED, 0));
+  auto set_state = [&](v1::RunState run_state) {
+    v1::UpdateSessionRequest u;
+    u.set_id(id);
+    u.set_run_state(run_state);
+    if (!server->sessions().Update(u).ok()) std::abort();
+  };
+  {
+    auto raw_channel = NewChannel(absl::StrCat("127.0.0.1:", raw_port), 0);
+    auto channel = NewChannel(absl::StrCat("127.0.0.1:", server->port()), 1);
+    grpc::ClientContext raw_context, context;
+    auto raw = RawStream(raw_channel.get(), kRawMethod, &raw_context, Serialized(v1::Snapshot()));
+    auto watch = RawStream(channel.get(), kWatchMethod, &context, WatchRequest(id));
+    const auto window = std::chrono::milliseconds(250), drain = std::chrono::milliseconds(50);
+    double raw_seconds = 0, watch_seconds = 0;
+    int64_t raw_messages = 0, watch_messages = 0, bytes = 0;
+    grpc::ByteBuffer message;
+    // Reads for `drain` uncounted, then for `window`; false if the stream ended.
+    auto measure = [&](grpc::ClientReader<grpc::ByteBuffer>* reader, int64_t* messages,
+                       double* seconds) {
+      const Clock::time_point t0 = Clock::now();
+      while (Clock::now() - t0 < drain) {
+        if (!reader->Read(&message)) return false;
+      }
+      const Clock::time_point t1 = Clock::now();
+      while (Clock::now() - t1 < window) {
+        if (!reader->Read(&message)) return false;
+        ++*messages;
+        bytes += static_cast<int64_t>(message.Length());
+      }
+      *seconds += std::chrono::duration<double>(Clock::now() - t1).count();
+      return true;
+    };
+    for (auto _ : state) {
+      const Clock::time_point t0 = Clock::now();
+      bool ok = measure(raw.get(), &raw_messages, &raw_seconds);
+      set_state(v1::RUN_STATE_AS_FAST_AS_POSSIBLE);
+      ok = ok && measure(watch.get(), &watch_messages, &watch_seconds);
+      set_state(v1::RUN_STATE_PAUSED);
+      if (!ok) {
+        state.SkipWithError("a stream ended");
+        break;
+      }
+      state.SetIterationTime(std::chrono::duration<double>(Clock::now() - t0).count());
+    }
+    state.SetBytesProcessed(bytes);
+    const double raw_rate = raw_seconds > 0 ? raw_messages / raw_seconds : 0;
+    const double watch_rate = watch_seconds > 0 ? watch_messages / watch_seconds : 0;
+    state.counters["raw_msgs_per_s"] = raw_rate;
+    state.counters["snapshots_per_s"] = watch_rate;
+    state.counters["vs_raw"] = raw_rate > 0 ? watch_rate / raw_rate : 0;
+    raw_context.TryCancel();
+    context.TryCancel();
+    raw->Finish();
+    watch->Finish();
+  }
+  server->Shutdown(absl::Seconds(2));
+  raw_server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  raw_server->Wait();
+}
+BENCHMARK(BM_StreamVsRawPaired)->Iterations(6)->UseManualTime()->Unit(benchmark::kMillisecond);
+
+// The fixed, per-snapshot work of the stream benchmarks' session without
+// any network: one step of the 100k-particle uniform-flow Euler session,
+// then the publication copy (CopyPositions) and the float32 body encode.
+// Arg 0: step only; 1: copy + encode only.
+void BM_StreamSessionFixedCost(benchmark::State& state) {
+  RunSettings run;
+  auto config = SimulationConfigFromProto(StreamConfig(v1::RUN_STATE_PAUSED, 0), ServerLimits(),
+                                          &run);
+  if (!config.ok()) std::abort();
+  std::unique_ptr<Simulation> sim = Simulation::Create(*config);
+  sim->Step();
+  const EncodingKey key;
+  for (auto _ : state) {
+    if (state.range(0) == 0) {
+      sim->Step();
+    } else {
+      Frame f;
+      f.session_id = "s-000000000000";
+      f.total_particles = sim->size();
+      f.positions.reserve(3 * sim->size());
+      sim->CopyPositions(1, sim->size(), &f.positions);
+      EncodeBody(key, &f);
+      benchmark::DoNotOptimize(f.bodies.at(key).size());
+    }
+  }
+}
+BENCHMARK(BM_StreamSessionFixedCost)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("encode")
+    ->Unit(benchmark::kMicrosecond);
+
+// ---------------------------------------------------------------------------
+// Fan-out: viewers in a child process.
+
+// --viewer=HOST:PORT,SESSION,N: N viewers, each on its own connection, read
+// until their streams end; prints "received MESSAGES BYTES" and exits.
+int ViewerMain(const std::string& spec) {
+  const std::vector<std::string> parts = absl::StrSplit(spec, ',');
+  int n = 0;
+  if (parts.size() != 3 || !absl::SimpleAtoi(parts[2], &n) || n < 1) {
+    std::fprintf(stderr, "--viewer=HOST:PORT,SESSION,N\n");
+    return 2;
+  }
+  std::atomic<int64_t> messages{0}, bytes{0};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < n; ++i) {
+    threads.emplace_back([&, i] {
+      auto channel = NewChannel(parts[0], i);
+      grpc::ClientContext context;
+      context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(300));
+      auto reader = RawStream(channel.get(), kWatchMethod, &context, WatchRequest(parts[1]));
+      grpc::ByteBuffer message;
+      while (reader->Read(&message)) {
+        messages.fetch_add(1, std::memory_order_relaxed);
+        bytes.fetch_add(static_cast<int64_t>(message.Length()), std::memory_order_relaxed);
+      }
+      reader->Finish();
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  std::printf("received %lld %lld\n", static_cast<long long>(messages.load()),
+              static_cast<long long>(bytes.load()));
+  std::fflush(stdout);
+  return 0;
+}
+
+struct Child {
+  pid_t pid = -1;
+  int out = -1;  // read end of its stdout
+};
+
+Child SpawnViewers(const std::string& spec) {
+  int fds[2];
+  if (pipe(fds) != 0) std::abort();
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+  posix_spawn_file_actions_addclose(&actions, fds[0]);
+  posix_spawn_file_actions_addclose(&actions, fds[1]);
+  const std::string flag = "--viewer=" + spec;
+  char* argv[] = {const_cast<char*>(g_argv0), const_cast<char*>(flag.c_str()), nullptr};
+  Child c;
+  if (posix_spawn(&c.pid, "/proc/self/exe", &actions, nullptr, argv, environ) != 0) std::abort();
+  posix_spawn_file_actions_destroy(&actions);
+  close(fds[1]);
+  c.out = fds[0];
+  return c;
+}
+
+// Waits for the child; returns the messages it received (-1 on failure).
+int64_t ReapViewers(const Child& c) {
+  std::string out;
+  char buf[256];
+  ssize_t r;
+  while ((r = read(c.out, buf, sizeof buf)) > 0) out.append(buf, static_cast<size_t>(r));
+  close(c.out);
+  int status = 0;
+  waitpid(c.pid, &status, 0);
+  long long messages = -1, bytes = -1;
+  if (std::sscanf(out.c_str(), "received %lld %lld", &messages, &bytes) != 2) return -1;
+  return messages;
+}
+
+void BM_FanOutCpuPerSnapshot(benchmark::State& state) {
+  const int viewers = static_cast<int>(state.range(0));
+  std::unique_ptr<EddyServer> server = StartEddy(/*workers=*/1);
+  const std::string id =
+      CreateSession(*server, StreamConfig(v1::RUN_STATE_RUNNING, kFanOutRateHz));
+  const Child child =
+      SpawnViewers(absl::StrCat("127.0.0.1:", server->port(), ",", id, ",", viewers));
+  // (the hub's count: GetSession hashes the whole particle state)
+  const std::shared_ptr<StreamHub> hub = (*server->sessions().Find(id))->hub();
+  for (int i = 0; i < 1000 && hub->size() < viewers; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (hub->size() < viewers) state.SkipWithError("viewers did not join");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // warm up
+
+  const uint64_t published0 = GetSession(*server, id).snapshots_published();
+  const double cpu0 = ProcessCpuSeconds(), user0 = ProcessUserSeconds(),
+               sys0 = ProcessSysSeconds(), faults0 = ProcessMinorFaults();
+  const Clock::time_point start = Clock::now();
+  for (auto _ : state) {
+    const Clock::time_point t0 = Clock::now();
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    state.SetIterationTime(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  const double cpu = ProcessCpuSeconds() - cpu0, user = ProcessUserSeconds() - user0,
+               sys = ProcessSysSeconds() - sys0, faults = ProcessMinorFaults() - faults0;
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  const v1::Session end = GetSession(*server, id);
+  const uint64_t published = end.snapshots_published() - published0;
+
+  (void)server->sessions().Delete(id);  // ends the viewers' streams (NOT_FOUND)
+  const int64_t received = ReapViewers(child);
+  server->Shutdown(absl::Seconds(2));
+
+  const double per = published > 0 ? cpu / published : 0;
+  state.counters["published_per_s"] = published / seconds;
+  state.counters["cpu_us_per_snapshot"] = per * 1e6;
+  // getrusage's user/system split (tick-sampled; their sum ~ cpu).
+  state.counters["user_us_per_snapshot"] = published > 0 ? user / published * 1e6 : 0;
+  state.counters["sys_us_per_snapshot"] = published > 0 ? sys / published * 1e6 : 0;
+  state.counters["page_faults_per_snapshot"] = published > 0 ? faults / published : 0;
+  state.counters["server_cores"] = cpu / seconds;
+  // Fraction of (viewers x published) that the viewers received over the
+  // whole run (their streams start at slightly different snapshots).
+  state.counters["delivered"] =
+      received >= 0 && end.snapshots_published() > 0
+          ? static_cast<double>(received) / (viewers * end.snapshots_published())
+          : 0;
+}
+// A fixed 2 s window (20 x 100 ms): one child process per measurement.
+BENCHMARK(BM_FanOutCpuPerSnapshot)
+    ->Arg(1)
+    ->Arg(8)
+    ->Iterations(20)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
+
+// ---------------------------------------------------------------------------
+// StepSession vs the core.
+
+// 20k tracers in the default 3D curl noise (4 octaves), RK4, paused.
+v1::SessionConfig StepConfig() {
+  v1::SessionConfig c;
+  c.set_particle_count(kStepParticles);
+  c.set_integrator(v1::INTEGRATOR_RK4);
+  c.set_run_state(v1::RUN_STATE_PAUSED);
+  return c;
+}
+
+void BM_SessionStepInProcess(benchmark::State& state) {
+  RunSettings run;
+  auto config = SimulationConfigFromProto(StepConfig(), ServerLimits(), &run);
+  if (!config.ok()) std::abort();
+  std::unique_ptr<Simulation> sim = Simulation::Create(*config);
+  sim->Step();  // warm up
+  for (auto _ : state) {
+    for (int i = 0; i < kStepsPerCall; ++i) sim->Step();
+  }
+  benchmark::DoNotOptimize(sim->StateHash());
+  const double steps = static_cast<double>(state.iterations()) * kStepsPerCall;
+  state.SetItemsProcessed(static_cast<int64_t>(steps));
+}
+
+void BM_SessionStepThroughServer(benchmark::State& state) {
+  std::unique_ptr<EddyServer> server = StartEddy(/*workers=*/1);
+  auto channel = NewChannel(absl::StrCat("127.0.0.1:", server->port()), 0);
+  auto stub = v1::Sessions::NewStub(channel);
+  v1::CreateSessionRequest create;
+  *create.mutable_config() = StepConfig();
+  v1::Session session;
+  {
+    grpc::ClientContext c;
+    if (!stub->CreateSession(&c, create, &session).ok()) std::abort();
+  }
+  v1::StepSessionRequest step;
+  step.set_id(session.id());
+  auto call = [&](int64_t steps) {
+    step.set_steps(steps);
+    grpc::ClientContext c;
+    c.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+    v1::Session out;
+    return stub->StepSession(&c, step, &out).ok();
+  };
+  if (!call(1)) state.SkipWithError("StepSession failed");  // warm up
+  for (auto _ : state) {
+    if (!call(kStepsPerCall)) {
+      state.SkipWithError("StepSession failed");
+      break;
+    }
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kStepsPerCall);
+  server->Shutdown(absl::Seconds(2));
+}
+
+// Both with real time (the server steps on its worker thread, not this one).
+// The ratio is computed from the reported rates in the reporter below.
+BENCHMARK(BM_SessionStepInProcess)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SessionStepThroughServer)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Collects the figures of every reported run (not Google Benchmark's
+// estimation runs), adds the ratio counters (against the latest run of the
+// reference benchmark) and prints a summary of medians after the usual
+// console output.
+class Reporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    std::vector<Run> copy = runs;
+    for (Run& r : copy) {
+      if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
+      const std::string name = r.benchmark_name();
+      auto value = [&r](const char* counter) {
+        auto it = r.counters.find(counter);
+        return it == r.counters.end() ? 0.0 : it->second.value;
+      };
+      auto starts = [&name](const char* prefix) { return name.rfind(prefix, 0) == 0; };
+      const double ips = value("items_per_second");
+      if (starts("BM_RawStreamSameSize")) {
+        g_results["raw_msgs_per_s"].push_back(ips);
+      } else if (starts("BM_StreamSnapshots100k")) {
+        const bool paced = name.find("paced:1") != std::string::npos;
+        g_results[paced ? "watch_paced_msgs_per_s" : "watch_msgs_per_s"].push_back(ips);
+        if (Last("raw_msgs_per_s") > 0) r.counters["vs_raw"] = ips / Last("raw_msgs_per_s");
+      } else if (starts("BM_StreamVsRawPaired")) {
+        g_results["paired_vs_raw"].push_back(value("vs_raw"));
+        g_results["paired_raw"].push_back(value("raw_msgs_per_s"));
+        g_results["paired_watch"].push_back(value("snapshots_per_s"));
+      } else if (starts("BM_FanOutCpuPerSnapshot/")) {
+        const int viewers = std::atoi(name.c_str() + std::strlen("BM_FanOutCpuPerSnapshot/"));
+        const double per = value("cpu_us_per_snapshot");
+        g_results[absl::StrCat("fanout_", viewers)].push_back(per);
+        g_results[absl::StrCat("fanout_user_", viewers)].push_back(value("user_us_per_snapshot"));
+        const double one = Last("fanout_1");
+        if (viewers > 1 && one > 0) {
+          r.counters["vs_1"] = per / one;
+          // C(n) = fixed + n * per_viewer, from this run and the latest /1.
+          const double per_viewer = (per - one) / (viewers - 1);
+          r.counters["per_viewer_us"] = per_viewer;
+          r.counters["fixed_us"] = one - per_viewer;
+        }
+      } else if (starts("BM_SessionStepInProcess")) {
+        g_results["step_in_process"].push_back(ips);
+      } else if (starts("BM_SessionStepThroughServer")) {
+        g_results["step_server"].push_back(ips);
+        const double in_process = Last("step_in_process");
+        if (in_process > 0) r.counters["vs_in_process"] = ips / in_process;
+      }
+    }
+    ConsoleReporter::ReportRuns(copy);
+  }
+
+  void Summary() const {
+    std::printf("\nsummary (medians over the repetitions; targets from the issue):\n");
+    const double raw = Median("raw_msgs_per_s");
+    const double asap = Median("watch_msgs_per_s"), paced = Median("watch_paced_msgs_per_s");
+    if (raw > 0) {
+      std::printf("  streaming  raw %.0f msg/s; snapshots %.0f/s (ASAP) = %.2f x raw, "
+                  "%.0f/s (paced 1 kHz) = %.2f x raw   [target >= 0.80]\n",
+                  raw, asap, asap / raw, paced, paced / raw);
+    }
+    if (Median("paired_raw") > 0) {
+      std::printf("  paired     raw %.0f msg/s, snapshots (ASAP) %.0f/s = %.2f x raw"
+                  "   [target >= 0.80]\n",
+                  Median("paired_raw"), Median("paired_watch"), Median("paired_vs_raw"));
+    }
+    const double f1 = Median("fanout_1"), f8 = Median("fanout_8");
+    const double u1 = Median("fanout_user_1"), u8 = Median("fanout_user_8");
+    if (f1 > 0 && f8 > 0) {
+      const double per_viewer = (f8 - f1) / 7;
+      std::printf("  fan-out    server CPU/snapshot 1 viewer %.0f us, 8 viewers %.0f us = %.2f x"
+                  "   [target <= 1.50]\n"
+                  "             = %.0f us fixed + %.0f us per viewer; user-space only "
+                  "%.0f vs %.0f us = %.2f x\n",
+                  f1, f8, f8 / f1, f1 - per_viewer, per_viewer, u1, u8, u1 > 0 ? u8 / u1 : 0);
+    }
+    const double in_process = Median("step_in_process"), server = Median("step_server");
+    if (in_process > 0 && server > 0) {
+      std::printf("  stepping   in-process %.1f steps/s, StepSession %.1f steps/s = %.3f x"
+                  "   [target >= 0.90]\n",
+                  in_process, server, server / in_process);
+    }
+  }
+};
+
+}  // namespace
+}  // namespace eddy::service
+
+int main(int argc, char** argv) {
+  eddy::service::g_argv0 = argv[0];
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--viewer=", 9) == 0) {
+      return eddy::service::ViewerMain(argv[i] + 9);
+    }
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  eddy::service::Reporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  reporter.Summary();
+  benchmark::Shutdown();
+  return 0;
+}
