@@ -34,6 +34,7 @@ target_compile_options(eddy_numerics INTERFACE -ffp-contract=off -fno-fast-math)
 
 add_subdirectory(proto)
 add_subdirectory(server)
+add_subdirectory(client)
 
 if(EDDY_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,237 @@
+#include "client/cli/command.h"
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "google/protobuf/util/json_util.h"
+
+namespace eddy::cli {
+
+const char* StatusCodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK:
+      return "OK";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN:
+      return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED:
+      return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "UNAUTHENTICATED";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+void AddGlobalFlags(FlagSet& flags, GlobalOptions* options) {
+  flags.AddString("server", &options->server, "eddyd address; also $EDDY_SERVER", "HOST:PORT",
+                  "$EDDY_SERVER or localhost:50051");
+  flags.AddDouble("timeout", &options->timeout, "deadline of every unary call", "SECONDS");
+  flags.AddBool("json", &options->json, "print protobuf JSON (one object per line)");
+}
+
+CommandContext::CommandContext(GlobalOptions globals, std::ostream& out, std::ostream& err,
+                               bool interactive)
+    : globals_(std::move(globals)), out_(out), err_(err), interactive_(interactive) {}
+
+std::shared_ptr<grpc::Channel> CommandContext::Channel() {
+  if (channel_ == nullptr) {
+    grpc::ChannelArguments args;
+    args.SetMaxReceiveMessageSize(-1);
+    args.SetMaxSendMessageSize(-1);
+    channel_ = grpc::CreateCustomChannel(globals_.server, grpc::InsecureChannelCredentials(), args);
+  }
+  return channel_;
+}
+
+std::unique_ptr<grpc::ClientContext> CommandContext::UnaryContext() const {
+  auto context = std::make_unique<grpc::ClientContext>();
+  context->set_deadline(std::chrono::system_clock::now() +
+                        std::chrono::microseconds(static_cast<int64_t>(globals_.timeout * 1e6)));
+  return context;
+}
+
+int CommandContext::RpcError(const grpc::Status& status) {
+  ClearStatus();
+  std::string message = status.error_message();
+  if (status.error_code() == grpc::StatusCode::UNAVAILABLE) {
+    absl::StrAppend(&message, " (is eddyd running at ", globals_.server, "?)");
+  } else if (status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+    absl::StrAppend(&message, " (after --timeout ", globals_.timeout, " s)");
+  }
+  err_ << "eddy: " << StatusCodeName(status.error_code()) << ": " << message << "\n";
+  return kExitRpcBase + static_cast<int>(status.error_code());
+}
+
+int CommandContext::UsageError(const FlagSet& flags, const std::string& message) {
+  ClearStatus();
+  // The usage line starts with "eddy <command words>", then operands in
+  // capitals or [brackets].
+  std::string command;
+  for (absl::string_view word : absl::StrSplit(flags.usage(), ' ')) {
+    if (word.empty() || word[0] == '[' || word[0] == '-' || absl::ascii_isupper(word[0]) ||
+        word.find('|') != absl::string_view::npos) {
+      break;
+    }
+    absl::StrAppend(&command, command.empty() ? "" : " ", word);
+  }
+  err_ << command << ": " << message << "\n"
+       << "usage: " << flags.usage() << "\n"
+       << "Run '" << command << " --help' for every flag and its default.\n";
+  return kExitUsage;
+}
+
+int CommandContext::Failure(const std::string& message) {
+  ClearStatus();
+  err_ << "eddy: " << message << "\n";
+  return kExitFailure;
+}
+
+int CommandContext::ParseFlags(FlagSet& flags, const std::vector<std::string>& args,
+                               std::vector<std::string>* positional) {
+  AddGlobalFlags(flags, &globals_);
+  absl::Status parsed = flags.Parse(args, positional);
+  if (flags.help_requested()) {
+    out_ << flags.Help();
+    return kExitOk;
+  }
+  if (!parsed.ok()) return UsageError(flags, std::string(parsed.message()));
+  if (!(globals_.timeout > 0)) {
+    return UsageError(flags, absl::StrCat("--timeout must be > 0 seconds, got ", globals_.timeout));
+  }
+  return -1;
+}
+
+std::string ToJson(const google::protobuf::Message& message) {
+  std::string json;
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = false;
+  (void)google::protobuf::util::MessageToJsonString(message, &json, options);
+  return json;
+}
+
+void CommandContext::PrintJson(const google::protobuf::Message& message) {
+  out_ << ToJson(message) << "\n";
+}
+
+grpc::Status CommandContext::WithProgress(const std::string& label,
+                                          const std::function<grpc::Status()>& call) {
+  if (!interactive_) return call();
+  std::atomic<bool> done{false};
+  grpc::Status status;
+  std::thread worker([&] {
+    status = call();
+    done = true;
+  });
+  const auto start = std::chrono::steady_clock::now();
+  while (!done) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (elapsed > 0.5 && !done) Status(absl::StrFormat("%s: %.1f s", label, elapsed));
+  }
+  worker.join();
+  ClearStatus();
+  return status;
+}
+
+void CommandContext::Status(const std::string& text) {
+  if (!interactive_) return;
+  err_ << "\r" << text << "\x1b[K" << std::flush;
+  status_shown_ = true;
+}
+
+void CommandContext::ClearStatus() {
+  if (!status_shown_) return;
+  err_ << "\r\x1b[K" << std::flush;
+  status_shown_ = false;
+}
+
+void Table::AddRow(std::vector<std::string> cells) { rows_.push_back(std::move(cells)); }
+
+namespace {
+
+bool LooksNumeric(const std::string& s) {
+  if (s.empty() || s == "-") return true;
+  for (char c : s) {
+    if (!absl::ascii_isdigit(static_cast<unsigned char>(c)) && c != '.' && c != '-' && c != '+' &&
+        c != 'e' && c != 'x' && c != '%' && c != 'n' && c != 'a' && c != 'i' && c != 'f') {
+      return false;
+    }
+  }
+  return absl::ascii_isdigit(static_cast<unsigned char>(s[0])) || s[0] == '-' || s[0] == '+' ||
+         s == "nan" || s == "inf";
+}
+
+}  // namespace
+
+void Table::Print(std::ostream& out) const {
+  size_t columns = 0;
+  for (const auto& row : rows_) columns = std::max(columns, row.size());
+  std::vector<size_t> width(columns, 0);
+  std::vector<bool> numeric(columns, true);
+  for (size_t r = 0; r < rows_.size(); ++r) {
+    for (size_t c = 0; c < rows_[r].size(); ++c) {
+      width[c] = std::max(width[c], rows_[r][c].size());
+      if (r > 0 && !LooksNumeric(rows_[r][c])) numeric[c] = false;
+    }
+  }
+  for (const auto& row : rows_) {
+    std::string line;
+    for (size_t c = 0; c < row.size(); ++c) {
+      const std::string& cell = row[c];
+      const std::string pad(width[c] - cell.size(), ' ');
+      if (c > 0) line += "  ";
+      if (numeric[c] && c > 0) {
+        line += pad + cell;
+      } else {
+        line += cell + (c + 1 < row.size() ? pad : "");
+      }
+    }
+    while (!line.empty() && line.back() == ' ') line.pop_back();
+    out << line << "\n";
+  }
+}
+
+std::string FormatNumber(double value, int precision) {
+  if (std::isnan(value)) return "-";
+  return absl::StrFormat("%.*g", precision, value);
+}
+
+std::string FormatScientific(double value) {
+  if (std::isnan(value)) return "-";
+  return absl::StrFormat("%.3e", value);
+}
+
+}  // namespace eddy::cli

@@ -1,0 +1,116 @@
+// CommandContext: what every eddy command gets — the global options, the
+// output streams, a lazily created channel, deadlines, and the one place
+// that turns failures into messages and exit codes.
+//
+// Exit codes (see kExit*): 0 ok, 1 a local failure (a file that cannot be
+// written or read, a server that is up but not SERVING), 2 a usage error,
+// 64 + the gRPC status code when an RPC fails (NOT_FOUND = 69,
+// UNAVAILABLE = 78, DEADLINE_EXCEEDED = 68, INVALID_ARGUMENT = 67, ...).
+
+#ifndef EDDY_CLIENT_CLI_COMMAND_H_
+#define EDDY_CLIENT_CLI_COMMAND_H_
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "client/cli/flags.h"
+#include "google/protobuf/message.h"
+#include "grpcpp/grpcpp.h"
+
+namespace eddy::cli {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitRpcBase = 64;
+
+// "OK", "NOT_FOUND", ... for a gRPC status code.
+const char* StatusCodeName(grpc::StatusCode code);
+
+// Options accepted before the command and by every command.
+struct GlobalOptions {
+  std::string server;   // host:port; from --server, $EDDY_SERVER or localhost:50051
+  double timeout = 30;  // seconds, every unary call
+  bool json = false;    // protobuf JSON output
+};
+
+// Adds --server, --timeout and --json bound to *options.
+void AddGlobalFlags(FlagSet& flags, GlobalOptions* options);
+
+class CommandContext {
+ public:
+  // `interactive`: stderr is a terminal (live status and progress lines).
+  CommandContext(GlobalOptions globals, std::ostream& out, std::ostream& err, bool interactive);
+
+  GlobalOptions& globals() { return globals_; }
+  std::ostream& out() { return out_; }
+  std::ostream& err() { return err_; }
+  bool interactive() const { return interactive_; }
+  bool json() const { return globals_.json; }
+
+  // The channel to globals().server, created on first use (insecure, no
+  // message size cap on receive: the server enforces its limits).
+  std::shared_ptr<grpc::Channel> Channel();
+
+  // A ClientContext with the unary deadline, now + globals().timeout.
+  std::unique_ptr<grpc::ClientContext> UnaryContext() const;
+
+  // Prints "eddy: <CODE_NAME>: <message>" to stderr and returns 64 + code.
+  int RpcError(const grpc::Status& status);
+  // Prints "eddy: <command>: <message>", the usage line and a pointer to
+  // --help; returns 2.
+  int UsageError(const FlagSet& flags, const std::string& message);
+  // Prints "eddy: <message>"; returns 1.
+  int Failure(const std::string& message);
+
+  // Parses a command's flags. Returns -1 to go on, or the exit code to
+  // return now (0 after printing --help, 2 on a usage error).
+  int ParseFlags(FlagSet& flags, const std::vector<std::string>& args,
+                 std::vector<std::string>* positional);
+
+  // One protobuf JSON object on one line of out().
+  void PrintJson(const google::protobuf::Message& message);
+
+  // Runs `call` (a blocking RPC) on another thread; while it runs and stderr
+  // is a terminal, shows "<label>: 1.2 s" on stderr. Returns its status.
+  grpc::Status WithProgress(const std::string& label, const std::function<grpc::Status()>& call);
+
+  // Writes "\r<text>\x1b[K" to stderr when interactive (a live status line).
+  void Status(const std::string& text);
+  // Ends a live status line, if one was shown.
+  void ClearStatus();
+
+ private:
+  GlobalOptions globals_;
+  std::ostream& out_;
+  std::ostream& err_;
+  bool interactive_;
+  bool status_shown_ = false;
+  std::shared_ptr<grpc::Channel> channel_;
+};
+
+// Protobuf JSON of one message on one line (MessageToJsonString).
+std::string ToJson(const google::protobuf::Message& message);
+
+// An aligned text table: the first row is the header; columns whose cells
+// (after the header) all look numeric are right-aligned.
+class Table {
+ public:
+  void AddRow(std::vector<std::string> cells);
+  void Print(std::ostream& out) const;
+
+ private:
+  std::vector<std::vector<std::string>> rows_;
+};
+
+// Formatting helpers for tables: %.4g-style numbers, NaN as "-".
+std::string FormatNumber(double value, int precision = 4);
+std::string FormatScientific(double value);
+
+}  // namespace eddy::cli
+
+#endif  // EDDY_CLIENT_CLI_COMMAND_H_

@@ -1,0 +1,79 @@
+// Flags that describe a velocity field (FieldSpec) or its parts (FbmSpec,
+// CurlNoiseSpec, obstacles), shared by `session create|update`, `sample`,
+// `lic` and `converge`. A flag that is not given leaves its proto field
+// unset, so the server's documented default applies.
+
+#ifndef EDDY_CLIENT_CLI_FIELD_FLAGS_H_
+#define EDDY_CLIENT_CLI_FIELD_FLAGS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "client/cli/flags.h"
+#include "eddy/v1/types.pb.h"
+
+namespace eddy::cli {
+
+// fBm bands: --octaves --frequency --lacunarity --gain --spectrum
+// --amplitude --band-weights --region --region-gain.
+struct FbmFlags {
+  int64_t octaves = 4;
+  double frequency = 1;
+  double lacunarity = 2;
+  double gain = 0.5;
+  std::string spectrum = "gain";
+  double amplitude = 1;
+  std::string band_weights;
+  std::string region;
+  double region_gain = 2;
+};
+void AddFbmFlags(FlagSet& flags, FbmFlags* values);
+absl::Status BuildFbm(const FlagSet& flags, const FbmFlags& values, v1::FbmSpec* fbm);
+bool AnyFbmFlagSet(const FlagSet& flags);
+
+// Curl noise: --seed --time-scale, obstacles (--sphere --box --plane
+// --influence) and the fBm flags.
+struct CurlFlags {
+  int64_t seed = 0;
+  double time_scale = 0;
+  std::vector<std::string> spheres, boxes, planes;
+  double influence = 0.5;
+  FbmFlags fbm;
+};
+void AddCurlFlags(FlagSet& flags, CurlFlags* values);
+// `dimension` (2 or 3) decides how short obstacle specs read (x,y,r in 2D).
+absl::Status BuildCurl(const FlagSet& flags, const CurlFlags& values, int dimension,
+                       v1::CurlNoiseSpec* curl);
+bool AnyCurlFlagSet(const FlagSet& flags);
+
+// A whole field: --field KIND[,KIND...] (curl, uniform, rotation, vortex,
+// plume = curl + an upward uniform wind), --dimension, the curl flags, and
+// the analytic terms' --wind --center --axis --angular-rate --circulation
+// --core-radius.
+struct FieldFlags {
+  std::string kinds = "curl";
+  int64_t dimension = 3;
+  CurlFlags curl;
+  std::string wind;
+  std::string center = "0,0,0";
+  std::string axis = "0,0,1";
+  double angular_rate = 1;
+  double circulation = 1;
+  double core_radius = 0.05;
+};
+void AddFieldFlags(FlagSet& flags, FieldFlags* values);
+// True if any flag of AddFieldFlags was given.
+bool AnyFieldFlagSet(const FlagSet& flags);
+// Fills *field from the flags; with no field flag at all, leaves it empty
+// (the server's default field).
+absl::Status BuildField(const FlagSet& flags, const FieldFlags& values, v1::FieldSpec* field);
+
+// A one-line description of a field for people ("3D curl noise (seed 0,
+// 4 octaves, f0 0.5) + uniform (0, 0.5, 0)").
+std::string DescribeField(const v1::FieldSpec& field);
+
+}  // namespace eddy::cli
+
+#endif  // EDDY_CLIENT_CLI_FIELD_FLAGS_H_

@@ -1,0 +1,12 @@
+# Client tests: drawing and flag parsing on their own; every command
+# in-process against an in-process EddyServer on loopback (tests may link
+# the server; the client libraries may not); and one end-to-end test of the
+# real eddyd and eddy binaries.
+eddy_add_test(render_test SOURCES render_test.cc LIBS eddy_render)
+eddy_add_test(flags_test SOURCES flags_test.cc LIBS eddy_cli)
+eddy_add_test(cli_test SOURCES cli_test.cc LIBS eddy_cli eddy_render eddy_service)
+
+eddy_add_test(cli_end_to_end_test SOURCES end_to_end_test.cc LIBS absl::strings)
+add_dependencies(cli_end_to_end_test eddy eddyd)
+target_compile_definitions(cli_end_to_end_test PRIVATE
+  EDDYD_PATH="$<TARGET_FILE:eddyd>" EDDY_PATH="$<TARGET_FILE:eddy>")

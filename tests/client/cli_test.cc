@@ -1,0 +1,691 @@
+// Every eddy command in-process (RunCli) against an in-process EddyServer
+// on a loopback port: exit codes, JSON that parses back into the response
+// type, PNGs that decode with the expected size and are not blank, SVG plots
+// with one curve per integrator, recordings that read back in order.
+
+#include "client/cli/cli.h"
+
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "client/cli/recording.h"
+#include "client/render/png.h"
+#include "eddy/v1/fields.pb.h"
+#include "eddy/v1/sessions.pb.h"
+#include "eddy/v1/studies.pb.h"
+#include "google/protobuf/util/json_util.h"
+#include "grpc/health/v1/health.pb.h"
+#include "gtest/gtest.h"
+#include "server/service/server.h"
+
+namespace eddy::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+class CliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    service::EddyServer::Options options;
+    options.listen = "127.0.0.1:0";
+    options.workers = 2;
+    auto started = service::EddyServer::Start(options);
+    ASSERT_TRUE(started.ok()) << started.status();
+    server_ = std::move(started).value().release();
+    address_ = absl::StrCat("127.0.0.1:", server_->port());
+  }
+  static void TearDownTestSuite() {
+    server_->Shutdown(absl::Seconds(1));
+    delete server_;
+  }
+
+  // Runs `eddy --server <test server> --timeout 60 args...`.
+  static Result Run(std::vector<std::string> args) {
+    std::vector<std::string> full = {"--server", address_, "--timeout", "60"};
+    full.insert(full.end(), args.begin(), args.end());
+    std::ostringstream out, err;
+    const int code = RunCli(full, out, err);
+    return {code, out.str(), err.str()};
+  }
+
+  // A new session's id; `flags` are `session create` flags.
+  static std::string CreateSession(std::vector<std::string> flags = {}) {
+    flags.insert(flags.begin(), {"session", "create"});
+    Result r = Run(flags);
+    EXPECT_EQ(r.code, 0) << r.err;
+    std::string id = r.out;
+    while (!id.empty() && id.back() == '\n') id.pop_back();
+    return id;
+  }
+
+  static std::string Temp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+
+  static service::EddyServer* server_;
+  static std::string address_;
+};
+
+service::EddyServer* CliTest::server_ = nullptr;
+std::string CliTest::address_;
+
+template <typename M>
+M ParseJson(const std::string& json) {
+  M message;
+  const auto status = google::protobuf::util::JsonStringToMessage(json, &message);
+  EXPECT_TRUE(status.ok()) << status << "\n" << json;
+  return message;
+}
+
+// Pixel variance over all channels: a blank picture has ~0.
+double Variance(const render::Image& image) {
+  double sum = 0, sum2 = 0;
+  for (uint8_t v : image.data()) {
+    sum += v;
+    sum2 += static_cast<double>(v) * v;
+  }
+  const double n = static_cast<double>(image.data().size());
+  return sum2 / n - (sum / n) * (sum / n);
+}
+
+void ExpectPicture(const std::string& path, int width, int height, int channels,
+                   double min_variance = 20) {
+  absl::StatusOr<render::Image> image = render::ReadPng(path);
+  ASSERT_TRUE(image.ok()) << image.status();
+  EXPECT_EQ(image->width(), width) << path;
+  EXPECT_EQ(image->height(), height) << path;
+  EXPECT_EQ(image->channels(), channels) << path;
+  EXPECT_GT(Variance(*image), min_variance) << path << " looks blank";
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A loopback port with nothing listening on it.
+int ClosedPort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address = {};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  address.sin_port = 0;
+  bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address);
+  socklen_t length = sizeof address;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
+  close(fd);
+  return ntohs(address.sin_port);
+}
+
+// --- health -----------------------------------------------------------------
+
+TEST_F(CliTest, HealthIsServing) {
+  Result r = Run({"health"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "SERVING\n");
+  r = Run({"--json", "health"});
+  EXPECT_EQ(r.code, 0);
+  EXPECT_EQ(ParseJson<grpc::health::v1::HealthCheckResponse>(r.out).status(),
+            grpc::health::v1::HealthCheckResponse::SERVING);
+}
+
+TEST_F(CliTest, HealthOfUnknownServiceIsNotFound) {
+  Result r = Run({"health", "--service", "no.such.Service"});
+  EXPECT_EQ(r.code, 64 + 5) << r.err;
+  EXPECT_NE(r.err.find("eddy: NOT_FOUND"), std::string::npos) << r.err;
+}
+
+// --- sessions ---------------------------------------------------------------
+
+TEST_F(CliTest, SessionCreateWithNoFlagsPrintsOnlyTheId) {
+  Result r = Run({"session", "create"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::regex_match(r.out, std::regex("s-[0-9a-f]{12}\n"))) << r.out;
+  const std::string id = r.out.substr(0, r.out.size() - 1);
+  r = Run({"--json", "session", "get", id});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::Session s = ParseJson<v1::Session>(r.out);
+  EXPECT_EQ(s.id(), id);
+  EXPECT_EQ(s.config().field().dimension(), 3);
+  EXPECT_EQ(s.config().field().terms(0).kind(), v1::FIELD_KIND_CURL_NOISE);
+  EXPECT_GE(s.config().particle_count(), 1000);
+  EXPECT_EQ(s.config().integrator(), v1::INTEGRATOR_RK4);
+  EXPECT_EQ(Run({"session", "delete", id}).code, 0);
+}
+
+TEST_F(CliTest, SessionCreateFlagsReachTheConfig) {
+  Result r = Run({"session",
+                  "create",
+                  "--json",
+                  "--dimension",
+                  "2",
+                  "--field",
+                  "plume",
+                  "--seed",
+                  "7",
+                  "--octaves=3",
+                  "--spectrum",
+                  "kolmogorov",
+                  "--sphere",
+                  "0.5,0,0.3",
+                  "--box=-1,-1,0.2,0.2",
+                  "--influence",
+                  "0.25",
+                  "--particles",
+                  "300",
+                  "--emitter",
+                  "line",
+                  "--emitter-start",
+                  "-1,-1",
+                  "--emitter-end",
+                  "1,-1",
+                  "--integrator",
+                  "midpoint",
+                  "--dt",
+                  "0.02",
+                  "--domain",
+                  "respawn",
+                  "--domain-box",
+                  "-3,-3:3,3",
+                  "--lifetime",
+                  "5",
+                  "--precision",
+                  "double",
+                  "--state",
+                  "paused",
+                  "--snapshot-every",
+                  "2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::Session s = ParseJson<v1::Session>(r.out);
+  const v1::SessionConfig& c = s.config();
+  EXPECT_EQ(c.field().dimension(), 2);
+  ASSERT_EQ(c.field().terms_size(), 2);
+  const v1::CurlNoiseSpec& curl = c.field().terms(0).curl();
+  EXPECT_EQ(curl.seed(), 7u);
+  EXPECT_EQ(curl.fbm().octaves(), 3);
+  EXPECT_EQ(curl.fbm().spectrum(), v1::SPECTRUM_POWER_LAW);
+  EXPECT_NEAR(curl.fbm().exponent(), 5.0 / 6.0, 1e-12);
+  ASSERT_EQ(curl.obstacles().shapes_size(), 2);
+  EXPECT_EQ(curl.obstacles().shapes(0).kind(), v1::SHAPE_KIND_SPHERE);
+  EXPECT_DOUBLE_EQ(curl.obstacles().shapes(0).radius(), 0.3);
+  EXPECT_EQ(curl.obstacles().shapes(1).kind(), v1::SHAPE_KIND_BOX);
+  EXPECT_DOUBLE_EQ(curl.obstacles().influence(), 0.25);
+  EXPECT_EQ(c.field().terms(1).kind(), v1::FIELD_KIND_UNIFORM);
+  EXPECT_GT(c.field().terms(1).velocity().y(), 0);
+  EXPECT_EQ(c.particle_count(), 300);
+  EXPECT_EQ(c.emitter().kind(), v1::EMITTER_KIND_LINE);
+  EXPECT_EQ(c.integrator(), v1::INTEGRATOR_MIDPOINT);
+  EXPECT_DOUBLE_EQ(c.dt(), 0.02);
+  EXPECT_EQ(c.domain(), v1::DOMAIN_POLICY_RESPAWN);
+  EXPECT_DOUBLE_EQ(c.domain_box().max().x(), 3);
+  EXPECT_DOUBLE_EQ(c.lifetime(), 5);
+  EXPECT_EQ(c.precision(), v1::PRECISION_DOUBLE);
+  EXPECT_EQ(s.run_state(), v1::RUN_STATE_PAUSED);
+  EXPECT_EQ(c.snapshot_every(), 2);
+  EXPECT_EQ(Run({"session", "delete", s.id()}).code, 0);
+}
+
+TEST_F(CliTest, SessionLifecycle) {
+  const std::string id = CreateSession({"--particles", "200", "--state", "paused"});
+  Result r = Run({"session", "list"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(id), std::string::npos);
+  EXPECT_NE(r.out.find("PARTICLES"), std::string::npos);
+  r = Run({"--json", "session", "list"});
+  ASSERT_EQ(r.code, 0);
+  EXPECT_GE(ParseJson<v1::ListSessionsResponse>(r.out).sessions_size(), 1);
+
+  r = Run({"session", "step", id, "--steps", "25", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ParseJson<v1::Session>(r.out).step(), 25);
+  r = Run({"session", "get", id});
+  ASSERT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("step        25"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("0.25 s"), std::string::npos) << r.out;
+
+  r = Run({"session", "update", id, "--dt", "0.005", "--rate", "120", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v1::Session s = ParseJson<v1::Session>(r.out);
+  EXPECT_DOUBLE_EQ(s.config().dt(), 0.005);
+  EXPECT_DOUBLE_EQ(s.target_rate(), 120);
+
+  r = Run({"session", "resume", id, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ParseJson<v1::Session>(r.out).run_state(), v1::RUN_STATE_RUNNING);
+  r = Run({"session", "resume", id, "--fast", "--json"});
+  EXPECT_EQ(ParseJson<v1::Session>(r.out).run_state(), v1::RUN_STATE_AS_FAST_AS_POSSIBLE);
+  r = Run({"session", "pause", id});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("paused"), std::string::npos);
+
+  r = Run({"session", "delete", id});
+  ASSERT_EQ(r.code, 0);
+  EXPECT_EQ(r.out, "deleted " + id + "\n");
+  r = Run({"session", "get", id});
+  EXPECT_EQ(r.code, 69);
+}
+
+TEST_F(CliTest, UnknownSessionExits69WithTheServerMessage) {
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"session", "get", "s-000000000000"},
+        {"session", "step", "s-000000000000"},
+        {"session", "delete", "s-000000000000"},
+        {"watch", "s-000000000000", "--frames", "1"}}) {
+    Result r = Run(args);
+    EXPECT_EQ(r.code, 69) << args[0] << " " << args[1] << ": " << r.err;
+    EXPECT_NE(r.err.find("eddy: NOT_FOUND: "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("s-000000000000"), std::string::npos) << r.err;
+  }
+}
+
+TEST_F(CliTest, ServerValidationErrorsMapTo64PlusCode) {
+  Result r = Run({"session", "create", "--dt", "-1"});
+  EXPECT_EQ(r.code, 64 + 3) << r.err;
+  EXPECT_NE(r.err.find("eddy: INVALID_ARGUMENT: "), std::string::npos) << r.err;
+  r = Run({"session", "create", "--integrator", "leapfrog"});
+  EXPECT_EQ(r.code, 64 + 9) << r.err;
+  EXPECT_NE(r.err.find("FAILED_PRECONDITION"), std::string::npos) << r.err;
+}
+
+// --- usage errors -----------------------------------------------------------
+
+TEST_F(CliTest, BadUsageExits2WithAHelpfulMessage) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string must_mention;
+  };
+  const Case cases[] = {
+      {{"session", "create", "--dt", "abc"}, "--dt: 'abc' is not a number"},
+      {{"session", "create", "--bogus"}, "unknown flag --bogus"},
+      {{"session", "create", "--integrator", "rk5"}, "expected one of euler, backward-euler"},
+      {{"session", "create", "--field", "lava"}, "--field: unknown kind 'lava'"},
+      {{"session", "create", "--sphere", "1,2"}, "--sphere"},
+      {{"session", "get"}, "missing the SESSION id"},
+      {{"session", "fly"}, "unknown subcommand 'fly'"},
+      {{"session"}, "missing a subcommand"},
+      {{"frobnicate"}, "unknown command 'frobnicate'"},
+      {{"watch", "s-1", "--encoding", "jpeg"}, "--encoding: unknown value 'jpeg'"},
+      {{"watch", "s-1", "--out", "x.txt"}, "use .ndjson, .csv or .bin"},
+      {{"sample", "noise", "--grid", "12xq"}, "--grid"},
+      {{"sample", "noise", "--grid", "8x8x8", "--out", "x.png"}, "exactly two axes"},
+      {{"sample", "velocity", "--bounds", "0,0"}, "--bounds"},
+      {{"lic"}, "--out FILE.png is required"},
+      {{"converge", "--problem", "pendulum"}, "--problem: unknown value 'pendulum'"},
+      {{"converge", "--plot", "x.pdf"}, "must end in .svg or .png"},
+      {{"render", "s-1", "--out", "x.png", "--axis", "w"}, "--axis"},
+      {{"--timeout", "0", "health"}, "--timeout must be > 0"},
+  };
+  for (const Case& c : cases) {
+    Result r = Run(c.args);
+    EXPECT_EQ(r.code, 2) << c.args[0] << ": " << r.err;
+    EXPECT_NE(r.err.find(c.must_mention), std::string::npos)
+        << "expected '" << c.must_mention << "' in: " << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  // A flag error names the command's usage and points at --help.
+  Result r = Run({"session", "create", "--dt", "abc"});
+  EXPECT_NE(r.err.find("usage: eddy session create [flags]"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("eddy session create --help"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, HelpListsCommandsAndEveryFlagWithDefaults) {
+  Result r = Run({"help"});
+  EXPECT_EQ(r.code, 0);
+  for (const char* command :
+       {"health", "session create", "watch", "sample noise", "lic", "converge", "render"}) {
+    EXPECT_NE(r.out.find(command), std::string::npos) << command;
+  }
+  r = Run({"session", "create", "--help"});
+  EXPECT_EQ(r.code, 0);
+  for (const char* flag : {"--field",
+                           "--dimension",
+                           "--seed",
+                           "--octaves",
+                           "--frequency",
+                           "--lacunarity",
+                           "--gain",
+                           "--spectrum",
+                           "--time-scale",
+                           "--sphere",
+                           "--box",
+                           "--plane",
+                           "--influence",
+                           "--integrator",
+                           "--dt",
+                           "--particles",
+                           "--emitter",
+                           "--dynamics",
+                           "--response-time",
+                           "--gravity",
+                           "--domain",
+                           "--lifetime",
+                           "--precision",
+                           "--rate",
+                           "--state",
+                           "--snapshot-every",
+                           "--server",
+                           "--json"}) {
+    EXPECT_NE(r.out.find(std::string(flag) + " "), std::string::npos) << flag;
+  }
+  EXPECT_NE(r.out.find("(default: 4096)"), std::string::npos);
+  r = Run({"help", "watch"});
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("EDDYREC1"), std::string::npos) << "the binary format is documented";
+  EXPECT_NE(r.out.find("--frames N"), std::string::npos);
+}
+
+TEST_F(CliTest, UnreachableServerIsUnavailableQuickly) {
+  const std::string address = absl::StrCat("127.0.0.1:", ClosedPort());
+  const auto start = Clock::now();
+  std::ostringstream out, err;
+  const int code = RunCli({"--server", address, "--timeout", "5", "health"}, out, err);
+  EXPECT_EQ(code, 78) << err.str();
+  EXPECT_LT(Clock::now() - start, std::chrono::seconds(5));
+  EXPECT_NE(err.str().find("eddy: UNAVAILABLE: "), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find(address), std::string::npos) << "names the address: " << err.str();
+  std::ostringstream out2, err2;
+  EXPECT_EQ(RunCli({"--server", address, "--timeout", "5", "session", "list"}, out2, err2), 78);
+}
+
+// --- watch ------------------------------------------------------------------
+
+TEST_F(CliTest, WatchPrintsARowPerSnapshotAndASummary) {
+  const std::string id = CreateSession({"--particles", "100", "--rate", "200"});
+  Result r = Run({"watch", id, "--frames", "3", "--rate", "100"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = absl::StrSplit(r.out, '\n', absl::SkipEmpty());
+  ASSERT_EQ(lines.size(), 5u) << r.out;  // header, 3 rows, summary
+  EXPECT_NE(lines[0].find("SEQUENCE"), std::string::npos);
+  EXPECT_NE(lines[4].find("3 snapshots"), std::string::npos) << lines[4];
+  Run({"session", "delete", id});
+}
+
+TEST_F(CliTest, WatchJsonIsOneSnapshotPerLineInOrder) {
+  const std::string id = CreateSession({"--particles", "64", "--rate", "200"});
+  Result r = Run({"--json", "watch", id, "--frames", "4", "--rate", "200", "--velocities"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = absl::StrSplit(r.out, '\n', absl::SkipEmpty());
+  ASSERT_EQ(lines.size(), 4u);
+  uint64_t previous = 0;
+  for (const std::string& line : lines) {
+    const v1::Snapshot s = ParseJson<v1::Snapshot>(line);
+    EXPECT_EQ(s.session_id(), id);
+    EXPECT_GT(s.sequence(), previous);
+    previous = s.sequence();
+    EXPECT_EQ(s.particle_count(), 64u);
+    EXPECT_EQ(s.positions().size(), 64u * 12);
+    EXPECT_EQ(s.velocities().size(), 64u * 12);
+  }
+  EXPECT_NE(r.err.find("4 snapshots"), std::string::npos) << "summary on stderr with --json";
+  Run({"session", "delete", id});
+}
+
+TEST_F(CliTest, WatchRecordsEveryFormatAndItReadsBackInOrder) {
+  const std::string id = CreateSession({"--particles", "500", "--rate", "300"});
+  struct Case {
+    std::string file;
+    std::vector<std::string> extra;
+    uint32_t particles;
+  };
+  const Case cases[] = {
+      {"stream.ndjson", {}, 500},
+      {"stream.csv", {"--velocities", "--speed"}, 500},
+      {"stream.bin", {"--encoding", "quantized16", "--velocities", "--speed"}, 500},
+      {"strided.bin", {"--stride", "10"}, 50},
+      {"capped.csv", {"--max-particles", "20"}, 20},
+  };
+  for (const Case& c : cases) {
+    const std::string path = Temp(c.file);
+    std::vector<std::string> args = {"watch", id, "--frames", "5", "--rate", "300", "--out", path};
+    args.insert(args.end(), c.extra.begin(), c.extra.end());
+    Result r = Run(args);
+    ASSERT_EQ(r.code, 0) << c.file << ": " << r.err;
+    EXPECT_NE(r.out.find("recorded to " + path), std::string::npos) << r.out;
+    absl::StatusOr<std::vector<RecordedSnapshot>> recording = ReadRecording(path);
+    ASSERT_TRUE(recording.ok()) << recording.status();
+    ASSERT_EQ(recording->size(), 5u) << c.file;
+    for (size_t i = 0; i < recording->size(); ++i) {
+      const RecordedSnapshot& s = (*recording)[i];
+      if (i > 0) {
+        EXPECT_GT(s.sequence, (*recording)[i - 1].sequence) << c.file;
+        EXPECT_GE(s.step, (*recording)[i - 1].step) << c.file;
+      }
+      EXPECT_LE(s.particle_count, c.particles) << c.file;
+      EXPECT_GE(s.particle_count, c.particles * 9 / 10) << c.file;
+      ASSERT_EQ(s.positions.size(), 3u * s.particle_count);
+      for (float p : s.positions) {
+        ASSERT_TRUE(std::isfinite(p));
+        ASSERT_LE(std::abs(p), 2.0f + 1e-3f) << c.file << " position outside the domain box";
+      }
+    }
+  }
+  Run({"session", "delete", id});
+}
+
+TEST_F(CliTest, WatchStopsOnSigintAndExitsZeroWithASummary) {
+  const std::string id = CreateSession({"--particles", "50", "--rate", "100"});
+  const std::string path = Temp("interrupted.ndjson");
+  std::thread interrupter([] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+    kill(getpid(), SIGINT);
+  });
+  const auto start = Clock::now();
+  Result r = Run({"watch", id, "--rate", "50", "--out", path});
+  interrupter.join();
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_LT(Clock::now() - start, std::chrono::seconds(10));
+  EXPECT_NE(r.out.find("(interrupted)"), std::string::npos) << r.out;
+  absl::StatusOr<std::vector<RecordedSnapshot>> recording = ReadRecording(path);
+  ASSERT_TRUE(recording.ok()) << recording.status();
+  EXPECT_GE(recording->size(), 2u);
+  Run({"session", "delete", id});
+}
+
+TEST_F(CliTest, WatchEndsWithNotFoundWhenTheSessionIsDeleted) {
+  const std::string id = CreateSession({"--particles", "50", "--rate", "100"});
+  std::thread deleter([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    std::ostringstream out, err;
+    RunCli({"--server", address_, "session", "delete", id}, out, err);
+  });
+  Result r = Run({"watch", id, "--frames", "100000", "--rate", "20"});
+  deleter.join();
+  EXPECT_EQ(r.code, 69) << r.err;
+  EXPECT_NE(r.out.find("snapshots in"), std::string::npos) << "summary first: " << r.out;
+}
+
+// --- sample -----------------------------------------------------------------
+
+TEST_F(CliTest, SampleNoisePngIsTheGridSizeAndNotBlank) {
+  const std::string gray = Temp("noise.png");
+  Result r = Run({"sample", "noise", "--dimension", "2", "--grid", "96x64", "--bounds", "0,0:6,4",
+                  "--out", gray});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("6144 Perlin samples"), std::string::npos) << r.out;
+  ExpectPicture(gray, 96, 64, 1);
+  const std::string color = Temp("fbm.png");
+  r = Run({"sample", "noise", "--octaves", "5", "--grid", "80x60", "--colormap", "viridis", "--out",
+           color});
+  ASSERT_EQ(r.code, 0) << r.err;
+  ExpectPicture(color, 80, 60, 3);
+  // An x-z slice of 3D noise.
+  const std::string slice = Temp("slice.png");
+  r = Run({"sample", "noise", "--grid", "40x1x30", "--bounds", "0,0,0:4,0,3", "--out", slice});
+  ASSERT_EQ(r.code, 0) << r.err;
+  ExpectPicture(slice, 40, 30, 1);
+}
+
+TEST_F(CliTest, SampleNoiseJsonAndCsv) {
+  Result r = Run({"--json", "sample", "noise", "--grid", "4x3", "--gradient"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::SampleNoiseResponse response = ParseJson<v1::SampleNoiseResponse>(r.out);
+  EXPECT_EQ(response.count(), 12u);
+  EXPECT_EQ(response.gradients_size(), 36);
+  const std::string csv = Temp("noise.csv");
+  r = Run({"sample", "noise", "--dimension", "2", "--grid", "4x3", "--out", csv});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = absl::StrSplit(ReadFile(csv), '\n', absl::SkipEmpty());
+  ASSERT_EQ(lines.size(), 13u);
+  EXPECT_EQ(lines[0], "x,y,value");
+  EXPECT_EQ(lines[1].substr(0, 4), "0,0,");
+  // Seed 0, 3D, at the lattice point (0, 0, 0): Perlin noise is 0 there.
+  EXPECT_DOUBLE_EQ(response.values(0), 0.0);
+}
+
+TEST_F(CliTest, SampleNoiseAtPointsFromAFile) {
+  const std::string points = Temp("points.txt");
+  std::ofstream(points) << "3.14 42 7\n0.5,0.5,0.5\n";
+  Result r = Run({"sample", "noise", "--points", points});
+  ASSERT_EQ(r.code, 0) << r.err;
+  // Perlin's reference implementation: noise(3.14, 42, 7) = 0.136919958784.
+  EXPECT_NE(r.out.find("0.136920"), std::string::npos) << r.out;
+  const std::vector<std::string> lines = absl::StrSplit(r.out, '\n', absl::SkipEmpty());
+  EXPECT_EQ(lines.size(), 3u);
+  std::ofstream(points) << "1 2\n";
+  r = Run({"sample", "noise", "--points", points});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("multiple of the dimension 3"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, SampleVelocityPngCsvAndJson) {
+  const std::string png = Temp("velocity.png");
+  Result r = Run({"sample", "velocity", "--dimension", "2", "--frequency", "0.5", "--grid",
+                  "128x96", "--arrows", "--out", png});
+  ASSERT_EQ(r.code, 0) << r.err;
+  ExpectPicture(png, 128, 96, 3);
+  const std::string csv = Temp("velocity.csv");
+  r = Run({"sample", "velocity", "--field", "rotation", "--dimension", "2", "--grid", "3x3",
+           "--divergence", "--out", csv});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = absl::StrSplit(ReadFile(csv), '\n', absl::SkipEmpty());
+  ASSERT_EQ(lines.size(), 10u);
+  EXPECT_EQ(lines[0], "x,y,vx,vy,divergence");
+  // Rotation at rate 1 about the origin: v(-2, -2) = (2, -2).
+  EXPECT_EQ(lines[1], "-2,-2,2,-2,0") << lines[1];
+  r = Run({"--json", "sample", "velocity", "--grid", "2x2x2", "--jacobian", "--divergence"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::SampleVelocityResponse v = ParseJson<v1::SampleVelocityResponse>(r.out);
+  EXPECT_EQ(v.count(), 8u);
+  EXPECT_EQ(v.jacobians_size(), 72);
+  for (double d : v.divergence()) EXPECT_LT(std::abs(d), 1e-9) << "curl noise is divergence-free";
+}
+
+// --- lic --------------------------------------------------------------------
+
+TEST_F(CliTest, LicPngGrayAndColouredBySpeed) {
+  const std::string gray = Temp("lic.png");
+  Result r = Run({"lic", "--dimension", "2", "--frequency", "0.5", "--width", "72", "--height",
+                  "48", "--length", "6", "--out", gray});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote " + gray + " (72x48"), std::string::npos) << r.out;
+  ExpectPicture(gray, 72, 48, 1);
+  const std::string color = Temp("lic_speed.png");
+  r = Run({"--json", "lic", "--width", "40", "--height", "40", "--length", "5", "--color-by-speed",
+           "--slice-origin", "0,0,0.3", "--out", color});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::RenderLicResponse summary = ParseJson<v1::RenderLicResponse>(r.out);
+  EXPECT_EQ(summary.width(), 40u);
+  EXPECT_GT(summary.max_speed(), 0);
+  ExpectPicture(color, 40, 40, 3);
+}
+
+// --- converge ---------------------------------------------------------------
+
+TEST_F(CliTest, ConvergePrintsTheTableAndObservedOrders) {
+  Result r = Run({"converge", "--problem", "circle", "--integrators", "euler,midpoint,rk4",
+                  "--steps", "32,64,128"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* header : {"INTEGRATOR", "STEPS", "H(s)", "F EVALS", "FINAL ERROR", "DRIFT",
+                             "AREA FACTOR", "UNSTABLE", "OBSERVED", "NOMINAL"}) {
+    EXPECT_NE(r.out.find(header), std::string::npos) << header;
+  }
+  // The rk4 summary row: observed ~4 against nominal 4.
+  EXPECT_TRUE(std::regex_search(r.out, std::regex("\nrk4 +(3\\.9|4)[0-9.]* +4 +3"))) << r.out;
+  r = Run({"--json", "converge", "--problem", "oscillator", "--steps", "16,32"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::RunConvergenceResponse response = ParseJson<v1::RunConvergenceResponse>(r.out);
+  EXPECT_EQ(response.problem(), v1::STUDY_PROBLEM_OSCILLATOR);
+  EXPECT_GE(response.summaries_size(), 4);
+}
+
+TEST_F(CliTest, ConvergeSvgPlotHasOneCurvePerIntegrator) {
+  const std::string svg = Temp("converge.svg");
+  const std::vector<std::string> names = {"euler", "backward-euler",   "midpoint",
+                                          "rk4",   "symplectic-euler", "leapfrog"};
+  Result r = Run({"converge", "--problem", "oscillator", "--laps", "1.25", "--steps", "16,32,64",
+                  "--integrators", "euler,backward-euler,midpoint,rk4,symplectic-euler,leapfrog",
+                  "--plot", svg});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string text = ReadFile(svg);
+  ASSERT_EQ(text.rfind("<svg", 0), 0u);
+  size_t polylines = 0;
+  for (size_t at = text.find("<polyline"); at != std::string::npos;
+       at = text.find("<polyline", at + 1)) {
+    ++polylines;
+  }
+  EXPECT_EQ(polylines, names.size());
+  for (const std::string& name : names) {
+    EXPECT_NE(text.find("<polyline data-series=\"" + name + " ("), std::string::npos) << name;
+  }
+  size_t references = 0;
+  for (size_t at = text.find("<line class=\"reference\""); at != std::string::npos;
+       at = text.find("<line class=\"reference\"", at + 1)) {
+    ++references;
+  }
+  EXPECT_EQ(references, 3u) << "dashed slopes 1, 2 and 4";
+  const std::string png = Temp("converge.png");
+  r = Run({"converge", "--problem", "decay", "--steps", "16,32,64", "--plot", png});
+  ASSERT_EQ(r.code, 0) << r.err;
+  ExpectPicture(png, 960, 560, 3);
+}
+
+TEST_F(CliTest, ConvergeFieldProblemUsesCurlFlags) {
+  Result r = Run({"--json", "converge", "--problem", "field", "--integrators", "midpoint,rk4",
+                  "--steps", "16,32", "--seed", "3", "--octaves", "2", "--duration", "0.5",
+                  "--start", "0.1,0.2,0.3"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::RunConvergenceResponse response = ParseJson<v1::RunConvergenceResponse>(r.out);
+  EXPECT_EQ(response.rows_size(), 4);
+  EXPECT_GT(response.reference_steps(), 0);
+}
+
+// --- render -----------------------------------------------------------------
+
+TEST_F(CliTest, RenderAccumulatesTrailsIntoAPicture) {
+  const std::string id2 = CreateSession(
+      {"--dimension", "2", "--particles", "400", "--rate", "300", "--emitter", "sphere"});
+  const std::string flat = Temp("trails2d.png");
+  Result r =
+      Run({"render", id2, "--frames", "12", "--rate", "300", "--width", "200", "--out", flat});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("12 frames of 400 particles"), std::string::npos) << r.out;
+  ExpectPicture(flat, 200, 200, 3, 5);
+
+  const std::string id3 = CreateSession({"--particles", "300", "--rate", "300"});
+  const std::string oblique = Temp("trails3d.png");
+  r = Run({"render", id3, "--frames", "8", "--rate", "300", "--width", "160", "--height", "120",
+           "--axis", "oblique", "--color-by", "density", "--out", oblique});
+  ASSERT_EQ(r.code, 0) << r.err;
+  ExpectPicture(oblique, 160, 120, 3, 5);
+  Run({"session", "delete", id2});
+  Run({"session", "delete", id3});
+}
+
+}  // namespace
+}  // namespace eddy::cli
