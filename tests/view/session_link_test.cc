@@ -1,0 +1,103 @@
+// SessionLink against an in-process eddyd on loopback: frames arrive and
+// decode, key actions reach the session, NOT_FOUND is its own state, and a
+// server that goes away is retried with backoff.
+
+#include "client/view/session_link.h"
+
+#include <chrono>
+#include <thread>
+
+#include "absl/time/clock.h"
+#include "gtest/gtest.h"
+#include "tests/view/test_support.h"
+
+namespace eddy::view {
+namespace {
+
+using std::chrono::seconds;
+using testing::TestServer;
+
+SessionLink::Options LinkTo(const std::string& address, const std::string& id) {
+  SessionLink::Options o;
+  o.server = address;
+  o.session = id;
+  o.max_particles = 500;
+  o.session_refresh = absl::Milliseconds(200);
+  return o;
+}
+
+TEST(SessionLink, ReceivesDecodedSnapshotsWithinTheParticleCap) {
+  TestServer server;
+  const v1::Session s = server.CreateRunning(2000);
+  SessionLink link(LinkTo(server.address(), s.id()));
+  ASSERT_GE(link.WaitForFrame(2, absl::Seconds(20)), 3u);
+  std::shared_ptr<const Frame> f = link.Latest();
+  ASSERT_NE(f, nullptr);
+  EXPECT_EQ(f->session_id, s.id());
+  EXPECT_LE(f->count(), 500u);
+  EXPECT_GT(f->count(), 0u);
+  EXPECT_EQ(f->total_particles, 2000u);
+  EXPECT_EQ(f->speed.size(), f->count());  // include_speed
+  EXPECT_EQ(link.Status().state, LinkState::kStreaming);
+  for (size_t i = 0; i < f->positions.size(); ++i) {
+    EXPECT_GE(f->positions[i], f->bounds_min[i % 3] - 1e-4);
+    EXPECT_LE(f->positions[i], f->bounds_max[i % 3] + 1e-4);
+  }
+}
+
+TEST(SessionLink, TogglePauseAndRateReachTheSession) {
+  TestServer server;
+  const v1::Session s = server.CreateRunning(500, 50);
+  SessionLink link(LinkTo(server.address(), s.id()));
+  link.TogglePause();
+  ASSERT_TRUE(testing::Child::WaitFor(
+      [&] { return server.Get(s.id()).run_state() == v1::RUN_STATE_PAUSED; },
+      std::chrono::seconds(10)));
+  const int64_t paused_at = server.Get(s.id()).step();
+  link.StepOnce();
+  ASSERT_TRUE(testing::Child::WaitFor([&] { return server.Get(s.id()).step() == paused_at + 1; },
+                                      std::chrono::seconds(10)));
+  link.ScaleTargetRate(1.5);
+  ASSERT_TRUE(testing::Child::WaitFor(
+      [&] { return std::abs(server.Get(s.id()).target_rate() - 75) < 1e-9; },
+      std::chrono::seconds(10)));
+  link.TogglePause();
+  ASSERT_TRUE(testing::Child::WaitFor(
+      [&] { return server.Get(s.id()).run_state() == v1::RUN_STATE_RUNNING; },
+      std::chrono::seconds(10)));
+}
+
+TEST(SessionLink, UnknownSessionIsNotFound) {
+  TestServer server;
+  SessionLink link(LinkTo(server.address(), "s-000000000000"));
+  ASSERT_TRUE(testing::Child::WaitFor([&] { return link.Status().state == LinkState::kNotFound; },
+                                      std::chrono::seconds(10)));
+  EXPECT_EQ(link.Latest(), nullptr);
+}
+
+TEST(SessionLink, ServerGoneIsRetriedWithBackoff) {
+  TestServer server;
+  const v1::Session s = server.CreateRunning(500);
+  SessionLink link(LinkTo(server.address(), s.id()));
+  ASSERT_GE(link.WaitForFrame(0, absl::Seconds(20)), 1u);
+  const absl::Time shut = absl::Now();
+  server.Shutdown();
+  ASSERT_TRUE(testing::Child::WaitFor(
+      [&] { return link.Status().state == LinkState::kDisconnected; }, std::chrono::seconds(10)));
+  // The first retry is due within 0.25 s of the disconnect; later ones wait
+  // longer (0.5, 1, ...), never more than 5 s.
+  const LinkStatus first = link.Status();
+  EXPECT_LE(first.retry_at - shut, absl::Seconds(2));
+  ASSERT_TRUE(testing::Child::WaitFor([&] { return link.Status().retry_at > first.retry_at; },
+                                      std::chrono::seconds(10)));
+  const LinkStatus second = link.Status();
+  EXPECT_EQ(second.state, LinkState::kDisconnected);
+  EXPECT_NE(second.error.find("UNAVAILABLE"), std::string::npos) << second.error;
+  EXPECT_NE(link.Latest(), nullptr);  // the last picture stays
+  const absl::Time stop_start = absl::Now();
+  link.Stop();
+  EXPECT_LT(absl::Now() - stop_start, absl::Seconds(4));
+}
+
+}  // namespace
+}  // namespace eddy::view
