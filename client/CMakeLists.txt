@@ -16,6 +16,12 @@ target_link_libraries(eddy_render
   PUBLIC absl::status absl::statusor
   PRIVATE PNG::PNG absl::strings eddy_warnings)
 
+# Which replica a call goes to (session ids name their owner). No deps.
+add_library(eddy_client_common)
+target_sources(eddy_client_common PRIVATE common/routing.cc)
+target_include_directories(eddy_client_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(eddy_client_common PRIVATE eddy_warnings)
+
 # The eddy commands as a library (RunCli), so tests run them in-process.
 add_library(eddy_cli)
 target_sources(eddy_cli PRIVATE
@@ -35,7 +41,7 @@ target_sources(eddy_cli PRIVATE
   cli/study_command.cc)
 target_include_directories(eddy_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(eddy_cli
-  PUBLIC eddy_proto eddy_render gRPC::grpc++ absl::status absl::statusor
+  PUBLIC eddy_proto eddy_render eddy_client_common gRPC::grpc++ absl::status absl::statusor
   PRIVATE absl::strings absl::str_format eddy_warnings)
 
 add_executable(eddy cli/main.cc)

@@ -1,5 +1,7 @@
 #include "client/cli/command.h"
 
+#include "client/common/routing.h"
+
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -65,14 +67,31 @@ CommandContext::CommandContext(GlobalOptions globals, std::ostream& out, std::os
                                bool interactive)
     : globals_(std::move(globals)), out_(out), err_(err), interactive_(interactive) {}
 
+namespace {
+
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(-1);
+  args.SetMaxSendMessageSize(-1);
+  args.SetLoadBalancingPolicyName("round_robin");
+  return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+}
+
+}  // namespace
+
 std::shared_ptr<grpc::Channel> CommandContext::Channel() {
-  if (channel_ == nullptr) {
-    grpc::ChannelArguments args;
-    args.SetMaxReceiveMessageSize(-1);
-    args.SetMaxSendMessageSize(-1);
-    channel_ = grpc::CreateCustomChannel(globals_.server, grpc::InsecureChannelCredentials(), args);
-  }
+  if (channel_ == nullptr) channel_ = MakeChannel(client::StatelessTarget(globals_.server));
   return channel_;
+}
+
+std::shared_ptr<grpc::Channel> CommandContext::SessionChannel(const std::string& id) {
+  const std::string target = client::SessionTarget(globals_.server, id);
+  if (target == globals_.server) return Channel();
+  if (session_channel_ == nullptr || session_target_ != target) {
+    session_target_ = target;
+    session_channel_ = MakeChannel(target);
+  }
+  return session_channel_;
 }
 
 std::unique_ptr<grpc::ClientContext> CommandContext::UnaryContext() const {

@@ -52,9 +52,13 @@ class CommandContext {
   bool interactive() const { return interactive_; }
   bool json() const { return globals_.json; }
 
-  // The channel to globals().server, created on first use (insecure, no
-  // message size cap on receive: the server enforces its limits).
+  // The channel for stateless calls to globals().server, created on first
+  // use (insecure, no message size cap on receive: the server enforces its
+  // limits; round_robin over every address a DNS name resolves to).
   std::shared_ptr<grpc::Channel> Channel();
+  // The channel for calls about session `id`: to its owning replica when
+  // the id names one (client/common/routing.h), else Channel().
+  std::shared_ptr<grpc::Channel> SessionChannel(const std::string& id);
 
   // A ClientContext with the unary deadline, now + globals().timeout.
   std::unique_ptr<grpc::ClientContext> UnaryContext() const;
@@ -91,6 +95,8 @@ class CommandContext {
   bool interactive_;
   bool status_shown_ = false;
   std::shared_ptr<grpc::Channel> channel_;
+  std::string session_target_;
+  std::shared_ptr<grpc::Channel> session_channel_;
 };
 
 // Protobuf JSON of one message on one line (MessageToJsonString).

@@ -216,8 +216,14 @@ void PrintSession(std::ostream& out, const v1::Session& s) {
   t.Print(out);
 }
 
+// Sessions calls that name no session (create, list) go to any replica.
 std::unique_ptr<v1::Sessions::Stub> Stub(CommandContext& ctx) {
   return v1::Sessions::NewStub(ctx.Channel());
+}
+
+// Calls about one session go to the replica that owns it.
+std::unique_ptr<v1::Sessions::Stub> Stub(CommandContext& ctx, const std::string& id) {
+  return v1::Sessions::NewStub(ctx.SessionChannel(id));
 }
 
 // Parses flags and exactly one SESSION operand into *id. -1 = go on.
@@ -257,7 +263,7 @@ int UpdateRunState(CommandContext& ctx, const Args& args, bool resume) {
                                 : v1::RUN_STATE_RUNNING);
   v1::Session session;
   auto context = ctx.UnaryContext();
-  grpc::Status status = Stub(ctx)->UpdateSession(context.get(), request, &session);
+  grpc::Status status = Stub(ctx, request.id())->UpdateSession(context.get(), request, &session);
   if (!status.ok()) return ctx.RpcError(status);
   if (ctx.json()) {
     ctx.PrintJson(session);
@@ -339,7 +345,7 @@ int RunSessionGet(CommandContext& ctx, const Args& args) {
   request.set_id(id);
   v1::Session session;
   auto context = ctx.UnaryContext();
-  return PrintResult(ctx, Stub(ctx)->GetSession(context.get(), request, &session), session);
+  return PrintResult(ctx, Stub(ctx, request.id())->GetSession(context.get(), request, &session), session);
 }
 
 int RunSessionUpdate(CommandContext& ctx, const Args& args) {
@@ -380,7 +386,7 @@ int RunSessionUpdate(CommandContext& ctx, const Args& args) {
   }
   v1::Session session;
   auto context = ctx.UnaryContext();
-  return PrintResult(ctx, Stub(ctx)->UpdateSession(context.get(), request, &session), session);
+  return PrintResult(ctx, Stub(ctx, request.id())->UpdateSession(context.get(), request, &session), session);
 }
 
 int RunSessionStep(CommandContext& ctx, const Args& args) {
@@ -397,7 +403,7 @@ int RunSessionStep(CommandContext& ctx, const Args& args) {
   v1::Session session;
   grpc::Status status = ctx.WithProgress("stepping", [&] {
     auto context = ctx.UnaryContext();
-    return Stub(ctx)->StepSession(context.get(), request, &session);
+    return Stub(ctx, request.id())->StepSession(context.get(), request, &session);
   });
   return PrintResult(ctx, status, session);
 }
@@ -419,7 +425,7 @@ int RunSessionDelete(CommandContext& ctx, const Args& args) {
   request.set_id(id);
   v1::DeleteSessionResponse response;
   auto context = ctx.UnaryContext();
-  grpc::Status status = Stub(ctx)->DeleteSession(context.get(), request, &response);
+  grpc::Status status = Stub(ctx, request.id())->DeleteSession(context.get(), request, &response);
   if (!status.ok()) return ctx.RpcError(status);
   if (ctx.json()) {
     ctx.PrintJson(response);

@@ -39,7 +39,7 @@ StreamResult WatchStream(CommandContext& ctx, const v1::WatchSessionRequest& req
                          const std::function<absl::Status(const v1::Snapshot&)>& on_snapshot) {
   StreamResult result;
   SigintScope sigint;
-  auto stub = v1::Sessions::NewStub(ctx.Channel());
+  auto stub = v1::Sessions::NewStub(ctx.SessionChannel(request.id()));
   grpc::ClientContext context;
   const auto start = std::chrono::steady_clock::now();
 

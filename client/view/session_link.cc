@@ -1,5 +1,7 @@
 #include "client/view/session_link.h"
 
+#include "client/common/routing.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -76,7 +78,9 @@ SessionLink::SessionLink(Options options) : options_(std::move(options)) {
               static_cast<int>(absl::ToInt64Milliseconds(options_.initial_backoff)));
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS,
               static_cast<int>(absl::ToInt64Milliseconds(options_.max_backoff)));
-  channel_ = grpc::CreateCustomChannel(options_.server, grpc::InsecureChannelCredentials(), args);
+  // The session's owning replica (ids "REPLICA/s-..." name it).
+  channel_ = grpc::CreateCustomChannel(client::SessionTarget(options_.server, options_.session),
+                                       grpc::InsecureChannelCredentials(), args);
   stub_ = v1::Sessions::NewStub(channel_);
   stream_thread_ = std::thread([this] { StreamLoop(); });
   control_thread_ = std::thread([this] { ControlLoop(); });

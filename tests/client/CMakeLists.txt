@@ -10,3 +10,4 @@ eddy_add_test(cli_end_to_end_test SOURCES end_to_end_test.cc LIBS absl::strings)
 add_dependencies(cli_end_to_end_test eddy eddyd)
 target_compile_definitions(cli_end_to_end_test PRIVATE
   EDDYD_PATH="$<TARGET_FILE:eddyd>" EDDY_PATH="$<TARGET_FILE:eddy>")
+eddy_add_test(routing_test SOURCES routing_test.cc LIBS eddy_client_common)
