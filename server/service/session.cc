@@ -41,8 +41,14 @@ void Session::Describe(v1::Session* out) {
     out->set_step(sim_->step());
     out->set_time(sim_->time());
     out->set_state_hash(sim_->StateHash());
-    const bool stale = absl::Now() - rate_window_start_ > absl::Seconds(2);
-    out->set_measured_rate(stale ? 0.0 : measured_rate_);
+    // The last full one-second window, or the window under way when none
+    // has completed yet (a young session); 0 when no step came for 2 s.
+    const absl::Duration open = absl::Now() - rate_window_start_;
+    double rate = measured_rate_;
+    if (rate == 0 && open > absl::Milliseconds(200)) {
+      rate = rate_window_steps_ / absl::ToDoubleSeconds(open);
+    }
+    out->set_measured_rate(open > absl::Seconds(2) ? 0.0 : rate);
     out->set_snapshots_published(published_);
     out->set_viewers(hub_->size());
     out->set_respawned(respawned_);
