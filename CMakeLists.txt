@@ -15,6 +15,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(EDDY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EDDY_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+option(EDDY_BUILD_VIEWER "Build eddy-view (needs SDL2, OpenGL and EGL)" ON)
 
 find_package(absl REQUIRED)
 find_package(glm REQUIRED)

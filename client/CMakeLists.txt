@@ -46,4 +46,6 @@ target_link_libraries(eddy_cli
 
 add_executable(eddy cli/main.cc)
 target_link_libraries(eddy PRIVATE eddy_cli eddy_warnings)
-add_subdirectory(view)
+if(EDDY_BUILD_VIEWER)
+  add_subdirectory(view)
+endif()
