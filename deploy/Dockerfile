@@ -1,0 +1,50 @@
+# eddy: eddyd (the simulation server) and eddy (the CLI, also the health check).
+#
+#   buildah bud --format docker -f deploy/Dockerfile -t eddy .     # or
+#   docker build -f deploy/Dockerfile -t eddy .
+#
+# The context is the repository root (see /.dockerignore).
+
+ARG DEBIAN=debian:bookworm-slim
+
+# ---- build: the -dev packages of scripts/setup.sh (no test, bench or viewer ones)
+FROM ${DEBIAN} AS build
+RUN apt-get update \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+      build-essential cmake ninja-build pkg-config \
+      libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
+      libabsl-dev libglm-dev libpng-dev \
+ && rm -rf /var/lib/apt/lists/*
+WORKDIR /src
+COPY . .
+RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
+      -DEDDY_BUILD_TESTS=OFF -DEDDY_BUILD_BENCH=OFF -DEDDY_BUILD_VIEWER=OFF \
+ && cmake --build build --target eddyd eddy -j"$(nproc)" \
+ && mkdir -p /out \
+ && for t in eddyd eddy; do \
+      cp "$(find build -type f -name "$t" -perm -u+x -print -quit)" /out/; \
+    done \
+ && strip /out/eddyd /out/eddy
+
+# ---- runtime: only the shared libraries the two binaries link
+FROM ${DEBIAN}
+RUN apt-get update \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+      libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libpng16-16 \
+      libc-ares2 libre2-9 libssl3 \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin \
+ && useradd --uid 10001 --user-group --no-create-home --home-dir /nonexistent \
+      --shell /usr/sbin/nologin eddy
+COPY --from=build /out/eddyd /out/eddy /usr/local/bin/
+# Fail the build, not the first start, if a runtime library is missing.
+RUN ! ldd /usr/local/bin/eddyd /usr/local/bin/eddy | grep "not found" \
+ && eddyd --version >/dev/null
+USER 10001:10001
+EXPOSE 50051
+STOPSIGNAL SIGTERM
+HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
+  CMD ["eddy", "--server=localhost:50051", "--timeout=2", "health"]
+# Exec form: eddyd is PID 1 and receives SIGTERM itself (health goes
+# NOT_SERVING, in-flight calls get --shutdown_grace seconds, exit 0).
+ENTRYPOINT ["eddyd"]
+CMD ["--listen=0.0.0.0:50051"]

@@ -1,0 +1,45 @@
+# One host: eddyd plus an example client run.
+#   docker compose -f deploy/compose.yaml up --build      (or podman compose)
+# The client waits until eddyd's health check passes, runs a few eddy
+# commands and exits; eddyd keeps serving on localhost:50051.
+services:
+  eddyd:
+    image: eddy:latest
+    build:
+      context: ..
+      dockerfile: deploy/Dockerfile
+    command: ["--listen=0.0.0.0:50051", "--shutdown_grace=10"]
+    ports:
+      - "127.0.0.1:50051:50051"
+    init: false                 # eddyd is PID 1 and handles SIGTERM itself
+    stop_signal: SIGTERM
+    stop_grace_period: 20s      # > --shutdown_grace (10 s): no SIGKILL mid-drain
+    healthcheck:                # same as the image's HEALTHCHECK
+      test: ["CMD", "eddy", "--server=localhost:50051", "--timeout=2", "health"]
+      interval: 5s
+      timeout: 3s
+      retries: 3
+      start_period: 5s
+    read_only: true
+    cap_drop: [ALL]
+    security_opt: ["no-new-privileges:true"]
+    restart: unless-stopped
+
+  client:
+    image: eddy:latest
+    depends_on:
+      eddyd:
+        condition: service_healthy
+    environment:
+      EDDY_SERVER: eddyd:50051
+    entrypoint: ["/bin/sh", "-ec"]
+    command:
+      - |
+        eddy health
+        id=$$(eddy session create)
+        echo "created $$id"
+        eddy watch "$$id" --frames 5
+        eddy session delete "$$id"
+    read_only: true
+    cap_drop: [ALL]
+    restart: "no"

@@ -1,0 +1,108 @@
+# eddyd replicas. A StatefulSet for stable pod names (eddyd-0, eddyd-1, ...):
+# a session lives in one replica's memory and its id names that replica
+# (--replica=$(POD_NAME) -> "eddyd-1/s-..."), so clients can always find it.
+apiVersion: apps/v1
+kind: StatefulSet
+metadata:
+  name: eddyd
+  labels:
+    app.kubernetes.io/name: eddyd
+    app.kubernetes.io/part-of: eddy
+spec:
+  serviceName: eddyd            # the headless Service: pod DNS names
+  replicas: 3
+  podManagementPolicy: Parallel # replicas are independent: start/stop together
+  updateStrategy:
+    type: RollingUpdate
+  selector:
+    matchLabels:
+      app.kubernetes.io/name: eddyd
+  template:
+    metadata:
+      labels:
+        app.kubernetes.io/name: eddyd
+        app.kubernetes.io/part-of: eddy
+    spec:
+      # > preStop (5 s) + --shutdown_grace (10 s) + margin.
+      terminationGracePeriodSeconds: 30
+      automountServiceAccountToken: false
+      enableServiceLinks: false
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
+      # Spread replicas over nodes: losing a node loses only its sessions.
+      topologySpreadConstraints:
+        - maxSkew: 1
+          topologyKey: kubernetes.io/hostname
+          whenUnsatisfiable: ScheduleAnyway
+          labelSelector:
+            matchLabels:
+              app.kubernetes.io/name: eddyd
+      containers:
+        - name: eddyd
+          image: eddy:latest    # set by kustomization.yaml (images:)
+          imagePullPolicy: IfNotPresent
+          env:
+            - name: POD_NAME
+              valueFrom:
+                fieldRef:
+                  fieldPath: metadata.name
+            - name: NAMESPACE
+              valueFrom:
+                fieldRef:
+                  fieldPath: metadata.namespace
+          # The image's ENTRYPOINT is eddyd; these replace its CMD.
+          args:
+            - --listen=0.0.0.0:50051
+            - --replica=$(POD_NAME)
+            - --advertise=$(POD_NAME).eddyd.$(NAMESPACE).svc.cluster.local:50051
+            - --threads=2               # = the CPU limit
+            - --shutdown_grace=10
+            - --max_sessions=16          # x --max_particles x ~100 B < the memory limit
+            - --max_particles=1000000
+          ports:
+            - name: grpc
+              containerPort: 50051
+              protocol: TCP
+          # grpc.health.v1 (served by eddyd; NOT_SERVING once SIGTERM arrives).
+          startupProbe:
+            grpc:
+              port: 50051
+            periodSeconds: 1
+            failureThreshold: 30
+          readinessProbe:
+            grpc:
+              port: 50051
+            periodSeconds: 5
+            timeoutSeconds: 2
+            failureThreshold: 1
+          livenessProbe:
+            grpc:
+              port: 50051
+            periodSeconds: 10
+            timeoutSeconds: 3
+            failureThreshold: 3
+          lifecycle:
+            # Let endpoints/DNS drop this pod before eddyd stops accepting
+            # (SIGTERM follows the hook). On Kubernetes >= 1.30 the built-in
+            # `sleep: {seconds: 5}` action does the same without exec.
+            preStop:
+              exec:
+                command: ["sleep", "5"]
+          resources:
+            # CPU = simulation workers (--threads); memory = sessions x
+            # particles x bytes per particle (see deploy/README-deploy.md).
+            requests:
+              cpu: "2"
+              memory: 1Gi
+            limits:
+              cpu: "2"
+              memory: 2Gi
+          securityContext:
+            allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
+            capabilities:
+              drop: ["ALL"]
