@@ -17,7 +17,7 @@
 #   Everything it creates (containers, images, tags) is removed on exit; only
 #   the cached base tarball stays. Every wait is bounded.
 #
-# Env: EDDY_CLI (host CLI; default build/client/cli/eddy, built if missing),
+# Env: EDDY_CLI (host CLI; default build/client/eddy, built if missing),
 #      EDDY_CI_CACHE, EDDY_BUILD_TIMEOUT (seconds, default 3000).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -95,7 +95,7 @@ fi
 command -v python3 >/dev/null || fail "python3 missing (mmdebstrap depends on it)"
 
 # The host CLI (built by scripts/test.sh into ./build).
-cli=${EDDY_CLI:-$root/build/client/cli/eddy}
+cli=${EDDY_CLI:-$root/build/client/eddy}
 if [ ! -x "$cli" ]; then
   [ -f build/build.ninja ] || fail "no $cli and no ./build (run scripts/setup.sh first)"
   log "building the host CLI (cmake --build build --target eddy)"
