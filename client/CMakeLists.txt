@@ -16,9 +16,10 @@ target_link_libraries(eddy_render
   PUBLIC absl::status absl::statusor
   PRIVATE PNG::PNG absl::strings eddy_warnings)
 
-# Which replica a call goes to (session ids name their owner). No deps.
+# Which replica a call goes to (session ids name their owner) and status
+# code names. No dependencies.
 add_library(eddy_client_common)
-target_sources(eddy_client_common PRIVATE common/routing.cc)
+target_sources(eddy_client_common PRIVATE common/routing.cc common/status_name.cc)
 target_include_directories(eddy_client_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(eddy_client_common PRIVATE eddy_warnings)
 

@@ -1,5 +1,7 @@
 #include "client/common/routing.h"
 
+#include "client/common/status_name.h"
+
 #include "gtest/gtest.h"
 
 namespace eddy::client {
@@ -30,6 +32,16 @@ TEST(Routing, StatelessCallsResolveEveryReplica) {
   EXPECT_EQ(StatelessTarget("dns:///eddyd:50051"), "dns:///eddyd:50051");
   EXPECT_TRUE(IsLiteralHost("10.1.2.3"));
   EXPECT_FALSE(IsLiteralHost("eddyd-0.eddyd"));
+}
+
+TEST(StatusCodeName, NamesEveryGrpcCode) {
+  EXPECT_STREQ(StatusCodeName(0), "OK");
+  EXPECT_STREQ(StatusCodeName(5), "NOT_FOUND");
+  EXPECT_STREQ(StatusCodeName(8), "RESOURCE_EXHAUSTED");
+  EXPECT_STREQ(StatusCodeName(14), "UNAVAILABLE");
+  EXPECT_STREQ(StatusCodeName(16), "UNAUTHENTICATED");
+  EXPECT_STREQ(StatusCodeName(17), "UNKNOWN");
+  EXPECT_STREQ(StatusCodeName(-1), "UNKNOWN");
 }
 
 }  // namespace
