@@ -599,6 +599,30 @@ TEST(SessionsService, StateHashIsTheSameWithOneAndTwoWorkers) {
   EXPECT_EQ(hashes[0], CoreHashAfter(config, 30));
 }
 
+TEST(Scheduler, SessionsShareTheWorkersFairly) {
+  TestServer t(1);  // one worker: every step competes for it
+  v1::SessionConfig fast = PausedConfig(4000);
+  fast.set_run_state(v1::RUN_STATE_AS_FAST_AS_POSSIBLE);
+  const v1::Session a = Create(t, fast), b = Create(t, fast);
+  v1::SessionConfig paced = PausedConfig(500);
+  paced.set_run_state(v1::RUN_STATE_RUNNING);
+  paced.set_target_rate(50);
+  const v1::Session p = Create(t, paced);
+  const int64_t a0 = Get(t, a.id()).step(), b0 = Get(t, b.id()).step(),
+                p0 = Get(t, p.id()).step();
+  const auto start = Clock::now();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const int64_t da = Get(t, a.id()).step() - a0, db = Get(t, b.id()).step() - b0,
+                dp = Get(t, p.id()).step() - p0;
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  // Round-robin in steps: two equal sessions as fast as possible get the
+  // same share (±20%), and neither starves a paced session of its rate.
+  ASSERT_GT(da, 10);
+  EXPECT_NEAR(double(da) / double(db), 1.0, 0.2) << da << " vs " << db;
+  EXPECT_GT(dp, 0.8 * 50 * seconds) << dp << " steps in " << seconds << " s";
+  EXPECT_LT(dp, 1.2 * 50 * seconds + 2);
+}
+
 TEST(SessionsService, StepSessionHonoursItsDeadline) {
   TestServer t;
   const v1::Session s = Create(t, PausedConfig(200000));
