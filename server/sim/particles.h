@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -116,9 +117,18 @@ class ParticleSystem {
   using Field = VelocityField<T, D>;
   using V = VecN<T, D>;
 
+  // True for a start position that must not be used (inside an obstacle).
+  using BlockedFn = std::function<bool(const glm::dvec3& x)>;
+  static constexpr int kMaxEmitAttempts = 32;
+
   // Emits every particle (generation 0). Inertial particles start with the
-  // flow velocity u(x, 0). REQUIRES: ValidateParticleParams(params, D).ok().
-  ParticleSystem(const ParticleParams& params, const Field& field) : params_(params) {
+  // flow velocity u(x, 0). If `blocked` is set, a particle whose emitted
+  // position is blocked is drawn again (deterministically: attempt a of
+  // generation g uses the emitter stream of generation g + a * 2^32), up
+  // to kMaxEmitAttempts times; the grid emitter is never re-drawn.
+  // REQUIRES: ValidateParticleParams(params, D).ok().
+  ParticleSystem(const ParticleParams& params, const Field& field, BlockedFn blocked = nullptr)
+      : params_(params), blocked_(std::move(blocked)) {
     const size_t n = static_cast<size_t>(params.count);
     for (int k = 0; k < D; ++k) {
       pos_[k].resize(n);
@@ -143,6 +153,8 @@ class ParticleSystem {
 
   // Changes the step for the following steps. REQUIRES: dt in (0, 1e3].
   void set_dt(double dt) { params_.dt = dt; }
+  // Replaces the test for blocked start positions (for later respawns).
+  void set_blocked(BlockedFn blocked) { blocked_ = std::move(blocked); }
 
   // Advances particles [begin, end) from time() to time() + dt.
   // REQUIRES: begin <= end <= size(); no other call touches [begin, end)
@@ -318,8 +330,13 @@ class ParticleSystem {
   }
 
   void Emit(const Field& field, size_t i, T t) {
-    const glm::dvec3 x =
-        EmitPosition(params_.emitter, D, i, generation_[i], static_cast<uint64_t>(size()));
+    const uint64_t count = static_cast<uint64_t>(size());
+    glm::dvec3 x = EmitPosition(params_.emitter, D, i, generation_[i], count);
+    if (blocked_ && params_.emitter.kind != EmitterKind::kGrid) {
+      for (uint64_t attempt = 1; attempt < kMaxEmitAttempts && blocked_(x); ++attempt) {
+        x = EmitPosition(params_.emitter, D, i, generation_[i] + (attempt << 32), count);
+      }
+    }
     glm::vec<D, T> g;
     for (int k = 0; k < D; ++k) {
       g[k] = static_cast<T>(x[k]);
@@ -332,6 +349,7 @@ class ParticleSystem {
   }
 
   ParticleParams params_;
+  BlockedFn blocked_;
   std::array<std::vector<T>, D> pos_;
   std::array<std::vector<T>, D> vel_;
   std::vector<T> age_;

@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "server/field/obstacles.h"
 #include "server/util/status.h"
 
 namespace eddy {
@@ -35,13 +36,34 @@ SimulationConfig DefaultSimulationConfig() {
 
 namespace {
 
+// Particles never start inside an obstacle of any curl-noise term (inside,
+// Bridson's modulation mirrors the flow, so they would stay trapped).
+template <int D>
+typename ParticleSystem<double, D>::BlockedFn InsideObstacles(const FieldParams& field) {
+  auto obstacles = std::make_shared<std::vector<Obstacles<double, D>>>();
+  for (const FieldTerm& t : field.terms) {
+    if (t.kind == FieldKind::kCurlNoise && !t.curl.obstacles.shapes.empty()) {
+      obstacles->emplace_back(t.curl.obstacles);
+    }
+  }
+  if (obstacles->empty()) return nullptr;
+  return [obstacles](const glm::dvec3& x) {
+    std::array<double, D> p;
+    for (int k = 0; k < D; ++k) p[k] = x[k];
+    for (const auto& o : *obstacles) {
+      if (o.Distance(p) < 0) return true;
+    }
+    return false;
+  };
+}
+
 template <typename T, int D>
 class SimulationImpl final : public Simulation {
  public:
   explicit SimulationImpl(const SimulationConfig& config)
       : Simulation(config),
         field_(MakeField<T, D>(config.field)),
-        system_(config.particles, *field_) {}
+        system_(config.particles, *field_, InsideObstacles<D>(config.field)) {}
 
   size_t size() const override { return system_.size(); }
   int64_t step() const override { return system_.step(); }
@@ -81,6 +103,7 @@ class SimulationImpl final : public Simulation {
 
   void SetField(const FieldParams& field) override {
     field_ = MakeField<T, D>(field);
+    system_.set_blocked(InsideObstacles<D>(field));
     config_.field = field;
   }
   void SetDt(double dt) override {

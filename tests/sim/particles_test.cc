@@ -283,6 +283,46 @@ TEST(ParticleParams, BadInputsAreRejectedWithTheRightCode) {
   EXPECT_EQ(code(p), absl::StatusCode::kInvalidArgument);
 }
 
+TEST(Simulation, ParticlesNeverStartOrRespawnInsideObstacles) {
+  SimulationConfig c = DefaultSimulationConfig();
+  Shape sphere;
+  sphere.center = {0.2, 0, 0};
+  sphere.radius = 0.6;  // a third of the unit emitter box
+  Shape box;
+  box.kind = ShapeKind::kBox;
+  box.center = {-0.7, 0.7, 0};
+  box.half_extents = {0.3, 0.3, 0.3};
+  c.field.terms[0].curl.obstacles.shapes = {sphere, box};
+  c.particles.count = 5000;
+  c.particles.lifetime = 0.05;  // every particle respawns within the test
+  ASSERT_TRUE(ValidateSimulationConfig(c).ok());
+  const Obstacles<double, 3> obstacles(c.field.terms[0].curl.obstacles);
+  auto sim = Simulation::Create(c);
+  auto check = [&](const char* when) {
+    std::vector<float> xyz;
+    sim->CopyPositions(1, sim->size(), &xyz);
+    int inside = 0;
+    for (size_t i = 0; i < sim->size(); ++i) {
+      if (obstacles.Distance({xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]}) < 0) ++inside;
+    }
+    EXPECT_EQ(inside, 0) << when;
+  };
+  check("at emission");
+  for (int s = 0; s < 5; ++s) sim->Step();  // lifetime 0.05 s = 5 steps: all respawn
+  check("after respawn");
+  // Without obstacles the same emitter puts ~(4/3 π 0.6³ + 0.6³)/8 ≈ 14% inside.
+  SimulationConfig plain = c;
+  plain.field.terms[0].curl.obstacles.shapes.clear();
+  auto free_sim = Simulation::Create(plain);
+  std::vector<float> xyz;
+  free_sim->CopyPositions(1, free_sim->size(), &xyz);
+  int would_be_inside = 0;
+  for (size_t i = 0; i < free_sim->size(); ++i) {
+    if (obstacles.Distance({xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]}) < 0) ++would_be_inside;
+  }
+  EXPECT_GT(would_be_inside, 400);
+}
+
 TEST(Simulation, SnapshotCopiesHonourStrideAndCap) {
   SimulationConfig c = DefaultSimulationConfig();
   c.particles.count = 100;
