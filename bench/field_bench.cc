@@ -12,8 +12,8 @@
 #include <cstddef>
 #include <vector>
 
-#include "benchmark/benchmark.h"
 #include "bench/bench_points.h"
+#include "benchmark/benchmark.h"
 #include "glm/glm.hpp"
 #include "glm/gtc/noise.hpp"
 #include "server/field/curl.h"

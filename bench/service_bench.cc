@@ -319,8 +319,8 @@ void BM_StreamSnapshots100k(benchmark::State& state) {
   const bool paced = state.range(0) == 1;
   std::unique_ptr<EddyServer> server = StartEddy(/*workers=*/1);
   const std::string id = CreateSession(
-      *server, StreamConfig(paced ? v1::RUN_STATE_RUNNING : v1::RUN_STATE_AS_FAST_AS_POSSIBLE,
-                            1000));
+      *server,
+      StreamConfig(paced ? v1::RUN_STATE_RUNNING : v1::RUN_STATE_AS_FAST_AS_POSSIBLE, 1000));
   {
     auto channel = NewChannel(absl::StrCat("127.0.0.1:", server->port()), 0);
     grpc::ClientContext context;
@@ -442,8 +442,8 @@ BENCHMARK(BM_StreamVsRawPaired)->Iterations(6)->UseManualTime()->Unit(benchmark:
 // Arg 0: step only; 1: copy + encode only.
 void BM_StreamSessionFixedCost(benchmark::State& state) {
   RunSettings run;
-  auto config = SimulationConfigFromProto(StreamConfig(v1::RUN_STATE_PAUSED, 0), ServerLimits(),
-                                          &run);
+  auto config =
+      SimulationConfigFromProto(StreamConfig(v1::RUN_STATE_PAUSED, 0), ServerLimits(), &run);
   if (!config.ok()) std::abort();
   std::unique_ptr<Simulation> sim = Simulation::Create(*config);
   sim->Step();
@@ -543,8 +543,7 @@ int64_t ReapViewers(const Child& c) {
 void BM_FanOutCpuPerSnapshot(benchmark::State& state) {
   const int viewers = static_cast<int>(state.range(0));
   std::unique_ptr<EddyServer> server = StartEddy(/*workers=*/1);
-  const std::string id =
-      CreateSession(*server, StreamConfig(v1::RUN_STATE_RUNNING, kFanOutRateHz));
+  const std::string id = CreateSession(*server, StreamConfig(v1::RUN_STATE_RUNNING, kFanOutRateHz));
   const Child child =
       SpawnViewers(absl::StrCat("127.0.0.1:", server->port(), ",", id, ",", viewers));
   // (the hub's count: GetSession hashes the whole particle state)
@@ -556,8 +555,8 @@ void BM_FanOutCpuPerSnapshot(benchmark::State& state) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // warm up
 
   const uint64_t published0 = GetSession(*server, id).snapshots_published();
-  const double cpu0 = ProcessCpuSeconds(), user0 = ProcessUserSeconds(),
-               sys0 = ProcessSysSeconds(), faults0 = ProcessMinorFaults();
+  const double cpu0 = ProcessCpuSeconds(), user0 = ProcessUserSeconds(), sys0 = ProcessSysSeconds(),
+               faults0 = ProcessMinorFaults();
   const Clock::time_point start = Clock::now();
   for (auto _ : state) {
     const Clock::time_point t0 = Clock::now();
@@ -715,30 +714,34 @@ class Reporter : public benchmark::ConsoleReporter {
     const double raw = Median("raw_msgs_per_s");
     const double asap = Median("watch_msgs_per_s"), paced = Median("watch_paced_msgs_per_s");
     if (raw > 0) {
-      std::printf("  streaming  raw %.0f msg/s; snapshots %.0f/s (ASAP) = %.2f x raw, "
-                  "%.0f/s (paced 1 kHz) = %.2f x raw   [target >= 0.80]\n",
-                  raw, asap, asap / raw, paced, paced / raw);
+      std::printf(
+          "  streaming  raw %.0f msg/s; snapshots %.0f/s (ASAP) = %.2f x raw, "
+          "%.0f/s (paced 1 kHz) = %.2f x raw   [target >= 0.80]\n",
+          raw, asap, asap / raw, paced, paced / raw);
     }
     if (Median("paired_raw") > 0) {
-      std::printf("  paired     raw %.0f msg/s, snapshots (ASAP) %.0f/s = %.2f x raw"
-                  "   [target >= 0.80]\n",
-                  Median("paired_raw"), Median("paired_watch"), Median("paired_vs_raw"));
+      std::printf(
+          "  paired     raw %.0f msg/s, snapshots (ASAP) %.0f/s = %.2f x raw"
+          "   [target >= 0.80]\n",
+          Median("paired_raw"), Median("paired_watch"), Median("paired_vs_raw"));
     }
     const double f1 = Median("fanout_1"), f8 = Median("fanout_8");
     const double u1 = Median("fanout_user_1"), u8 = Median("fanout_user_8");
     if (f1 > 0 && f8 > 0) {
       const double per_viewer = (f8 - f1) / 7;
-      std::printf("  fan-out    server CPU/snapshot 1 viewer %.0f us, 8 viewers %.0f us = %.2f x"
-                  "   [target <= 1.50]\n"
-                  "             = %.0f us fixed + %.0f us per viewer; user-space only "
-                  "%.0f vs %.0f us = %.2f x\n",
-                  f1, f8, f8 / f1, f1 - per_viewer, per_viewer, u1, u8, u1 > 0 ? u8 / u1 : 0);
+      std::printf(
+          "  fan-out    server CPU/snapshot 1 viewer %.0f us, 8 viewers %.0f us = %.2f x"
+          "   [target <= 1.50]\n"
+          "             = %.0f us fixed + %.0f us per viewer; user-space only "
+          "%.0f vs %.0f us = %.2f x\n",
+          f1, f8, f8 / f1, f1 - per_viewer, per_viewer, u1, u8, u1 > 0 ? u8 / u1 : 0);
     }
     const double in_process = Median("step_in_process"), server = Median("step_server");
     if (in_process > 0 && server > 0) {
-      std::printf("  stepping   in-process %.1f steps/s, StepSession %.1f steps/s = %.3f x"
-                  "   [target >= 0.90]\n",
-                  in_process, server, server / in_process);
+      std::printf(
+          "  stepping   in-process %.1f steps/s, StepSession %.1f steps/s = %.3f x"
+          "   [target >= 0.90]\n",
+          in_process, server, server / in_process);
     }
   }
 };

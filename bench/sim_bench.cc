@@ -40,8 +40,8 @@ void BM_StepRk4Curl3(benchmark::State& state) {
   benchmark::DoNotOptimize(sys.StateHash());
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) *
                           static_cast<int64_t>(sys.size()));
-  state.counters["velocity_samples_per_second"] = benchmark::Counter(
-      static_cast<double>(stats.force_evaluations), benchmark::Counter::kIsRate);
+  state.counters["velocity_samples_per_second"] =
+      benchmark::Counter(static_cast<double>(stats.force_evaluations), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_StepRk4Curl3)->Unit(benchmark::kMillisecond);
 

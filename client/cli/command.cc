@@ -1,8 +1,5 @@
 #include "client/cli/command.h"
 
-#include "client/common/routing.h"
-#include "client/common/status_name.h"
-
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +9,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
+#include "client/common/routing.h"
+#include "client/common/status_name.h"
 #include "google/protobuf/util/json_util.h"
 
 namespace eddy::cli {

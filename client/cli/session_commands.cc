@@ -345,7 +345,8 @@ int RunSessionGet(CommandContext& ctx, const Args& args) {
   request.set_id(id);
   v1::Session session;
   auto context = ctx.UnaryContext();
-  return PrintResult(ctx, Stub(ctx, request.id())->GetSession(context.get(), request, &session), session);
+  return PrintResult(ctx, Stub(ctx, request.id())->GetSession(context.get(), request, &session),
+                     session);
 }
 
 int RunSessionUpdate(CommandContext& ctx, const Args& args) {
@@ -386,7 +387,8 @@ int RunSessionUpdate(CommandContext& ctx, const Args& args) {
   }
   v1::Session session;
   auto context = ctx.UnaryContext();
-  return PrintResult(ctx, Stub(ctx, request.id())->UpdateSession(context.get(), request, &session), session);
+  return PrintResult(ctx, Stub(ctx, request.id())->UpdateSession(context.get(), request, &session),
+                     session);
 }
 
 int RunSessionStep(CommandContext& ctx, const Args& args) {

@@ -39,11 +39,11 @@
 namespace eddy {
 
 struct CurlNoiseParams {
-  uint64_t seed = 0;     // any value; channel c uses Permutation::ChannelSeed(seed, c)
-  FbmParams fbm;         // bands of the potential
+  uint64_t seed = 0;      // any value; channel c uses Permutation::ChannelSeed(seed, c)
+  FbmParams fbm;          // bands of the potential
   double time_scale = 0;  // τ in seconds: noise time axis w = t/τ; 0 = steady; [0, 1e6]
   ObstacleParams obstacles;
-  int only_band = -1;    // >= 0: evaluate that band alone (diagnostics); else all
+  int only_band = -1;  // >= 0: evaluate that band alone (diagnostics); else all
 };
 
 // OK, or INVALID_ARGUMENT naming the field (with `prefix`), value and range.
@@ -76,8 +76,7 @@ class CurlNoise3 final : public VelocityField<T, 3> {
 
   Vec VelocityJacobian(const Vec& x, T t, Mat* jacobian) const override {
     using J2 = Jet2<T, 3>;
-    const std::array<J2, 3> xj = {J2::Variable(x.x, 0), J2::Variable(x.y, 1),
-                                  J2::Variable(x.z, 2)};
+    const std::array<J2, 3> xj = {J2::Variable(x.x, 0), J2::Variable(x.y, 1), J2::Variable(x.z, 2)};
     std::array<J2, 3> psi;
     PotentialS(xj, t, &psi);
     // v = (∂2ψ3 − ∂3ψ2, ∂3ψ1 − ∂1ψ3, ∂1ψ2 − ∂2ψ1), column j = ∂v/∂x_j.
@@ -156,8 +155,7 @@ class CurlNoise3 final : public VelocityField<T, 3> {
   // kernel FbmGradient3Block for the potential and its gradient, then the
   // obstacle modulation (jets, point by point) and the curl.
   // REQUIRES: 0 <= n <= FbmGradientBlock<T, 3>::kSize.
-  void SteadyVelocityBlock(int n, const T* x, const T* y, const T* z, T* vx, T* vy,
-                           T* vz) const {
+  void SteadyVelocityBlock(int n, const T* x, const T* y, const T* z, T* vx, T* vy, T* vz) const {
     using J1 = Jet1<T, 3>;
     const Permutation* const perms[3] = {&perms_[0], &perms_[1], &perms_[2]};
     FbmGradientBlock<T, 3> b;

@@ -9,15 +9,16 @@ namespace eddy {
 
 absl::Status ValidateFbmParams(const FbmParams& p, const std::string& prefix) {
   EDDY_RETURN_IF_ERROR(CheckIntRange(prefix + "octaves", p.octaves, 1, kMaxOctaves));
-  EDDY_RETURN_IF_ERROR(CheckRange(prefix + "frequency", p.frequency, 0, 1e4, Interval::kOpenClosed));
+  EDDY_RETURN_IF_ERROR(
+      CheckRange(prefix + "frequency", p.frequency, 0, 1e4, Interval::kOpenClosed));
   EDDY_RETURN_IF_ERROR(CheckRange(prefix + "lacunarity", p.lacunarity, 1.01, 16));
   if (p.spectrum == Spectrum::kGain) {
     EDDY_RETURN_IF_ERROR(CheckRange(prefix + "gain", p.gain, 0, 1.5, Interval::kOpenClosed));
   } else if (p.spectrum == Spectrum::kPowerLaw) {
     EDDY_RETURN_IF_ERROR(CheckRange(prefix + "exponent", p.exponent, -1, 4));
   } else {
-    return absl::InvalidArgumentError(absl::StrCat(prefix, "spectrum = ",
-                                                   static_cast<int>(p.spectrum), " is unknown"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(prefix, "spectrum = ", static_cast<int>(p.spectrum), " is unknown"));
   }
   EDDY_RETURN_IF_ERROR(CheckRange(prefix + "amplitude", p.amplitude, 0, 1e6));
   // The highest band must stay representable and below the lattice period.
@@ -43,8 +44,7 @@ absl::Status ValidateFbmParams(const FbmParams& p, const std::string& prefix) {
   if (r.enabled) {
     const std::string rp = prefix + "region.";
     for (int k = 0; k < 3; ++k) {
-      EDDY_RETURN_IF_ERROR(
-          CheckRange(absl::StrCat(rp, "center[", k, "]"), r.center[k], -1e6, 1e6));
+      EDDY_RETURN_IF_ERROR(CheckRange(absl::StrCat(rp, "center[", k, "]"), r.center[k], -1e6, 1e6));
     }
     EDDY_RETURN_IF_ERROR(CheckRange(rp + "radius", r.radius, 0, 1e6, Interval::kOpenClosed));
     EDDY_RETURN_IF_ERROR(

@@ -50,14 +50,14 @@ struct TurbulenceRegion {
 };
 
 struct FbmParams {
-  int octaves = 4;                     // number of bands, [1, kMaxOctaves]
-  double frequency = 1;                // f_0, lattice cells per world unit, (0, 1e4]
-  double lacunarity = 2;               // f_{i+1}/f_i, [1.01, 16]
+  int octaves = 4;        // number of bands, [1, kMaxOctaves]
+  double frequency = 1;   // f_0, lattice cells per world unit, (0, 1e4]
+  double lacunarity = 2;  // f_{i+1}/f_i, [1.01, 16]
   Spectrum spectrum = Spectrum::kGain;
-  double gain = 0.5;                   // kGain: a_{i+1}/a_i, (0, 1.5]
-  double exponent = 5.0 / 6.0;         // kPowerLaw: velocity ∝ f^-exponent, [-1, 4]
-  double amplitude = 1;                // a_0, potential units, [0, 1e6]
-  std::vector<double> band_weights;    // c_i: empty = all 1; else one per octave, [0, 100]
+  double gain = 0.5;                 // kGain: a_{i+1}/a_i, (0, 1.5]
+  double exponent = 5.0 / 6.0;       // kPowerLaw: velocity ∝ f^-exponent, [-1, 4]
+  double amplitude = 1;              // a_0, potential units, [0, 1e6]
+  std::vector<double> band_weights;  // c_i: empty = all 1; else one per octave, [0, 100]
   TurbulenceRegion region;
 };
 
@@ -102,8 +102,8 @@ struct FbmBands {
 namespace fbm_internal {
 
 // Per-octave lattice shift (irrational, so octaves never line up).
-constexpr double kOctaveShift[4] = {0.3183098861837907, 0.5772156649015329,
-                                    0.7071067811865476, 0.2360679774997897};
+constexpr double kOctaveShift[4] = {0.3183098861837907, 0.5772156649015329, 0.7071067811865476,
+                                    0.2360679774997897};
 
 // Gradient noise of dimension DN over scalar S.
 template <int DN, typename S>
@@ -141,8 +141,8 @@ inline S RegionBlend(const FbmBands<T>& b, const std::array<S, D>& x) {
 // or Jet in the D spatial variables). `time_coord` is the extra noise axis
 // (w = t / time_scale) when `has_time`.
 template <int D, typename S, typename T>
-S FbmNoise(const FbmBands<T>& bands, const Permutation& p, const std::array<S, D>& x,
-           bool has_time, T time_coord) {
+S FbmNoise(const FbmBands<T>& bands, const Permutation& p, const std::array<S, D>& x, bool has_time,
+           T time_coord) {
   using fbm_internal::kOctaveShift;
   const S blend = bands.region_enabled ? fbm_internal::RegionBlend<S, D>(bands, x) : S(T(0));
   S sum(T(0));
@@ -184,9 +184,8 @@ struct FbmGradientBlock {
 // n or on the other points. Equals FbmNoise on Jet1<T, 3> to rounding.
 // REQUIRES: 0 <= n <= FbmGradientBlock<T, C>::kSize.
 template <typename T, int C>
-inline void FbmGradient3Block(const FbmBands<T>& bands, const Permutation* const (&perms)[C],
-                              int n, const T* x, const T* y, const T* z,
-                              FbmGradientBlock<T, C>* out) {
+inline void FbmGradient3Block(const FbmBands<T>& bands, const Permutation* const (&perms)[C], int n,
+                              const T* x, const T* y, const T* z, FbmGradientBlock<T, C>* out) {
   using fbm_internal::kOctaveShift;
   constexpr int kSize = FbmGradientBlock<T, C>::kSize;
   for (int c = 0; c < C; ++c) {
@@ -273,9 +272,8 @@ inline void FbmGradient3(const FbmBands<T>& bands, const Permutation* const (&pe
   for (int c = 0; c < C; ++c) value[c] = T(0), gradient[c] = V(T(0));
   Jet1<T, 3> blend(T(0));
   if (bands.region_enabled) {
-    const std::array<Jet1<T, 3>, 3> xj = {Jet1<T, 3>::Variable(x.x, 0),
-                                          Jet1<T, 3>::Variable(x.y, 1),
-                                          Jet1<T, 3>::Variable(x.z, 2)};
+    const std::array<Jet1<T, 3>, 3> xj = {
+        Jet1<T, 3>::Variable(x.x, 0), Jet1<T, 3>::Variable(x.y, 1), Jet1<T, 3>::Variable(x.z, 2)};
     blend = fbm_internal::RegionBlend<Jet1<T, 3>, 3>(bands, xj);
   }
   const V blend_grad(blend.d[0], blend.d[1], blend.d[2]);

@@ -11,10 +11,14 @@ namespace eddy {
 
 absl::string_view FieldKindName(FieldKind kind) {
   switch (kind) {
-    case FieldKind::kCurlNoise: return "curl-noise";
-    case FieldKind::kUniform: return "uniform";
-    case FieldKind::kRotation: return "rotation";
-    case FieldKind::kPointVortex: return "point-vortex";
+    case FieldKind::kCurlNoise:
+      return "curl-noise";
+    case FieldKind::kUniform:
+      return "uniform";
+    case FieldKind::kRotation:
+      return "rotation";
+    case FieldKind::kPointVortex:
+      return "point-vortex";
   }
   return "unknown";
 }

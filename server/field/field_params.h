@@ -31,13 +31,13 @@ absl::string_view FieldKindName(FieldKind kind);
 
 struct FieldTerm {
   FieldKind kind = FieldKind::kCurlNoise;
-  CurlNoiseParams curl;                      // kCurlNoise
+  CurlNoiseParams curl;                        // kCurlNoise
   std::array<double, 3> velocity = {0, 0, 0};  // kUniform: world units/s, |each| <= 1e6
-  std::array<double, 3> center = {0, 0, 0};  // kRotation, kPointVortex: world units
-  std::array<double, 3> axis = {0, 0, 1};    // 3D rotation/vortex axis (normalised); 2D uses z
-  double rate = 1;                           // kRotation: rad/s, |rate| <= 1e6
-  double circulation = 1;                    // kPointVortex: Γ, units^2/s, |Γ| <= 1e6
-  double core_radius = 0.05;                 // kPointVortex: ε, (0, 1e6]
+  std::array<double, 3> center = {0, 0, 0};    // kRotation, kPointVortex: world units
+  std::array<double, 3> axis = {0, 0, 1};      // 3D rotation/vortex axis (normalised); 2D uses z
+  double rate = 1;                             // kRotation: rad/s, |rate| <= 1e6
+  double circulation = 1;                      // kPointVortex: Γ, units^2/s, |Γ| <= 1e6
+  double core_radius = 0.05;                   // kPointVortex: ε, (0, 1e6]
 
   static FieldTerm CurlNoise(const CurlNoiseParams& p);
   static FieldTerm Uniform(const std::array<double, 3>& v);
@@ -47,7 +47,7 @@ struct FieldTerm {
 constexpr int kMaxFieldTerms = 16;
 
 struct FieldParams {
-  int dimension = 3;  // 2 or 3
+  int dimension = 3;             // 2 or 3
   std::vector<FieldTerm> terms;  // 1..kMaxFieldTerms, summed
 };
 

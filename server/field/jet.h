@@ -128,8 +128,7 @@ struct Jet2 {
     for (int i = 0; i < N; ++i) {
       r.d[i] = a.v * b.d[i] + a.d[i] * b.v;
       for (int j = 0; j < N; ++j) {
-        r.h[i][j] = a.v * b.h[i][j] + a.h[i][j] * b.v + a.d[i] * b.d[j] +
-                    a.d[j] * b.d[i];
+        r.h[i][j] = a.v * b.h[i][j] + a.h[i][j] * b.v + a.d[i] * b.d[j] + a.d[j] * b.d[i];
       }
     }
     return r;
@@ -137,67 +136,67 @@ struct Jet2 {
 };
 
 // Operators shared by both jet kinds, written once.
-#define EDDY_JET_COMMON_OPERATORS(JetT)                                      \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator+(JetT<T, N> a, const JetT<T, N>& b) {                  \
-    return a += b;                                                           \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator-(JetT<T, N> a, const JetT<T, N>& b) {                  \
-    return a -= b;                                                           \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator-(JetT<T, N> a) {                                       \
-    return a *= T(-1);                                                       \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator+(JetT<T, N> a, T b) {                                  \
-    a.v += b;                                                                \
-    return a;                                                                \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator+(T b, JetT<T, N> a) {                                  \
-    a.v += b;                                                                \
-    return a;                                                                \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator-(JetT<T, N> a, T b) {                                  \
-    a.v -= b;                                                                \
-    return a;                                                                \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator-(T b, const JetT<T, N>& a) {                           \
-    return -a + b;                                                           \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator*(JetT<T, N> a, T s) {                                  \
-    return a *= s;                                                           \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator*(T s, JetT<T, N> a) {                                  \
-    return a *= s;                                                           \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator/(JetT<T, N> a, T s) {                                  \
-    return a *= (T(1) / s);                                                  \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> Reciprocal(const JetT<T, N>& a) {                               \
-    const T inv = T(1) / a.v;                                                \
-    return a.Apply(inv, -inv * inv, T(2) * inv * inv * inv);                 \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> operator/(const JetT<T, N>& a, const JetT<T, N>& b) {           \
-    return a * Reciprocal(b);                                                \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  JetT<T, N> Sqrt(const JetT<T, N>& a) {                                     \
-    const T s = std::sqrt(a.v);                                              \
-    return a.Apply(s, T(0.5) / s, T(-0.25) / (s * a.v));                     \
-  }                                                                          \
-  template <typename T, int N>                                               \
-  T ValueOf(const JetT<T, N>& a) {                                           \
-    return a.v;                                                              \
+#define EDDY_JET_COMMON_OPERATORS(JetT)                            \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator+(JetT<T, N> a, const JetT<T, N>& b) {        \
+    return a += b;                                                 \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator-(JetT<T, N> a, const JetT<T, N>& b) {        \
+    return a -= b;                                                 \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator-(JetT<T, N> a) {                             \
+    return a *= T(-1);                                             \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator+(JetT<T, N> a, T b) {                        \
+    a.v += b;                                                      \
+    return a;                                                      \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator+(T b, JetT<T, N> a) {                        \
+    a.v += b;                                                      \
+    return a;                                                      \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator-(JetT<T, N> a, T b) {                        \
+    a.v -= b;                                                      \
+    return a;                                                      \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator-(T b, const JetT<T, N>& a) {                 \
+    return -a + b;                                                 \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator*(JetT<T, N> a, T s) {                        \
+    return a *= s;                                                 \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator*(T s, JetT<T, N> a) {                        \
+    return a *= s;                                                 \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator/(JetT<T, N> a, T s) {                        \
+    return a *= (T(1) / s);                                        \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> Reciprocal(const JetT<T, N>& a) {                     \
+    const T inv = T(1) / a.v;                                      \
+    return a.Apply(inv, -inv * inv, T(2) * inv * inv * inv);       \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> operator/(const JetT<T, N>& a, const JetT<T, N>& b) { \
+    return a * Reciprocal(b);                                      \
+  }                                                                \
+  template <typename T, int N>                                     \
+  JetT<T, N> Sqrt(const JetT<T, N>& a) {                           \
+    const T s = std::sqrt(a.v);                                    \
+    return a.Apply(s, T(0.5) / s, T(-0.25) / (s * a.v));           \
+  }                                                                \
+  template <typename T, int N>                                     \
+  T ValueOf(const JetT<T, N>& a) {                                 \
+    return a.v;                                                    \
   }
 
 EDDY_JET_COMMON_OPERATORS(Jet1)

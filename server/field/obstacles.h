@@ -34,10 +34,10 @@ enum class ShapeKind { kSphere, kBox, kPlane };
 
 struct Shape {
   ShapeKind kind = ShapeKind::kSphere;
-  std::array<double, 3> center = {0, 0, 0};             // sphere, box; world units
-  double radius = 0.5;                                  // sphere; (0, 1e6]
+  std::array<double, 3> center = {0, 0, 0};              // sphere, box; world units
+  double radius = 0.5;                                   // sphere; (0, 1e6]
   std::array<double, 3> half_extents = {0.5, 0.5, 0.5};  // box; each (0, 1e6]
-  std::array<double, 3> normal = {0, 1, 0};             // plane; outward, normalised on use
+  std::array<double, 3> normal = {0, 1, 0};              // plane; outward, normalised on use
   double offset = 0;  // plane: points with n·x = offset are on the surface
 };
 

@@ -129,14 +129,22 @@ inline S Grad3(int hash, const S& x, const S& y, const S& z) {
 template <typename S>
 inline S Grad2(int hash, const S& x, const S& y) {
   switch (hash & 7) {
-    case 0: return x + y;
-    case 1: return -x + y;
-    case 2: return x - y;
-    case 3: return -x - y;
-    case 4: return x;
-    case 5: return -x;
-    case 6: return y;
-    default: return -y;
+    case 0:
+      return x + y;
+    case 1:
+      return -x + y;
+    case 2:
+      return x - y;
+    case 3:
+      return -x - y;
+    case 4:
+      return x;
+    case 5:
+      return -x;
+    case 6:
+      return y;
+    default:
+      return -y;
   }
 }
 
@@ -203,8 +211,7 @@ S PerlinNoise2(const Permutation& p, const S& x_in, const S& y_in) {
 // PerlinNoise4: the 4D lattice (hash p[p[p[p[X]+Y]+Z]+W]); w is typically
 // time. Range about [-1, 1].
 template <typename S>
-S PerlinNoise4(const Permutation& p, const S& x_in, const S& y_in, const S& z_in,
-               const S& w_in) {
+S PerlinNoise4(const Permutation& p, const S& x_in, const S& y_in, const S& z_in, const S& w_in) {
   using namespace perlin_internal;
   using T = ScalarOfT<S>;
   S x, y, z, w;
@@ -245,10 +252,10 @@ double Perlin4(const Permutation& p, const glm::dvec4& x, glm::dvec4* gradient =
 // there (the fade weights do not depend on the permutation).
 template <typename T>
 struct Perlin3Cell {
-  int X, Y, Z;     // lattice cell, wrapped to 0..255
-  T fx, fy, fz;    // position inside the cell, in [0, 1)
-  T u, v, w;       // fade weights
-  T du, dv, dw;    // fade derivatives
+  int X, Y, Z;   // lattice cell, wrapped to 0..255
+  T fx, fy, fz;  // position inside the cell, in [0, 1)
+  T u, v, w;     // fade weights
+  T du, dv, dw;  // fade derivatives
 
   explicit Perlin3Cell(const glm::vec<3, T>& x) {
     using namespace perlin_internal;
@@ -268,8 +275,8 @@ namespace perlin_internal {
 // gz)[k]; the value is the reference's nested lerps (it equals PerlinNoise3
 // to rounding), the gradient the product rule through the same lerps.
 template <typename T>
-inline T Perlin3Lerps(const T (&val)[8], const T (&gx)[8], const T (&gy)[8], const T (&gz)[8],
-                      T u, T v, T w, T du, T dv, T dw, T* grad_x, T* grad_y, T* grad_z) {
+inline T Perlin3Lerps(const T (&val)[8], const T (&gx)[8], const T (&gy)[8], const T (&gz)[8], T u,
+                      T v, T w, T du, T dv, T dw, T* grad_x, T* grad_y, T* grad_z) {
   // Along x: 4 lerps with weight u(fx).
   T vx[4], ax[4], ay[4], az[4];
   for (int k = 0; k < 4; ++k) {
@@ -305,11 +312,11 @@ inline T Perlin3Lerps(const T (&val)[8], const T (&gx)[8], const T (&gy)[8], con
 // branches, no multiplications), which plain SSE2 vectorises.
 template <typename T>
 inline void Grad3Vector(int h, T* gx, T* gy, T* gz) {
-  const int su = 1 - ((h & 1) << 1);                   // ±1: sign of u
-  const int sv = 1 - (h & 2);                          // ±1: sign of v
-  const int ge8 = -(h >> 3);                           // all ones if h >= 8
-  const int b2 = -((h >> 2) & 1);                      // all ones if bit 2 is set
-  const int vx = -static_cast<int>((h & 13) == 12);    // all ones if v = x
+  const int su = 1 - ((h & 1) << 1);                 // ±1: sign of u
+  const int sv = 1 - (h & 2);                        // ±1: sign of v
+  const int ge8 = -(h >> 3);                         // all ones if h >= 8
+  const int b2 = -((h >> 2) & 1);                    // all ones if bit 2 is set
+  const int vx = -static_cast<int>((h & 13) == 12);  // all ones if v = x
   *gx = static_cast<T>((su & ~ge8) | (sv & ge8 & vx));
   *gy = static_cast<T>((sv & ~ge8 & ~b2) | (su & ge8));
   *gz = static_cast<T>((sv & ~ge8 & b2) | (sv & ge8 & ~vx));
@@ -336,7 +343,7 @@ inline float BlockFloor(float x) {
   const int32_t small = -static_cast<int32_t>((bx & 0x7fffffff) < 0x4b000000);  // |x| < 2^23
   const float xs = BitsFloat(bx & small);  // x; +0 when x is integral or not finite
   const float t = static_cast<float>(static_cast<int32_t>(xs));  // trunc(xs), exact
-  const int32_t r = FloatBits(xs - t);     // xs - t, exact; negative non-zero: round down
+  const int32_t r = FloatBits(xs - t);  // xs - t, exact; negative non-zero: round down
   const float down = static_cast<float>((r >> 31) & static_cast<int32_t>(r != INT32_MIN));
   const int32_t f = FloatBits(t - down) | (bx & INT32_MIN);  // copysign: floor(-0) = -0
   return BitsFloat((f & small) | (bx & ~small));
@@ -358,8 +365,7 @@ inline int BlockWrap(float f) {
 // computed by the reference's nested lerps (it equals PerlinNoise3 to
 // rounding); the gradient by the product rule through the same lerps.
 template <typename T>
-inline T Perlin3Gradient(const Permutation& p, const Perlin3Cell<T>& c,
-                         glm::vec<3, T>* gradient) {
+inline T Perlin3Gradient(const Permutation& p, const Perlin3Cell<T>& c, glm::vec<3, T>* gradient) {
   using G = perlin_internal::Grad3Table<T>;
   const int A = p[c.X] + c.Y, AA = p[A] + c.Z, AB = p[A + 1] + c.Z;
   const int B = p[c.X + 1] + c.Y, BA = p[B] + c.Z, BB = p[B + 1] + c.Z;
@@ -459,8 +465,7 @@ inline void Perlin3GradientBlock(const Permutation& p, const Perlin3Block<T>& c,
       val[k] = gx[k] * rx + gy[k] * ry + gz[k] * rz;
     }
     value[i] = perlin_internal::Perlin3Lerps(val, gx, gy, gz, c.u[i], c.v[i], c.w[i], c.du[i],
-                                             c.dv[i], c.dw[i], &grad_x[i], &grad_y[i],
-                                             &grad_z[i]);
+                                             c.dv[i], c.dw[i], &grad_x[i], &grad_y[i], &grad_z[i]);
   }
 }
 

@@ -28,25 +28,38 @@ void ToProto(const std::array<double, 3>& a, v1::Vec3* v) {
 absl::StatusOr<Integrator> IntegratorFromProto(int value, const std::string& name,
                                                Integrator unspecified) {
   switch (value) {
-    case v1::INTEGRATOR_UNSPECIFIED: return unspecified;
-    case v1::INTEGRATOR_EULER: return Integrator::kForwardEuler;
-    case v1::INTEGRATOR_BACKWARD_EULER: return Integrator::kBackwardEuler;
-    case v1::INTEGRATOR_MIDPOINT: return Integrator::kMidpoint;
-    case v1::INTEGRATOR_RK4: return Integrator::kRk4;
-    case v1::INTEGRATOR_SYMPLECTIC_EULER: return Integrator::kSymplecticEuler;
-    case v1::INTEGRATOR_LEAPFROG: return Integrator::kLeapfrog;
+    case v1::INTEGRATOR_UNSPECIFIED:
+      return unspecified;
+    case v1::INTEGRATOR_EULER:
+      return Integrator::kForwardEuler;
+    case v1::INTEGRATOR_BACKWARD_EULER:
+      return Integrator::kBackwardEuler;
+    case v1::INTEGRATOR_MIDPOINT:
+      return Integrator::kMidpoint;
+    case v1::INTEGRATOR_RK4:
+      return Integrator::kRk4;
+    case v1::INTEGRATOR_SYMPLECTIC_EULER:
+      return Integrator::kSymplecticEuler;
+    case v1::INTEGRATOR_LEAPFROG:
+      return Integrator::kLeapfrog;
   }
   return UnknownEnum(name, value);
 }
 
 v1::Integrator IntegratorToProto(Integrator integrator) {
   switch (integrator) {
-    case Integrator::kForwardEuler: return v1::INTEGRATOR_EULER;
-    case Integrator::kBackwardEuler: return v1::INTEGRATOR_BACKWARD_EULER;
-    case Integrator::kMidpoint: return v1::INTEGRATOR_MIDPOINT;
-    case Integrator::kRk4: return v1::INTEGRATOR_RK4;
-    case Integrator::kSymplecticEuler: return v1::INTEGRATOR_SYMPLECTIC_EULER;
-    case Integrator::kLeapfrog: return v1::INTEGRATOR_LEAPFROG;
+    case Integrator::kForwardEuler:
+      return v1::INTEGRATOR_EULER;
+    case Integrator::kBackwardEuler:
+      return v1::INTEGRATOR_BACKWARD_EULER;
+    case Integrator::kMidpoint:
+      return v1::INTEGRATOR_MIDPOINT;
+    case Integrator::kRk4:
+      return v1::INTEGRATOR_RK4;
+    case Integrator::kSymplecticEuler:
+      return v1::INTEGRATOR_SYMPLECTIC_EULER;
+    case Integrator::kLeapfrog:
+      return v1::INTEGRATOR_LEAPFROG;
   }
   return v1::INTEGRATOR_UNSPECIFIED;
 }
@@ -58,9 +71,14 @@ absl::StatusOr<FbmParams> FbmFromProto(const v1::FbmSpec& spec, const std::strin
   if (spec.has_lacunarity()) p.lacunarity = spec.lacunarity();
   switch (spec.spectrum()) {
     case v1::SPECTRUM_UNSPECIFIED:
-    case v1::SPECTRUM_GAIN: p.spectrum = Spectrum::kGain; break;
-    case v1::SPECTRUM_POWER_LAW: p.spectrum = Spectrum::kPowerLaw; break;
-    default: return UnknownEnum(prefix + "spectrum", spec.spectrum());
+    case v1::SPECTRUM_GAIN:
+      p.spectrum = Spectrum::kGain;
+      break;
+    case v1::SPECTRUM_POWER_LAW:
+      p.spectrum = Spectrum::kPowerLaw;
+      break;
+    default:
+      return UnknownEnum(prefix + "spectrum", spec.spectrum());
   }
   if (spec.has_gain()) p.gain = spec.gain();
   if (spec.has_exponent()) p.exponent = spec.exponent();
@@ -90,9 +108,15 @@ absl::StatusOr<CurlNoiseParams> CurlNoiseFromProto(const v1::CurlNoiseSpec& spec
     const v1::Shape& s = spec.obstacles().shapes(i);
     Shape shape;
     switch (s.kind()) {
-      case v1::SHAPE_KIND_SPHERE: shape.kind = ShapeKind::kSphere; break;
-      case v1::SHAPE_KIND_BOX: shape.kind = ShapeKind::kBox; break;
-      case v1::SHAPE_KIND_PLANE: shape.kind = ShapeKind::kPlane; break;
+      case v1::SHAPE_KIND_SPHERE:
+        shape.kind = ShapeKind::kSphere;
+        break;
+      case v1::SHAPE_KIND_BOX:
+        shape.kind = ShapeKind::kBox;
+        break;
+      case v1::SHAPE_KIND_PLANE:
+        shape.kind = ShapeKind::kPlane;
+        break;
       default:
         return UnknownEnum(absl::StrCat(prefix, "obstacles.shapes[", i, "].kind"), s.kind());
     }
@@ -131,10 +155,17 @@ absl::StatusOr<FieldParams> FieldFromProto(const v1::FieldSpec& spec, const std:
         EDDY_ASSIGN_OR_RETURN(term.curl, CurlNoiseFromProto(t.curl(), p.dimension, tp + "curl."));
         break;
       }
-      case v1::FIELD_KIND_UNIFORM: term.kind = FieldKind::kUniform; break;
-      case v1::FIELD_KIND_ROTATION: term.kind = FieldKind::kRotation; break;
-      case v1::FIELD_KIND_POINT_VORTEX: term.kind = FieldKind::kPointVortex; break;
-      default: return UnknownEnum(tp + "kind", t.kind());
+      case v1::FIELD_KIND_UNIFORM:
+        term.kind = FieldKind::kUniform;
+        break;
+      case v1::FIELD_KIND_ROTATION:
+        term.kind = FieldKind::kRotation;
+        break;
+      case v1::FIELD_KIND_POINT_VORTEX:
+        term.kind = FieldKind::kPointVortex;
+        break;
+      default:
+        return UnknownEnum(tp + "kind", t.kind());
     }
     term.velocity = FromProto(t.velocity());
     term.center = FromProto(t.center());
@@ -237,18 +268,28 @@ absl::StatusOr<SimulationConfig> SimulationConfigFromProto(const v1::SessionConf
         CheckIntRange("config.particle_count", p.count, 1, kMaxParticlesPerSystem));
   }
   if (p.count > limits.max_particles) {
-    return LimitExceeded("config.particle_count", p.count, limits.max_particles,
-                         "max_particles");
+    return LimitExceeded("config.particle_count", p.count, limits.max_particles, "max_particles");
   }
   const v1::Emitter& e = config.emitter();
   switch (e.kind()) {
     case v1::EMITTER_KIND_UNSPECIFIED:
-    case v1::EMITTER_KIND_BOX: p.emitter.kind = EmitterKind::kBox; break;
-    case v1::EMITTER_KIND_SPHERE: p.emitter.kind = EmitterKind::kSphere; break;
-    case v1::EMITTER_KIND_DISK: p.emitter.kind = EmitterKind::kDisk; break;
-    case v1::EMITTER_KIND_LINE: p.emitter.kind = EmitterKind::kLine; break;
-    case v1::EMITTER_KIND_GRID: p.emitter.kind = EmitterKind::kGrid; break;
-    default: return UnknownEnum("config.emitter.kind", e.kind());
+    case v1::EMITTER_KIND_BOX:
+      p.emitter.kind = EmitterKind::kBox;
+      break;
+    case v1::EMITTER_KIND_SPHERE:
+      p.emitter.kind = EmitterKind::kSphere;
+      break;
+    case v1::EMITTER_KIND_DISK:
+      p.emitter.kind = EmitterKind::kDisk;
+      break;
+    case v1::EMITTER_KIND_LINE:
+      p.emitter.kind = EmitterKind::kLine;
+      break;
+    case v1::EMITTER_KIND_GRID:
+      p.emitter.kind = EmitterKind::kGrid;
+      break;
+    default:
+      return UnknownEnum("config.emitter.kind", e.kind());
   }
   p.emitter.center = FromProto(e.center());
   if (e.has_half_extents()) p.emitter.half_extents = FromProto(e.half_extents());
@@ -259,9 +300,14 @@ absl::StatusOr<SimulationConfig> SimulationConfigFromProto(const v1::SessionConf
   if (e.has_seed()) p.emitter.seed = e.seed();
   switch (config.dynamics()) {
     case v1::DYNAMICS_UNSPECIFIED:
-    case v1::DYNAMICS_ADVECTION: p.dynamics = Dynamics::kAdvection; break;
-    case v1::DYNAMICS_INERTIAL: p.dynamics = Dynamics::kInertial; break;
-    default: return UnknownEnum("config.dynamics", config.dynamics());
+    case v1::DYNAMICS_ADVECTION:
+      p.dynamics = Dynamics::kAdvection;
+      break;
+    case v1::DYNAMICS_INERTIAL:
+      p.dynamics = Dynamics::kInertial;
+      break;
+    default:
+      return UnknownEnum("config.dynamics", config.dynamics());
   }
   if (config.has_response_time()) p.response_time = config.response_time();
   p.gravity = FromProto(config.gravity());
@@ -273,10 +319,17 @@ absl::StatusOr<SimulationConfig> SimulationConfigFromProto(const v1::SessionConf
   }
   switch (config.domain()) {
     case v1::DOMAIN_POLICY_UNSPECIFIED:
-    case v1::DOMAIN_POLICY_PERIODIC: p.domain = DomainPolicy::kPeriodic; break;
-    case v1::DOMAIN_POLICY_NONE: p.domain = DomainPolicy::kNone; break;
-    case v1::DOMAIN_POLICY_RESPAWN: p.domain = DomainPolicy::kRespawn; break;
-    default: return UnknownEnum("config.domain", config.domain());
+    case v1::DOMAIN_POLICY_PERIODIC:
+      p.domain = DomainPolicy::kPeriodic;
+      break;
+    case v1::DOMAIN_POLICY_NONE:
+      p.domain = DomainPolicy::kNone;
+      break;
+    case v1::DOMAIN_POLICY_RESPAWN:
+      p.domain = DomainPolicy::kRespawn;
+      break;
+    default:
+      return UnknownEnum("config.domain", config.domain());
   }
   if (config.has_domain_box()) {
     p.domain_min = FromProto(config.domain_box().min());
@@ -287,9 +340,14 @@ absl::StatusOr<SimulationConfig> SimulationConfigFromProto(const v1::SessionConf
   if (config.has_newton_max_iterations()) p.newton.max_iterations = config.newton_max_iterations();
   switch (config.precision()) {
     case v1::PRECISION_UNSPECIFIED:
-    case v1::PRECISION_FLOAT: c.precision = Precision::kFloat; break;
-    case v1::PRECISION_DOUBLE: c.precision = Precision::kDouble; break;
-    default: return UnknownEnum("config.precision", config.precision());
+    case v1::PRECISION_FLOAT:
+      c.precision = Precision::kFloat;
+      break;
+    case v1::PRECISION_DOUBLE:
+      c.precision = Precision::kDouble;
+      break;
+    default:
+      return UnknownEnum("config.precision", config.precision());
   }
   EDDY_RETURN_IF_ERROR(ValidateParticleParams(p, c.field.dimension, "config."));
   EDDY_RETURN_IF_ERROR(ValidateSimulationConfig(c));
@@ -318,9 +376,9 @@ void ToProto(const SimulationConfig& c, const RunSettings& run, v1::SessionConfi
   const ParticleParams& p = c.particles;
   out->set_particle_count(p.count);
   v1::Emitter* e = out->mutable_emitter();
-  static constexpr v1::EmitterKind kEmitters[] = {
-      v1::EMITTER_KIND_BOX, v1::EMITTER_KIND_SPHERE, v1::EMITTER_KIND_DISK,
-      v1::EMITTER_KIND_LINE, v1::EMITTER_KIND_GRID};
+  static constexpr v1::EmitterKind kEmitters[] = {v1::EMITTER_KIND_BOX, v1::EMITTER_KIND_SPHERE,
+                                                  v1::EMITTER_KIND_DISK, v1::EMITTER_KIND_LINE,
+                                                  v1::EMITTER_KIND_GRID};
   e->set_kind(kEmitters[static_cast<int>(p.emitter.kind)]);
   ToProto(p.emitter.center, e->mutable_center());
   ToProto(p.emitter.half_extents, e->mutable_half_extents());
@@ -335,7 +393,7 @@ void ToProto(const SimulationConfig& c, const RunSettings& run, v1::SessionConfi
   ToProto(p.gravity, out->mutable_gravity());
   out->set_integrator(IntegratorToProto(p.integrator));
   out->set_dt(p.dt);
-  out->set_domain(p.domain == DomainPolicy::kNone       ? v1::DOMAIN_POLICY_NONE
+  out->set_domain(p.domain == DomainPolicy::kNone      ? v1::DOMAIN_POLICY_NONE
                   : p.domain == DomainPolicy::kRespawn ? v1::DOMAIN_POLICY_RESPAWN
                                                        : v1::DOMAIN_POLICY_PERIODIC);
   ToProto(p.domain_min, out->mutable_domain_box()->mutable_min());

@@ -26,8 +26,8 @@ struct ServerLimits {
 // RESOURCE_EXHAUSTED: "<what> = <value> exceeds the limit <limit> (eddyd --<flag>)".
 inline absl::Status LimitExceeded(absl::string_view what, int64_t value, int64_t limit,
                                   absl::string_view flag) {
-  return absl::ResourceExhaustedError(absl::StrCat(what, " = ", value, " exceeds the limit ",
-                                                   limit, " (eddyd --", flag, ")"));
+  return absl::ResourceExhaustedError(
+      absl::StrCat(what, " = ", value, " exceeds the limit ", limit, " (eddyd --", flag, ")"));
 }
 
 }  // namespace eddy::service

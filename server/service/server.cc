@@ -27,8 +27,8 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
   builder.SetMaxSendMessageSize(options.limits.max_message_bytes);
   // The manager is created first so the services can point at it; its
   // owner string is fixed up once the port is known.
-  s->manager_ = std::make_unique<SessionManager>(options.limits, workers, options.advertise,
-                                                 options.replica);
+  s->manager_ =
+      std::make_unique<SessionManager>(options.limits, workers, options.advertise, options.replica);
   s->sessions_service_ = std::make_unique<SessionsService>(s->manager_.get());
   s->fields_service_ = std::make_unique<FieldsService>(options.limits);
   s->studies_service_ = std::make_unique<StudiesService>(options.limits);

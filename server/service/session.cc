@@ -94,9 +94,8 @@ absl::StatusOr<int64_t> Session::RequestSteps(int64_t steps) {
 absl::Status Session::WaitForStep(int64_t target, int64_t steps, absl::Time deadline,
                                   const std::function<bool()>& cancelled) {
   absl::MutexLock lock(&mu_);
-  auto reached = [this, target]() ABSL_NO_THREAD_SAFETY_ANALYSIS {
-    return step_ >= target || closed_;
-  };
+  auto reached = [this, target]()
+                     ABSL_NO_THREAD_SAFETY_ANALYSIS { return step_ >= target || closed_; };
   while (true) {
     const absl::Time poll = std::min(deadline, absl::Now() + absl::Milliseconds(20));
     if (mu_.AwaitWithDeadline(absl::Condition(&reached), poll)) break;

@@ -33,8 +33,7 @@ grpc::Status SessionsService::CreateSession(grpc::ServerContext*,
   return Reply(manager_->Create(request->config()), response);
 }
 
-grpc::Status SessionsService::GetSession(grpc::ServerContext*,
-                                         const v1::GetSessionRequest* request,
+grpc::Status SessionsService::GetSession(grpc::ServerContext*, const v1::GetSessionRequest* request,
                                          v1::Session* response) {
   return Reply(manager_->Get(request->id()), response);
 }
@@ -72,7 +71,8 @@ grpc::ServerWriteReactor<grpc::ByteBuffer>* SessionsService::WatchSession(
   std::vector<grpc::Slice> slices;
   std::string bytes;
   if (request->Dump(&slices).ok()) {
-    for (const grpc::Slice& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+    for (const grpc::Slice& s : slices)
+      bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
   }
   if (!req.ParseFromString(bytes)) {
     return new RejectReactor(

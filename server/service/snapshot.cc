@@ -161,8 +161,12 @@ absl::StatusOr<ViewerOptions> ViewerOptionsFromProto(const v1::WatchSessionReque
   }
   switch (r.encoding()) {
     case v1::ENCODING_UNSPECIFIED:
-    case v1::ENCODING_FLOAT32: o.encoding = v1::ENCODING_FLOAT32; break;
-    case v1::ENCODING_QUANTIZED16: o.encoding = v1::ENCODING_QUANTIZED16; break;
+    case v1::ENCODING_FLOAT32:
+      o.encoding = v1::ENCODING_FLOAT32;
+      break;
+    case v1::ENCODING_QUANTIZED16:
+      o.encoding = v1::ENCODING_QUANTIZED16;
+      break;
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("encoding = ", r.encoding(), " is not a known value"));

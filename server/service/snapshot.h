@@ -28,8 +28,8 @@ namespace eddy::service {
 
 // What one viewer asked for (from WatchSessionRequest, validated).
 struct ViewerOptions {
-  double max_rate_hz = 30;  // (0, 1000]
-  int64_t stride = 1;       // [1, 1e9]
+  double max_rate_hz = 30;    // (0, 1000]
+  int64_t stride = 1;         // [1, 1e9]
   int64_t max_particles = 0;  // 0 = no cap
   v1::Encoding encoding = v1::ENCODING_FLOAT32;
   bool velocities = false;
@@ -64,8 +64,8 @@ struct Frame {
   std::array<double, 3> bounds_min = {0, 0, 0};
   std::array<double, 3> bounds_max = {0, 0, 0};
   // Raw state, used while encoding and emptied before publication.
-  std::vector<float> positions;   // xyz per particle (all particles)
-  std::vector<float> velocities;  // xyz per particle, when some viewer asked
+  std::vector<float> positions;               // xyz per particle (all particles)
+  std::vector<float> velocities;              // xyz per particle, when some viewer asked
   std::map<EncodingKey, grpc::Slice> bodies;  // filled by EncodeBody before publication
 };
 

@@ -190,9 +190,9 @@ absl::Status StreamHub::Add(WatchReactor* viewer, int max_viewers) {
   absl::MutexLock lock(&mu_);
   if (closed_) return close_status_;
   if (static_cast<int>(viewers_.size()) >= max_viewers) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "session ", session_id_, " already has ", viewers_.size(),
-        " viewers, the limit (eddyd --max_viewers)"));
+    return absl::ResourceExhaustedError(absl::StrCat("session ", session_id_, " already has ",
+                                                     viewers_.size(),
+                                                     " viewers, the limit (eddyd --max_viewers)"));
   }
   viewers_.insert(viewer);
   return absl::OkStatus();

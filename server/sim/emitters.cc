@@ -10,11 +10,16 @@ namespace eddy {
 
 absl::string_view EmitterKindName(EmitterKind kind) {
   switch (kind) {
-    case EmitterKind::kBox: return "box";
-    case EmitterKind::kSphere: return "sphere";
-    case EmitterKind::kDisk: return "disk";
-    case EmitterKind::kLine: return "line";
-    case EmitterKind::kGrid: return "grid";
+    case EmitterKind::kBox:
+      return "box";
+    case EmitterKind::kSphere:
+      return "sphere";
+    case EmitterKind::kDisk:
+      return "disk";
+    case EmitterKind::kLine:
+      return "line";
+    case EmitterKind::kGrid:
+      return "grid";
   }
   return "unknown";
 }
@@ -39,8 +44,8 @@ absl::Status ValidateEmitterParams(const EmitterParams& p, int dimension,
     case EmitterKind::kDisk: {
       EDDY_RETURN_IF_ERROR(CheckRange(prefix + "radius", p.radius, 0, 1e6));
       EDDY_RETURN_IF_ERROR(check_vec(p.normal, "normal", -1e6));
-      const double len2 = p.normal[0] * p.normal[0] + p.normal[1] * p.normal[1] +
-                          p.normal[2] * p.normal[2];
+      const double len2 =
+          p.normal[0] * p.normal[0] + p.normal[1] * p.normal[1] + p.normal[2] * p.normal[2];
       if (dimension == 3 && !(len2 > 1e-12)) {
         return absl::InvalidArgumentError(absl::StrCat(prefix, "normal has zero length"));
       }
@@ -64,8 +69,8 @@ uint64_t EmitterStreamSeed(uint64_t seed, uint64_t index, uint64_t generation) {
   return b.Next();
 }
 
-glm::dvec3 EmitPosition(const EmitterParams& p, int dimension, uint64_t index,
-                        uint64_t generation, uint64_t count) {
+glm::dvec3 EmitPosition(const EmitterParams& p, int dimension, uint64_t index, uint64_t generation,
+                        uint64_t count) {
   const glm::dvec3 c(p.center[0], p.center[1], p.center[2]);
   SplitMix64 rng(EmitterStreamSeed(p.seed, index, generation));
   auto uniform = [&rng]() { return rng.NextDouble() * 2 - 1; };  // [-1, 1)

@@ -34,13 +34,13 @@ absl::string_view EmitterKindName(EmitterKind kind);
 
 struct EmitterParams {
   EmitterKind kind = EmitterKind::kBox;
-  std::array<double, 3> center = {0, 0, 0};             // box, sphere, disk, grid
-  std::array<double, 3> half_extents = {1, 1, 1};        // box, grid; each [0, 1e6]
-  double radius = 1;                                    // sphere, disk; [0, 1e6]
-  std::array<double, 3> normal = {0, 0, 1};             // disk (3D); non-zero
-  std::array<double, 3> start = {-1, 0, 0};             // line
-  std::array<double, 3> end = {1, 0, 0};                // line
-  uint64_t seed = 1;                                    // any value
+  std::array<double, 3> center = {0, 0, 0};        // box, sphere, disk, grid
+  std::array<double, 3> half_extents = {1, 1, 1};  // box, grid; each [0, 1e6]
+  double radius = 1;                               // sphere, disk; [0, 1e6]
+  std::array<double, 3> normal = {0, 0, 1};        // disk (3D); non-zero
+  std::array<double, 3> start = {-1, 0, 0};        // line
+  std::array<double, 3> end = {1, 0, 0};           // line
+  uint64_t seed = 1;                               // any value
 };
 
 // OK, or INVALID_ARGUMENT naming the field (with `prefix`), value and range.

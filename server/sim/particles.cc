@@ -7,17 +7,22 @@ namespace eddy {
 
 absl::string_view DynamicsName(Dynamics d) {
   switch (d) {
-    case Dynamics::kAdvection: return "advection";
-    case Dynamics::kInertial: return "inertial";
+    case Dynamics::kAdvection:
+      return "advection";
+    case Dynamics::kInertial:
+      return "inertial";
   }
   return "unknown";
 }
 
 absl::string_view DomainPolicyName(DomainPolicy d) {
   switch (d) {
-    case DomainPolicy::kNone: return "none";
-    case DomainPolicy::kPeriodic: return "periodic";
-    case DomainPolicy::kRespawn: return "respawn";
+    case DomainPolicy::kNone:
+      return "none";
+    case DomainPolicy::kPeriodic:
+      return "periodic";
+    case DomainPolicy::kRespawn:
+      return "respawn";
   }
   return "unknown";
 }
@@ -62,9 +67,9 @@ absl::Status ValidateParticleParams(const ParticleParams& p, int dimension,
     EDDY_RETURN_IF_ERROR(
         CheckRange(absl::StrCat(prefix, "domain_max[", k, "]"), p.domain_max[k], -1e6, 1e6));
     if (!(p.domain_min[k] < p.domain_max[k])) {
-      return absl::InvalidArgumentError(absl::StrCat(prefix, "domain_min[", k, "] = ",
-                                                     p.domain_min[k], " must be below domain_max[",
-                                                     k, "] = ", p.domain_max[k]));
+      return absl::InvalidArgumentError(
+          absl::StrCat(prefix, "domain_min[", k, "] = ", p.domain_min[k],
+                       " must be below domain_max[", k, "] = ", p.domain_max[k]));
     }
   }
   EDDY_RETURN_IF_ERROR(

@@ -60,7 +60,7 @@ struct ParticleParams {
   // min < max on every used axis.
   std::array<double, 3> domain_min = {-2, -2, -2};
   std::array<double, 3> domain_max = {2, 2, 2};
-  double lifetime = 0;  // seconds; > 0: respawn at the emitter at this age; [0, 1e9]
+  double lifetime = 0;   // seconds; > 0: respawn at the emitter at this age; [0, 1e9]
   NewtonOptions newton;  // backward Euler
 };
 
@@ -242,9 +242,15 @@ class ParticleSystem {
     const T t = static_cast<T>(time_), h = static_cast<T>(params_.dt);
     Block y1;
     switch (params_.integrator) {
-      case Integrator::kForwardEuler: y1 = StepForwardEuler(f, t, y, h); break;
-      case Integrator::kMidpoint: y1 = StepMidpoint(f, t, y, h); break;
-      default: y1 = StepRk4(f, t, y, h); break;
+      case Integrator::kForwardEuler:
+        y1 = StepForwardEuler(f, t, y, h);
+        break;
+      case Integrator::kMidpoint:
+        y1 = StepMidpoint(f, t, y, h);
+        break;
+      default:
+        y1 = StepRk4(f, t, y, h);
+        break;
     }
     for (int k = 0; k < D; ++k) std::memcpy(&pos_[k][begin], y1.x[k].data(), y.n * sizeof(T));
     s->force_evaluations += static_cast<int64_t>(y.n) * ForceEvaluationsPerStep(params_.integrator);

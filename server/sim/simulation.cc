@@ -75,16 +75,14 @@ class SimulationImpl final : public Simulation {
   uint64_t StateHash() const override { return system_.StateHash(); }
 
   void CopyPositions(size_t stride, size_t max_count, std::vector<float>* xyz) const override {
-    Copy(stride, max_count, xyz, [this](size_t i, int k) {
-      return static_cast<float>(system_.positions(k)[i]);
-    });
+    Copy(stride, max_count, xyz,
+         [this](size_t i, int k) { return static_cast<float>(system_.positions(k)[i]); });
   }
 
   void CopyVelocities(size_t stride, size_t max_count, std::vector<float>* xyz) const override {
     if (system_.inertial()) {
-      Copy(stride, max_count, xyz, [this](size_t i, int k) {
-        return static_cast<float>(system_.velocities(k)[i]);
-      });
+      Copy(stride, max_count, xyz,
+           [this](size_t i, int k) { return static_cast<float>(system_.velocities(k)[i]); });
       return;
     }
     const T t = static_cast<T>(system_.time());

@@ -75,8 +75,7 @@ class Simulation {
   // stored ones for inertial particles and u(x, t) for tracers.
   // REQUIRES: stride >= 1.
   virtual void CopyPositions(size_t stride, size_t max_count, std::vector<float>* xyz) const = 0;
-  virtual void CopyVelocities(size_t stride, size_t max_count,
-                              std::vector<float>* xyz) const = 0;
+  virtual void CopyVelocities(size_t stride, size_t max_count, std::vector<float>* xyz) const = 0;
 
   // Replace the field from the next step on. REQUIRES: the new config's
   // field validated and of the same dimension.

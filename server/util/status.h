@@ -19,10 +19,10 @@
 #define EDDY_STATUS_CONCAT_INNER(a, b) a##b
 #define EDDY_STATUS_CONCAT(a, b) EDDY_STATUS_CONCAT_INNER(a, b)
 
-#define EDDY_RETURN_IF_ERROR(expr)                 \
-  do {                                             \
-    const ::absl::Status eddy_status_ = (expr);    \
-    if (!eddy_status_.ok()) return eddy_status_;   \
+#define EDDY_RETURN_IF_ERROR(expr)               \
+  do {                                           \
+    const ::absl::Status eddy_status_ = (expr);  \
+    if (!eddy_status_.ok()) return eddy_status_; \
   } while (false)
 
 #define EDDY_ASSIGN_OR_RETURN(lhs, expr) \

@@ -1,7 +1,6 @@
 #include "client/common/routing.h"
 
 #include "client/common/status_name.h"
-
 #include "gtest/gtest.h"
 
 namespace eddy::client {
@@ -12,8 +11,7 @@ TEST(Routing, ReplicaIdsGoToThePodUnderTheHeadlessService) {
             "eddyd-1.eddyd.sim.svc.cluster.local:50051");
   EXPECT_EQ(SessionTarget("eddyd:50051", "eddyd-0/s-0123456789ab"), "eddyd-0.eddyd:50051");
   // Already the pod's own address.
-  EXPECT_EQ(SessionTarget("eddyd-0.eddyd:50051", "eddyd-0/s-0123456789ab"),
-            "eddyd-0.eddyd:50051");
+  EXPECT_EQ(SessionTarget("eddyd-0.eddyd:50051", "eddyd-0/s-0123456789ab"), "eddyd-0.eddyd:50051");
 }
 
 TEST(Routing, PlainIdsAndLiteralAddressesAreLeftAlone) {

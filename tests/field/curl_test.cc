@@ -88,9 +88,9 @@ TEST(CurlNoise3, FastKernelEqualsGenericJetPath) {
     const Vec3 x = RandomPoint(rng, 10);
     using J1 = Jet1<double, 3>;
     std::array<J1, 3> psi;
-    field.PotentialS(std::array<J1, 3>{J1::Variable(x.x, 0), J1::Variable(x.y, 1),
-                                       J1::Variable(x.z, 2)},
-                     0.0, &psi);
+    field.PotentialS(
+        std::array<J1, 3>{J1::Variable(x.x, 0), J1::Variable(x.y, 1), J1::Variable(x.z, 2)}, 0.0,
+        &psi);
     const Vec3 generic(psi[2].d[1] - psi[1].d[2], psi[0].d[2] - psi[2].d[0],
                        psi[1].d[0] - psi[0].d[1]);
     const Vec3 fast = field.Velocity(x, 0);
@@ -207,8 +207,8 @@ TEST(CurlNoise3, ObstacleFieldDivergenceFreeAndJacobianExactNearObstacles) {
   SplitMix64 rng(13);
   int tested = 0;
   for (int i = 0; i < 400; ++i) {
-    const Vec3 x = Vec3(0.3, -0.2, 0.1) + glm::normalize(RandomPoint(rng, 1)) *
-                                               (0.8 + 0.6 * rng.NextDouble());
+    const Vec3 x =
+        Vec3(0.3, -0.2, 0.1) + glm::normalize(RandomPoint(rng, 1)) * (0.8 + 0.6 * rng.NextDouble());
     Mat3 j;
     field.VelocityJacobian(x, 0, &j);
     const double scale = 1 + FrobeniusNorm(j);
@@ -237,8 +237,8 @@ TEST(CurlNoise3, SpatialBandWeightsAnalyticCurlMatchesFiniteDifferenceCurl) {
   const CurlNoise3<double> plain(FourOctaves(14));
   for (int i = 0; i < 400; ++i) {
     // Concentrate points in the blend shell, where ∇w is non-zero.
-    const Vec3 x = Vec3(0.5, 0.0, -0.5) + glm::normalize(RandomPoint(rng, 1)) *
-                                              (0.4 + 1.2 * rng.NextDouble());
+    const Vec3 x =
+        Vec3(0.5, 0.0, -0.5) + glm::normalize(RandomPoint(rng, 1)) * (0.4 + 1.2 * rng.NextDouble());
     // Finite-difference curl of the finite-difference potential... the
     // potential is exposed on plain scalars, so difference it directly.
     auto psi = [&](const Vec3& q) {
@@ -324,8 +324,8 @@ TEST(CurlNoise2, DivergenceFreeWithObstacleAndJacobianExact) {
       xm[k] -= h;
       fd[k] = (field.Velocity(xp, 0) - field.Velocity(xm, 0)) / (2 * h);
     }
-    const double scale = 1 + std::abs(j[0][0]) + std::abs(j[1][1]) + std::abs(j[0][1]) +
-                         std::abs(j[1][0]);
+    const double scale =
+        1 + std::abs(j[0][0]) + std::abs(j[1][1]) + std::abs(j[0][1]) + std::abs(j[1][0]);
     ASSERT_LT(std::abs(j[0][0] + j[1][1]), 1e-13 * scale);
     ASSERT_LT(std::abs(fd[0][0] + fd[1][1]) / scale, 1e-4);
     for (int a = 0; a < 2; ++a)

@@ -43,12 +43,12 @@ class ReferenceNoise {
     double u = fade(x), v = fade(y), w = fade(z);
     int A = p[X] + Y, AA = p[A] + Z, AB = p[A + 1] + Z, B = p[X + 1] + Y, BA = p[B] + Z,
         BB = p[B + 1] + Z;
-    return lerp(w,
-                lerp(v, lerp(u, grad(p[AA], x, y, z), grad(p[BA], x - 1, y, z)),
-                     lerp(u, grad(p[AB], x, y - 1, z), grad(p[BB], x - 1, y - 1, z))),
-                lerp(v, lerp(u, grad(p[AA + 1], x, y, z - 1), grad(p[BA + 1], x - 1, y, z - 1)),
-                     lerp(u, grad(p[AB + 1], x, y - 1, z - 1),
-                          grad(p[BB + 1], x - 1, y - 1, z - 1))));
+    return lerp(
+        w,
+        lerp(v, lerp(u, grad(p[AA], x, y, z), grad(p[BA], x - 1, y, z)),
+             lerp(u, grad(p[AB], x, y - 1, z), grad(p[BB], x - 1, y - 1, z))),
+        lerp(v, lerp(u, grad(p[AA + 1], x, y, z - 1), grad(p[BA + 1], x - 1, y, z - 1)),
+             lerp(u, grad(p[AB + 1], x, y - 1, z - 1), grad(p[BB + 1], x - 1, y - 1, z - 1))));
   }
 
  private:
@@ -144,9 +144,25 @@ TEST(Perlin3, Grad3VectorEqualsGradientTable) {
 
 TEST(Perlin3, BlockFloorAndWrapEqualStdFloorAndInt64Wrap) {
   // Every 4099th float bit pattern (all exponents, both signs) plus edges.
-  std::vector<float> xs = {0.f, -0.f, 1.f, -1.f, 0.5f, -0.5f, 0x1p23f, -0x1p23f, 0x1.fffffep22f,
-                           -0x1.fffffep22f, 0x1p31f, -0x1p31f, 0x1p40f, -0x1p40f, 3e38f,
-                           -3e38f, 1e-40f, -1e-40f, std::nextafter(1.f, 0.f)};
+  std::vector<float> xs = {0.f,
+                           -0.f,
+                           1.f,
+                           -1.f,
+                           0.5f,
+                           -0.5f,
+                           0x1p23f,
+                           -0x1p23f,
+                           0x1.fffffep22f,
+                           -0x1.fffffep22f,
+                           0x1p31f,
+                           -0x1p31f,
+                           0x1p40f,
+                           -0x1p40f,
+                           3e38f,
+                           -3e38f,
+                           1e-40f,
+                           -1e-40f,
+                           std::nextafter(1.f, 0.f)};
   for (uint64_t b = 0; b < (uint64_t{1} << 32); b += 4099) {
     const uint32_t bits = static_cast<uint32_t>(b);
     float x;

@@ -230,7 +230,8 @@ TEST(SessionsService, BadConfigsAreRejectedWithTheRightCodeAndChangeNothing) {
       {"zero dt", [](auto* c) { c->set_dt(0); }, grpc::StatusCode::INVALID_ARGUMENT, "config.dt"},
       {"nan dt", [nan](auto* c) { c->set_dt(nan); }, grpc::StatusCode::INVALID_ARGUMENT,
        "must be finite"},
-      {"octaves", [](auto* c) {
+      {"octaves",
+       [](auto* c) {
          auto* t = c->mutable_field()->add_terms();
          t->set_kind(v1::FIELD_KIND_CURL_NOISE);
          t->mutable_curl()->mutable_fbm()->set_octaves(13);
@@ -240,21 +241,24 @@ TEST(SessionsService, BadConfigsAreRejectedWithTheRightCodeAndChangeNothing) {
        grpc::StatusCode::INVALID_ARGUMENT, "config.integrator = 77"},
       {"unknown field kind", [](auto* c) { c->mutable_field()->add_terms(); },
        grpc::StatusCode::INVALID_ARGUMENT, "config.field.terms[0].kind = 0"},
-      {"leapfrog with drag", [](auto* c) {
+      {"leapfrog with drag",
+       [](auto* c) {
          c->set_dynamics(v1::DYNAMICS_INERTIAL);
          c->set_integrator(v1::INTEGRATOR_LEAPFROG);
        },
        grpc::StatusCode::FAILED_PRECONDITION, "leapfrog"},
       {"symplectic tracers", [](auto* c) { c->set_integrator(v1::INTEGRATOR_SYMPLECTIC_EULER); },
        grpc::StatusCode::FAILED_PRECONDITION, "first order"},
-      {"inf gravity", [](auto* c) {
+      {"inf gravity",
+       [](auto* c) {
          c->set_dynamics(v1::DYNAMICS_INERTIAL);
          c->mutable_gravity()->set_y(std::numeric_limits<double>::infinity());
        },
        grpc::StatusCode::INVALID_ARGUMENT, "gravity[1] = inf"},
       {"dimension", [](auto* c) { c->mutable_field()->set_dimension(4); },
        grpc::StatusCode::INVALID_ARGUMENT, "config.field.dimension = 4"},
-      {"empty domain", [](auto* c) {
+      {"empty domain",
+       [](auto* c) {
          c->mutable_domain_box()->mutable_min()->set_x(1);
          c->mutable_domain_box()->mutable_max()->set_x(1);
        },
@@ -608,8 +612,7 @@ TEST(Scheduler, SessionsShareTheWorkersFairly) {
   paced.set_run_state(v1::RUN_STATE_RUNNING);
   paced.set_target_rate(50);
   const v1::Session p = Create(t, paced);
-  const int64_t a0 = Get(t, a.id()).step(), b0 = Get(t, b.id()).step(),
-                p0 = Get(t, p.id()).step();
+  const int64_t a0 = Get(t, a.id()).step(), b0 = Get(t, b.id()).step(), p0 = Get(t, p.id()).step();
   const auto start = Clock::now();
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   const int64_t da = Get(t, a.id()).step() - a0, db = Get(t, b.id()).step() - b0,

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <complex>
 #include <set>
-#include <tuple>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "gtest/gtest.h"
