@@ -92,6 +92,22 @@ void BM_CurlNoise3(benchmark::State& state) {
 }
 BENCHMARK(BM_CurlNoise3);
 
+// The same field with the C4 (nonic) interpolant.
+void BM_CurlNoise3_Nonic(benchmark::State& state) {
+  CurlNoiseParams p = FourOctaves();
+  p.fbm.fade = NoiseFade::kNonic;
+  const CurlNoise3<float> field(p);
+  const Points<3> pts(kBatch, kExtent);
+  Out3 out(kBatch);
+  for (auto _ : state) {
+    field.VelocityBatch(View(pts), 0.f, out.View());
+    benchmark::DoNotOptimize(out.axis[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_CurlNoise3_Nonic);
+
 // The same field point by point through the virtual Velocity().
 void BM_CurlNoise3_Pointwise(benchmark::State& state) {
   const CurlNoise3<float> field(FourOctaves());

@@ -11,7 +11,8 @@ namespace {
 
 constexpr const char* kFbmFlagNames[] = {"octaves",      "frequency", "lacunarity",
                                          "gain",         "spectrum",  "amplitude",
-                                         "band-weights", "region",    "region-gain"};
+                                         "band-weights", "region",    "region-gain",
+                                         "fade"};
 constexpr const char* kCurlOnlyFlagNames[] = {"seed", "time-scale", "sphere",
                                               "box",  "plane",      "influence"};
 constexpr const char* kAnalyticFlagNames[] = {"field",        "wind",        "center",     "axis",
@@ -53,6 +54,10 @@ void AddFbmFlags(FlagSet& flags, FbmFlags* v) {
                   "turbulence region x,y,z,radius[,falloff]: bands scaled by --region-gain inside",
                   "X,Y,Z,R[,F]");
   flags.AddDouble("region-gain", &v->region_gain, "band gain inside --region, [0, 100]");
+  flags.AddString("fade", &v->fade,
+                  "lattice interpolant: quintic (Perlin 2002, C2 noise) | nonic (C4 noise: "
+                  "integrators keep their order on curl noise)",
+                  "KIND");
 }
 
 bool AnyFbmFlagSet(const FlagSet& flags) { return AnySet(flags, kFbmFlagNames); }
@@ -63,6 +68,16 @@ absl::Status BuildFbm(const FlagSet& flags, const FbmFlags& v, v1::FbmSpec* fbm)
   if (flags.IsSet("lacunarity")) fbm->set_lacunarity(v.lacunarity);
   if (flags.IsSet("gain")) fbm->set_gain(v.gain);
   if (flags.IsSet("amplitude")) fbm->set_amplitude(v.amplitude);
+  if (flags.IsSet("fade")) {
+    if (v.fade == "quintic") {
+      fbm->set_fade(v1::NOISE_FADE_QUINTIC);
+    } else if (v.fade == "nonic") {
+      fbm->set_fade(v1::NOISE_FADE_NONIC);
+    } else {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--fade: unknown value '", v.fade, "'; expected quintic or nonic"));
+    }
+  }
   if (flags.IsSet("spectrum")) {
     if (v.spectrum == "gain") {
       fbm->set_spectrum(v1::SPECTRUM_GAIN);

@@ -28,6 +28,7 @@ struct FbmFlags {
   std::string band_weights;
   std::string region;
   double region_gain = 2;
+  std::string fade = "quintic";
 };
 void AddFbmFlags(FlagSet& flags, FbmFlags* values);
 absl::Status BuildFbm(const FlagSet& flags, const FbmFlags& values, v1::FbmSpec* fbm);

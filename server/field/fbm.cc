@@ -21,6 +21,10 @@ absl::Status ValidateFbmParams(const FbmParams& p, const std::string& prefix) {
         absl::StrCat(prefix, "spectrum = ", static_cast<int>(p.spectrum), " is unknown"));
   }
   EDDY_RETURN_IF_ERROR(CheckRange(prefix + "amplitude", p.amplitude, 0, 1e6));
+  if (p.fade != NoiseFade::kQuintic && p.fade != NoiseFade::kNonic) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(prefix, "fade = ", static_cast<int>(p.fade), " is unknown"));
+  }
   // The highest band must stay representable and below the lattice period.
   const double top = p.frequency * std::pow(p.lacunarity, p.octaves - 1);
   if (!(top <= 1e6)) {

@@ -59,6 +59,9 @@ struct FbmParams {
   double amplitude = 1;              // a_0, potential units, [0, 1e6]
   std::vector<double> band_weights;  // c_i: empty = all 1; else one per octave, [0, 100]
   TurbulenceRegion region;
+  // The lattice interpolant (perlin.h): kQuintic is Perlin 2002 (C2 noise);
+  // kNonic gives C4 noise, so integrators keep their order on curl noise.
+  NoiseFade fade = NoiseFade::kQuintic;
 };
 
 // OK, or INVALID_ARGUMENT naming the field, its value and the allowed range.
@@ -79,6 +82,7 @@ struct FbmBands {
   bool region_enabled = false;
   T region_center[3];
   T region_radius = 1, region_falloff = 1;
+  NoiseFade fade = NoiseFade::kQuintic;
 
   // REQUIRES: ValidateFbmParams(params).ok(); only_band < 0 or < octaves.
   explicit FbmBands(const FbmParams& params, int only_band = -1) {
@@ -93,6 +97,7 @@ struct FbmBands {
     first = only_band < 0 ? 0 : only_band;
     last = only_band < 0 ? params.octaves : only_band + 1;
     region_enabled = params.region.enabled;
+    fade = params.fade;
     for (int k = 0; k < 3; ++k) region_center[k] = static_cast<T>(params.region.center[k]);
     region_radius = static_cast<T>(params.region.radius);
     region_falloff = static_cast<T>(params.region.falloff);
@@ -107,14 +112,15 @@ constexpr double kOctaveShift[4] = {0.3183098861837907, 0.5772156649015329, 0.70
 
 // Gradient noise of dimension DN over scalar S.
 template <int DN, typename S>
-inline S LatticeNoise(const Permutation& p, const std::array<S, DN>& x) {
+inline S LatticeNoise(const Permutation& p, const std::array<S, DN>& x,
+                      NoiseFade fade = NoiseFade::kQuintic) {
   static_assert(DN >= 2 && DN <= 4, "noise is 2D, 3D or 4D");
   if constexpr (DN == 2) {
-    return PerlinNoise2(p, x[0], x[1]);
+    return PerlinNoise2(p, x[0], x[1], fade);
   } else if constexpr (DN == 3) {
-    return PerlinNoise3(p, x[0], x[1], x[2]);
+    return PerlinNoise3(p, x[0], x[1], x[2], fade);
   } else {
-    return PerlinNoise4(p, x[0], x[1], x[2], x[3]);
+    return PerlinNoise4(p, x[0], x[1], x[2], x[3], fade);
   }
 }
 
@@ -153,11 +159,11 @@ S FbmNoise(const FbmBands<T>& bands, const Permutation& p, const std::array<S, D
       std::array<S, D + 1> q;
       for (int k = 0; k < D; ++k) q[k] = x[k] * bands.frequency[i] + shift * T(kOctaveShift[k]);
       q[D] = S(time_coord + shift * T(kOctaveShift[D]));
-      band = fbm_internal::LatticeNoise<D + 1>(p, q);
+      band = fbm_internal::LatticeNoise<D + 1>(p, q, bands.fade);
     } else {
       std::array<S, D> q;
       for (int k = 0; k < D; ++k) q[k] = x[k] * bands.frequency[i] + shift * T(kOctaveShift[k]);
-      band = fbm_internal::LatticeNoise<D>(p, q);
+      band = fbm_internal::LatticeNoise<D>(p, q, bands.fade);
     }
     band *= bands.amplitude[i];
     if (bands.region_enabled) band = band * (blend * (bands.region_gain[i] - T(1)) + T(1));
@@ -221,7 +227,7 @@ inline void FbmGradient3Block(const FbmBands<T>& bands, const Permutation* const
       q[1][i] = y[i] * f + s1;
       q[2][i] = z[i] * f + s2;
     }
-    cell.Set(n, q[0], q[1], q[2]);
+    cell.Set(n, q[0], q[1], q[2], bands.fade);
     const T a = bands.amplitude[b];
     for (int c = 0; c < C; ++c) {
       Perlin3GradientBlock(*perms[c], cell, noise, grad[0], grad[1], grad[2]);
@@ -282,7 +288,7 @@ inline void FbmGradient3(const FbmBands<T>& bands, const Permutation* const (&pe
     const T f = bands.frequency[i];
     const V q(x.x * f + shift * T(kOctaveShift[0]), x.y * f + shift * T(kOctaveShift[1]),
               x.z * f + shift * T(kOctaveShift[2]));
-    const Perlin3Cell<T> cell(q);
+    const Perlin3Cell<T> cell(q, bands.fade);
     // Band weight w = a (1 + (g - 1) s(x)) and its gradient a (g - 1) ∇s.
     T w = bands.amplitude[i];
     V dw(T(0));

@@ -75,6 +75,15 @@ class Permutation {
   std::array<uint8_t, 512> p_;
 };
 
+// The interpolant ("fade") of the lattice. kQuintic is Perlin 2002's
+// 6t^5 - 15t^4 + 10t^3: the noise is C2, so curl-noise velocity is C1 and
+// its second derivative jumps across lattice faces (an RK4 step that
+// crosses one loses its fourth order). kNonic is the C4 interpolant
+// 70t^9 - 315t^8 + 540t^7 - 420t^6 + 126t^5: the noise is C4 and the
+// velocity C3, so high-order integrators keep their order. Seed-0 equality
+// with Perlin's reference holds for kQuintic.
+enum class NoiseFade { kQuintic, kNonic };
+
 namespace perlin_internal {
 
 // Quintic fade 6t^5 - 15t^4 + 10t^3 (C2, zero first and second derivative
@@ -91,16 +100,46 @@ template <typename T>
 inline T DDFade(T t) {
   return T(60) * t * (T(2) * t * t - T(3) * t + T(1));
 }
+// The C4 interpolant t^5 (126 - 420t + 540t^2 - 315t^3 + 70t^4) and its
+// derivatives 630 t^4 (1-t)^4 and 2520 t^3 (1-t)^3 (1-2t).
+template <typename T>
+inline T NonicFade(T t) {
+  return t * t * t * t * t * (T(126) + t * (T(-420) + t * (T(540) + t * (T(-315) + t * T(70)))));
+}
+template <typename T>
+inline T DNonicFade(T t) {
+  const T a = t * (T(1) - t);
+  return T(630) * a * a * a * a;
+}
+template <typename T>
+inline T DDNonicFade(T t) {
+  const T a = t * (T(1) - t);
+  return T(2520) * a * a * a * (T(1) - T(2) * t);
+}
+template <typename T>
+inline T FadeOf(NoiseFade f, T t) {
+  return f == NoiseFade::kNonic ? NonicFade(t) : Fade(t);
+}
+template <typename T>
+inline T DFadeOf(NoiseFade f, T t) {
+  return f == NoiseFade::kNonic ? DNonicFade(t) : DFade(t);
+}
+template <typename T>
+inline T DDFadeOf(NoiseFade f, T t) {
+  return f == NoiseFade::kNonic ? DDNonicFade(t) : DDFade(t);
+}
+
+// The fade over scalar S (plain, Jet1 or Jet2).
 template <typename T, int N>
-inline Jet1<T, N> FadeS(const Jet1<T, N>& t) {
-  return t.Apply(Fade(t.v), DFade(t.v), DDFade(t.v));
+inline Jet1<T, N> FadeS(const Jet1<T, N>& t, NoiseFade f = NoiseFade::kQuintic) {
+  return t.Apply(FadeOf(f, t.v), DFadeOf(f, t.v), DDFadeOf(f, t.v));
 }
 template <typename T, int N>
-inline Jet2<T, N> FadeS(const Jet2<T, N>& t) {
-  return t.Apply(Fade(t.v), DFade(t.v), DDFade(t.v));
+inline Jet2<T, N> FadeS(const Jet2<T, N>& t, NoiseFade f = NoiseFade::kQuintic) {
+  return t.Apply(FadeOf(f, t.v), DFadeOf(f, t.v), DDFadeOf(f, t.v));
 }
-inline float FadeS(float t) { return Fade(t); }
-inline double FadeS(double t) { return Fade(t); }
+inline float FadeS(float t, NoiseFade f = NoiseFade::kQuintic) { return FadeOf(f, t); }
+inline double FadeS(double t, NoiseFade f = NoiseFade::kQuintic) { return FadeOf(f, t); }
 
 template <typename S>
 inline S Lerp(const S& t, const S& a, const S& b) {
@@ -177,12 +216,13 @@ struct Grad3Table {
 // PerlinNoise3: Perlin's reference algorithm, verbatim in structure, over any
 // scalar S (float, double, Jet1, Jet2).
 template <typename S>
-S PerlinNoise3(const Permutation& p, const S& x_in, const S& y_in, const S& z_in) {
+S PerlinNoise3(const Permutation& p, const S& x_in, const S& y_in, const S& z_in,
+               NoiseFade fade = NoiseFade::kQuintic) {
   using namespace perlin_internal;
   using T = ScalarOfT<S>;
   S x, y, z;
   const int X = Cell(x_in, &x), Y = Cell(y_in, &y), Z = Cell(z_in, &z);
-  const S u = FadeS(x), v = FadeS(y), w = FadeS(z);
+  const S u = FadeS(x, fade), v = FadeS(y, fade), w = FadeS(z, fade);
   const int A = p[X] + Y, AA = p[A] + Z, AB = p[A + 1] + Z;
   const int B = p[X + 1] + Y, BA = p[B] + Z, BB = p[B + 1] + Z;
   const S x1 = x - T(1), y1 = y - T(1), z1 = z - T(1);
@@ -196,12 +236,13 @@ S PerlinNoise3(const Permutation& p, const S& x_in, const S& y_in, const S& z_in
 // PerlinNoise2: the same construction on the square lattice (hash
 // p[p[X] + Y]); range about [-1, 1].
 template <typename S>
-S PerlinNoise2(const Permutation& p, const S& x_in, const S& y_in) {
+S PerlinNoise2(const Permutation& p, const S& x_in, const S& y_in,
+               NoiseFade fade = NoiseFade::kQuintic) {
   using namespace perlin_internal;
   using T = ScalarOfT<S>;
   S x, y;
   const int X = Cell(x_in, &x), Y = Cell(y_in, &y);
-  const S u = FadeS(x), v = FadeS(y);
+  const S u = FadeS(x, fade), v = FadeS(y, fade);
   const int A = p[X] + Y, B = p[X + 1] + Y;
   const S x1 = x - T(1), y1 = y - T(1);
   return Lerp(v, Lerp(u, Grad2(p[A], x, y), Grad2(p[B], x1, y)),
@@ -211,12 +252,13 @@ S PerlinNoise2(const Permutation& p, const S& x_in, const S& y_in) {
 // PerlinNoise4: the 4D lattice (hash p[p[p[p[X]+Y]+Z]+W]); w is typically
 // time. Range about [-1, 1].
 template <typename S>
-S PerlinNoise4(const Permutation& p, const S& x_in, const S& y_in, const S& z_in, const S& w_in) {
+S PerlinNoise4(const Permutation& p, const S& x_in, const S& y_in, const S& z_in,
+               const S& w_in, NoiseFade fade = NoiseFade::kQuintic) {
   using namespace perlin_internal;
   using T = ScalarOfT<S>;
   S x, y, z, w;
   const int X = Cell(x_in, &x), Y = Cell(y_in, &y), Z = Cell(z_in, &z), W = Cell(w_in, &w);
-  const S fx = FadeS(x), fy = FadeS(y), fz = FadeS(z), fw = FadeS(w);
+  const S fx = FadeS(x, fade), fy = FadeS(y, fade), fz = FadeS(z, fade), fw = FadeS(w, fade);
   const S x1 = x - T(1), y1 = y - T(1), z1 = z - T(1), w1 = w - T(1);
   // Interpolate the 16 corners: innermost along x, outermost along w.
   S along_w[2];
@@ -257,13 +299,13 @@ struct Perlin3Cell {
   T u, v, w;     // fade weights
   T du, dv, dw;  // fade derivatives
 
-  explicit Perlin3Cell(const glm::vec<3, T>& x) {
+  explicit Perlin3Cell(const glm::vec<3, T>& x, NoiseFade fade = NoiseFade::kQuintic) {
     using namespace perlin_internal;
     X = Cell(x.x, &fx);
     Y = Cell(x.y, &fy);
     Z = Cell(x.z, &fz);
-    u = Fade(fx), v = Fade(fy), w = Fade(fz);
-    du = DFade(fx), dv = DFade(fy), dw = DFade(fz);
+    u = FadeOf(fade, fx), v = FadeOf(fade, fy), w = FadeOf(fade, fz);
+    du = DFadeOf(fade, fx), dv = DFadeOf(fade, fy), dw = DFadeOf(fade, fz);
   }
 };
 
@@ -400,15 +442,16 @@ struct Perlin3Block {
 
   // Sets up points (qx[i], qy[i], qz[i]), i < count.
   // REQUIRES: 0 <= count <= kSize.
-  void Set(int count, const T* qx, const T* qy, const T* qz) {
+  void Set(int count, const T* qx, const T* qy, const T* qz,
+           NoiseFade fade = NoiseFade::kQuintic) {
     n = count;
-    SetAxis(qx, X, fx, u, du);
-    SetAxis(qy, Y, fy, v, dv);
-    SetAxis(qz, Z, fz, w, dw);
+    SetAxis(qx, X, fx, u, du, fade);
+    SetAxis(qy, Y, fy, v, dv, fade);
+    SetAxis(qz, Z, fz, w, dw, fade);
   }
 
  private:
-  void SetAxis(const T* q, int* cell, T* frac, T* fade, T* dfade) const {
+  void SetAxis(const T* q, int* cell, T* frac, T* fade, T* dfade, NoiseFade kind) const {
     using namespace perlin_internal;
     const int n = this->n;  // a local bound: the stores cannot change it
     if constexpr (std::is_same_v<T, float>) {
@@ -419,6 +462,13 @@ struct Perlin3Block {
       }
     } else {
       for (int i = 0; i < n; ++i) cell[i] = Cell(q[i], &frac[i]);
+    }
+    if (kind == NoiseFade::kNonic) {
+      for (int i = 0; i < n; ++i) {
+        fade[i] = NonicFade(frac[i]);
+        dfade[i] = DNonicFade(frac[i]);
+      }
+      return;
     }
     for (int i = 0; i < n; ++i) {
       fade[i] = Fade(frac[i]);

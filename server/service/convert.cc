@@ -80,6 +80,12 @@ absl::StatusOr<FbmParams> FbmFromProto(const v1::FbmSpec& spec, const std::strin
     default:
       return UnknownEnum(prefix + "spectrum", spec.spectrum());
   }
+  switch (spec.fade()) {
+    case v1::NOISE_FADE_UNSPECIFIED:
+    case v1::NOISE_FADE_QUINTIC: p.fade = NoiseFade::kQuintic; break;
+    case v1::NOISE_FADE_NONIC: p.fade = NoiseFade::kNonic; break;
+    default: return UnknownEnum(prefix + "fade", spec.fade());
+  }
   if (spec.has_gain()) p.gain = spec.gain();
   if (spec.has_exponent()) p.exponent = spec.exponent();
   if (spec.has_amplitude()) p.amplitude = spec.amplitude();
@@ -200,6 +206,7 @@ void ToProto(const FieldParams& params, v1::FieldSpec* spec) {
         f->set_gain(fp.gain);
         f->set_exponent(fp.exponent);
         f->set_amplitude(fp.amplitude);
+        f->set_fade(fp.fade == NoiseFade::kNonic ? v1::NOISE_FADE_NONIC : v1::NOISE_FADE_QUINTIC);
         for (double w : fp.band_weights) f->add_band_weights(w);
         if (fp.region.enabled) {
           v1::TurbulenceRegion* r = f->mutable_region();

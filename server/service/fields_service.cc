@@ -246,7 +246,7 @@ S FbmNoise4(const FbmBands<double>& bands, const Permutation& p, const std::arra
     const double shift = static_cast<double>(i);
     std::array<S, 4> q;
     for (int k = 0; k < 4; ++k) q[k] = x[k] * bands.frequency[i] + shift * kOctaveShift[k];
-    S band = fbm_internal::LatticeNoise<4>(p, q);
+    S band = fbm_internal::LatticeNoise<4>(p, q, bands.fade);
     band *= bands.amplitude[i];
     if (bands.region_enabled) band = band * (blend * (bands.region_gain[i] - 1.0) + 1.0);
     sum += band;

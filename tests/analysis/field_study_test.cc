@@ -110,6 +110,23 @@ TEST(FieldStudy, Rk4LosesOrderFourAcrossLatticeFaces) {
   EXPECT_GT(r.summaries[0].observed_order, 1.5);
 }
 
+TEST(FieldStudy, NonicFadeKeepsRk4OrderFourAcrossLatticeFaces) {
+  // The same path and steps as above with the C4 interpolant: the velocity
+  // is C3, face crossings no longer dominate, and RK4 is fourth order again.
+  CurlNoiseParams params = OneOctave();
+  params.fbm.fade = NoiseFade::kNonic;
+  StudyConfig config;
+  ASSERT_TRUE(UseCurlNoiseField(params, &config).ok());
+  config.integrators = {Integrator::kRk4, Integrator::kMidpoint};
+  config.field_start = {0.5, 0.5, 0.5};
+  config.duration = 3;
+  config.steps = {256, 512, 1024, 2048};
+  const StudyResult r = MustRun(config);
+  EXPECT_EQ(r.summaries[0].rows_used, 4);
+  EXPECT_NEAR(r.summaries[0].observed_order, 4.0, 0.3);
+  EXPECT_NEAR(r.summaries[1].observed_order, 2.0, 0.15);
+}
+
 TEST(FieldStudy, JacobianIsRowMajorAndMatchesTheField) {
   const auto field = std::make_shared<const CurlNoise3<double>>(SmoothNoise());
   const FieldVelocityFn fn = MakeFieldVelocityFn(field);

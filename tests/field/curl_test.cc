@@ -117,6 +117,37 @@ TEST(CurlNoise3, BatchEqualsPointwiseBitForBit) {
   }
 }
 
+TEST(CurlNoise3, NonicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
+  CurlNoiseParams p = FourOctaves(7);
+  p.fbm.fade = NoiseFade::kNonic;
+  const CurlNoise3<float> field(p);
+  const CurlNoise3<double> exact(p);
+  SplitMix64 rng(7);
+  const int n = 130;
+  std::vector<float> x(n), y(n), z(n), u(n), v(n), w(n);
+  for (int i = 0; i < n; ++i) {
+    const Vec3 q = RandomPoint(rng, 5);
+    x[i] = float(q.x), y[i] = float(q.y), z[i] = float(q.z);
+  }
+  field.VelocityBatch({{x.data(), y.data(), z.data()}, size_t(n)}, 0.f,
+                      {{u.data(), v.data(), w.data()}, size_t(n)});
+  for (int i = 0; i < n; ++i) {
+    const glm::vec3 ref = field.Velocity(glm::vec3(x[i], y[i], z[i]), 0.f);
+    ASSERT_EQ(u[i], ref.x);
+    ASSERT_EQ(v[i], ref.y);
+    ASSERT_EQ(w[i], ref.z);
+    const Vec3 q(x[i], y[i], z[i]);
+    Mat3 j;
+    exact.VelocityJacobian(q, 0, &j);
+    ASSERT_LT(std::abs(j[0][0] + j[1][1] + j[2][2]), 1e-12 * (1 + FrobeniusNorm(j)));
+    ASSERT_LT(FrobeniusNorm(j - FiniteDifferenceJacobian(exact, q, 0, 1e-6)),
+              1e-5 * (1 + FrobeniusNorm(j)));
+  }
+  // A different field from the quintic one.
+  const CurlNoise3<float> quintic(FourOctaves(7));
+  EXPECT_NE(quintic.Velocity(glm::vec3(x[0], y[0], z[0]), 0.f).x, u[0]);
+}
+
 TEST(CurlNoise3, FloatAgreesWithDouble) {
   const CurlNoise3<float> f(FourOctaves(8));
   const CurlNoise3<double> d(FourOctaves(8));

@@ -288,6 +288,82 @@ TEST(Perlin3, HessianFromJetsMatchesDifferencesOfGradient) {
   }
 }
 
+TEST(NoiseFade, NonicIsC4WithConsistentDerivatives) {
+  using namespace perlin_internal;
+  EXPECT_EQ(NonicFade(0.0), 0.0);
+  EXPECT_EQ(NonicFade(1.0), 1.0);
+  EXPECT_NEAR(NonicFade(0.5), 0.5, 1e-15);  // symmetric: S(1-t) = 1 - S(t)
+  const double h = 1e-5;
+  for (double t = 0.05; t < 1; t += 0.05) {
+    EXPECT_NEAR(DNonicFade(t), (NonicFade(t + h) - NonicFade(t - h)) / (2 * h), 1e-8);
+    EXPECT_NEAR(DDNonicFade(t), (DNonicFade(t + h) - DNonicFade(t - h)) / (2 * h), 1e-6);
+    // Coefficients up to 540 cancel: a few hundred ulps of 1.
+    EXPECT_NEAR(NonicFade(1 - t), 1 - NonicFade(t), 1e-13);
+  }
+  // C4 at the ends: S(t) = 126 t^5 + ..., so the fourth forward difference
+  // at 0 divided by e^4 is ~ S^(4)(2e) = 126 * 120 * 2e: it shrinks like e,
+  // and halving e halves it (a C3 interpolant would leave it constant).
+  auto d4 = [](double e) {
+    return (NonicFade(4 * e) - 4 * NonicFade(3 * e) + 6 * NonicFade(2 * e) - 4 * NonicFade(e) +
+            NonicFade(0.0)) /
+           std::pow(e, 4);
+  };
+  EXPECT_NEAR(d4(1e-3) / d4(5e-4), 2.0, 0.05);  // the t^6 term shifts it by ~1%
+  EXPECT_EQ(DNonicFade(0.0), 0.0);
+  EXPECT_EQ(DDNonicFade(1.0), 0.0);
+}
+
+TEST(Perlin3, NonicNoiseGradientAndHessianAreExactAndThirdDerivativeContinuous) {
+  const Permutation p(3);
+  SplitMix64 rng(21);
+  using J2 = Jet2<double, 3>;
+  auto hessian = [&](const glm::dvec3& x) {
+    return PerlinNoise3(p, J2::Variable(x.x, 0), J2::Variable(x.y, 1), J2::Variable(x.z, 2),
+                        NoiseFade::kNonic);
+  };
+  const double h = 1e-6;
+  double worst_jump_nonic = 0, worst_jump_quintic = 0;
+  for (int i = 0; i < 300; ++i) {
+    glm::dvec3 x = TestPoint(rng, 10);
+    glm::dvec3 g;
+    const double v = Perlin3Gradient(p, Perlin3Cell<double>(x, NoiseFade::kNonic), &g);
+    const J2 n = hessian(x);
+    ASSERT_NEAR(n.v, v, 1e-14);
+    for (int k = 0; k < 3; ++k) ASSERT_NEAR(n.d[k], g[k], 1e-13);
+    for (int k = 0; k < 3; ++k) {
+      glm::dvec3 xp = x, xm = x;
+      xp[k] += h;
+      xm[k] -= h;
+      ASSERT_NEAR(n.d[k], (PerlinNoise3(p, xp.x, xp.y, xp.z, NoiseFade::kNonic) -
+                           PerlinNoise3(p, xm.x, xm.y, xm.z, NoiseFade::kNonic)) /
+                              (2 * h),
+                  1e-7);
+    }
+    // Third derivative along an axis, by differences of the exact Hessian on
+    // both sides of a lattice plane: continuous for nonic, jumps for quintic.
+    const int axis = i % 3;
+    x[axis] = std::round(x[axis]);
+    const double d = 1e-4;
+    auto third = [&](double sign, NoiseFade fade) {
+      glm::dvec3 a = x, b = x;
+      a[axis] += sign * d;
+      b[axis] += sign * 2 * d;
+      auto hess = [&](const glm::dvec3& q) {
+        return PerlinNoise3(p, J2::Variable(q.x, 0), J2::Variable(q.y, 1), J2::Variable(q.z, 2),
+                            fade)
+            .h[axis][axis];
+      };
+      return sign * (hess(b) - hess(a)) / d;
+    };
+    worst_jump_nonic = std::max(worst_jump_nonic, std::abs(third(1, NoiseFade::kNonic) -
+                                                           third(-1, NoiseFade::kNonic)));
+    worst_jump_quintic = std::max(worst_jump_quintic, std::abs(third(1, NoiseFade::kQuintic) -
+                                                               third(-1, NoiseFade::kQuintic)));
+  }
+  EXPECT_LT(worst_jump_nonic, 0.05);   // O(d) from the one-sided differences
+  EXPECT_GT(worst_jump_quintic, 10.0);  // the quintic's third derivative jumps (±60 f')
+}
+
 TEST(Perlin3, ContinuousAcrossLatticeCells) {
   // Value and gradient agree on both sides of every cell face (C1; the fade
   // makes the noise C2). Approach integer planes from both sides.
