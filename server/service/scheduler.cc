@@ -39,6 +39,16 @@ void Scheduler::Stop() {
     cv_.SignalAll();
   }
   for (std::thread& t : threads_) t.join();
+  // Steps cut short leave their sessions busy; release them (including ones
+  // already removed) so requests waiting between steps return.
+  std::vector<std::shared_ptr<Session>> left;
+  {
+    absl::MutexLock lock(&mu_);
+    for (const Chunk& c : chunks_) left.push_back(c.session);
+    chunks_.clear();
+    left.insert(left.end(), sessions_.begin(), sessions_.end());
+  }
+  for (const auto& s : left) s->ReleaseAfterStop();
 }
 
 void Scheduler::WorkerLoop() {

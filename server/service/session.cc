@@ -77,40 +77,62 @@ absl::Status Session::Apply(const SessionUpdate& u) {
       if (*u.run_state == v1::RUN_STATE_RUNNING && run_.run_state != v1::RUN_STATE_RUNNING) {
         next_due_ = absl::Now();
       }
+      const bool pausing =
+          *u.run_state == v1::RUN_STATE_PAUSED && run_.run_state != v1::RUN_STATE_PAUSED;
       run_.run_state = *u.run_state;
+      // Between steps (not busy): viewers get the state the session stops at,
+      // which the rate limit may have held back.
+      if (pausing && sync_pending_ == 0) MaybePublish(/*force=*/true);
     }
   });
   return result;
 }
 
-absl::StatusOr<int64_t> Session::RequestSteps(int64_t steps) {
+absl::StatusOr<Session::StepTicket> Session::RequestSteps(int64_t steps) {
   absl::MutexLock lock(&mu_);
   if (closed_) return close_status_;
   // Steps already requested are taken first; ours come after them.
   sync_pending_ += steps;
-  return step_ + sync_pending_;
+  auto ticket = std::make_shared<StepRequest>();
+  ticket->steps = steps;
+  ticket->target = step_ + sync_pending_;
+  step_requests_.push_back(ticket);
+  return ticket;
 }
 
-absl::Status Session::WaitForStep(int64_t target, int64_t steps, absl::Time deadline,
+absl::Status Session::WaitForStep(const StepTicket& ticket, absl::Time deadline,
                                   const std::function<bool()>& cancelled) {
   absl::MutexLock lock(&mu_);
-  auto reached = [this, target]()
-                     ABSL_NO_THREAD_SAFETY_ANALYSIS { return step_ >= target || closed_; };
+  auto reached = [this, &ticket]() ABSL_NO_THREAD_SAFETY_ANALYSIS {
+    return step_ >= ticket->target || closed_;
+  };
+  auto forget = [this, &ticket]() ABSL_NO_THREAD_SAFETY_ANALYSIS {
+    step_requests_.remove(ticket);
+  };
   while (true) {
     const absl::Time poll = std::min(deadline, absl::Now() + absl::Milliseconds(20));
     if (mu_.AwaitWithDeadline(absl::Condition(&reached), poll)) break;
     const bool expired = absl::Now() >= deadline;
     if (expired || (cancelled && cancelled())) {
-      // Withdraw what is left of this request (it was queued last).
-      const int64_t left = std::min({steps, target - step_, sync_pending_});
-      sync_pending_ -= std::max<int64_t>(0, left);
+      // Withdraw what is left of this request; the requests queued after it
+      // now complete that many steps sooner.
+      const int64_t left = std::max<int64_t>(
+          0, std::min({ticket->steps, ticket->target - step_, sync_pending_}));
+      sync_pending_ -= left;
+      bool after = false;
+      for (const StepTicket& other : step_requests_) {
+        if (after) other->target -= left;
+        if (other == ticket) after = true;
+      }
+      forget();
       if (!expired) return absl::CancelledError("cancelled by the client");
       return absl::DeadlineExceededError(
           absl::StrCat("deadline expired at step ", step_, " with ", left,
                        " of the requested steps not taken; the steps taken stay taken"));
     }
   }
-  if (step_ >= target) return absl::OkStatus();
+  forget();
+  if (step_ >= ticket->target) return absl::OkStatus();
   return close_status_;
 }
 
@@ -162,6 +184,9 @@ void Session::EndStep(const StepStats& stats) {
   int every;
   {
     absl::MutexLock lock(&mu_);
+    // The step counter and the pending count change together, so a request
+    // arriving now computes its target from a consistent pair.
+    step_ = sim_->step();
     if (sync_pending_ > 0) --sync_pending_;
     idle_after = run_.run_state == v1::RUN_STATE_PAUSED && sync_pending_ == 0;
     every = run_.snapshot_every;
@@ -169,7 +194,6 @@ void Session::EndStep(const StepStats& stats) {
   if (idle_after || sim_->step() % every == 0) MaybePublish(/*force=*/idle_after);
 
   absl::MutexLock lock(&mu_);
-  step_ = sim_->step();
   const absl::Time now = absl::Now();
   ++rate_window_steps_;
   const absl::Duration window = now - rate_window_start_;
@@ -215,7 +239,7 @@ void Session::MaybePublish(bool force) {
   }
   for (const EncodingKey& key : demand.keys) EncodeBody(key, frame.get());
   frame->positions.swap(scratch_positions_);
-  frame->velocities.swap(scratch_velocities_);
+  if (demand.velocities) frame->velocities.swap(scratch_velocities_);
   last_published_step_ = step;
   last_publish_ = now;
   hub_->Publish(frame);

@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <list>
 #include <memory>
 #include <optional>
 #include <string>
@@ -54,15 +55,23 @@ class Session {
   // field's dimension differs; NOT_FOUND once deleted.
   absl::Status Apply(const SessionUpdate& update);
 
-  // Asks for `steps` more steps now; returns the step number to wait for.
+  // An outstanding StepSession: it is done when the session reaches
+  // `target`. Requests queue in order; withdrawing one moves the targets of
+  // those queued after it forward.
+  struct StepRequest {
+    int64_t steps = 0;
+    int64_t target = 0;  // guarded by the session's mu_
+  };
+  using StepTicket = std::shared_ptr<StepRequest>;
+
+  // Asks for `steps` more steps now, after those already requested.
   // NOT_FOUND once deleted; UNAVAILABLE while draining.
-  absl::StatusOr<int64_t> RequestSteps(int64_t steps);
-  // Waits until step() >= target. DEADLINE_EXCEEDED at `deadline` or
-  // CANCELLED when `cancelled()` turns true (polled); the steps not taken
-  // yet are withdrawn. NOT_FOUND if deleted meanwhile, UNAVAILABLE on
-  // shutdown.
-  // `steps` is the count that RequestSteps was given.
-  absl::Status WaitForStep(int64_t target, int64_t steps, absl::Time deadline,
+  absl::StatusOr<StepTicket> RequestSteps(int64_t steps);
+  // Waits until the ticket's steps are taken. DEADLINE_EXCEEDED at
+  // `deadline` or CANCELLED when `cancelled()` turns true (polled): the
+  // steps not taken yet are withdrawn (the steps taken stay taken).
+  // NOT_FOUND if deleted meanwhile, UNAVAILABLE on shutdown.
+  absl::Status WaitForStep(const StepTicket& ticket, absl::Time deadline,
                            const std::function<bool()>& cancelled);
 
   // Marks the session gone: waiters wake, streams end with `status`.
@@ -112,6 +121,7 @@ class Session {
   absl::Status close_status_ ABSL_GUARDED_BY(mu_);
   RunSettings run_ ABSL_GUARDED_BY(mu_);
   int64_t sync_pending_ ABSL_GUARDED_BY(mu_) = 0;
+  std::list<StepTicket> step_requests_ ABSL_GUARDED_BY(mu_);  // in request order
   int64_t step_ ABSL_GUARDED_BY(mu_) = 0;
   absl::Time next_due_ ABSL_GUARDED_BY(mu_);
   absl::Time rate_window_start_ ABSL_GUARDED_BY(mu_);

@@ -139,9 +139,9 @@ absl::StatusOr<v1::Session> SessionManager::Step(const std::string& id, int64_t 
                                                  const std::function<bool()>& cancelled) {
   EDDY_RETURN_IF_ERROR(CheckIntRange("steps", steps, 1, 10'000'000));
   EDDY_ASSIGN_OR_RETURN(std::shared_ptr<Session> s, Find(id));
-  EDDY_ASSIGN_OR_RETURN(const int64_t target, s->RequestSteps(steps));
+  EDDY_ASSIGN_OR_RETURN(const Session::StepTicket ticket, s->RequestSteps(steps));
   scheduler_.Wake();
-  EDDY_RETURN_IF_ERROR(s->WaitForStep(target, steps, deadline, cancelled));
+  EDDY_RETURN_IF_ERROR(s->WaitForStep(ticket, deadline, cancelled));
   v1::Session out;
   s->Describe(&out);
   return out;

@@ -626,6 +626,62 @@ TEST(Scheduler, SessionsShareTheWorkersFairly) {
   EXPECT_LT(dp, 1.2 * 50 * seconds + 2);
 }
 
+TEST(SessionsService, AnExpiredStepRequestDoesNotHoldBackTheNextOne) {
+  // Regression: a withdrawn request used to leave the later requests'
+  // targets pointing past the steps that would ever run.
+  TestServer t(1);
+  const v1::Session s = Create(t, PausedConfig(20000));
+  std::thread a([&] {
+    v1::StepSessionRequest req;
+    req.set_id(s.id());
+    req.set_steps(1000000);
+    auto ctx = Context(0.3);
+    v1::Session out;
+    EXPECT_EQ(t.stub().StepSession(ctx.get(), req, &out).error_code(),
+              grpc::StatusCode::DEADLINE_EXCEEDED);
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  v1::StepSessionRequest req;
+  req.set_id(s.id());
+  req.set_steps(10);
+  auto ctx = Context(10);
+  v1::Session out;
+  const auto start = Clock::now();
+  const grpc::Status st = t.stub().StepSession(ctx.get(), req, &out);
+  const double took = std::chrono::duration<double>(Clock::now() - start).count();
+  a.join();
+  EXPECT_TRUE(st.ok()) << st.error_message();
+  EXPECT_LT(took, 5.0);
+  EXPECT_GE(out.step(), 10);
+}
+
+TEST(WatchSession, PausingSendsTheStateTheSessionStopsAt) {
+  TestServer t;
+  v1::SessionConfig config = PausedConfig(1000);
+  config.set_run_state(v1::RUN_STATE_AS_FAST_AS_POSSIBLE);
+  const v1::Session s = Create(t, config);
+  v1::WatchSessionRequest w;
+  w.set_id(s.id());
+  w.set_max_rate_hz(2);  // far slower than the session steps
+  auto ctx = Context(20);
+  auto reader = t.stub().WatchSession(ctx.get(), w);
+  v1::Snapshot snap;
+  ASSERT_TRUE(reader->Read(&snap));
+  v1::UpdateSessionRequest up;
+  up.set_id(s.id());
+  up.set_run_state(v1::RUN_STATE_PAUSED);
+  v1::Session paused;
+  ASSERT_TRUE(t.stub().UpdateSession(Context().get(), up, &paused).ok());
+  const int64_t final_step = Get(t, s.id()).step();
+  // Within a couple of viewer intervals the last snapshot is the final state.
+  const auto start = Clock::now();
+  while (snap.step() != final_step &&
+         Clock::now() - start < std::chrono::seconds(5) && reader->Read(&snap)) {
+  }
+  EXPECT_EQ(snap.step(), final_step);
+  ctx->TryCancel();
+}
+
 TEST(SessionsService, StepSessionHonoursItsDeadline) {
   TestServer t;
   const v1::Session s = Create(t, PausedConfig(200000));
