@@ -78,33 +78,28 @@ BENCHMARK(BM_Perlin3);
 
 // --- 3D curl noise ---------------------------------------------------------
 
-// The fast path: CurlNoise3<float>::VelocityBatch over one batch.
-void BM_CurlNoise3(benchmark::State& state) {
-  const CurlNoise3<float> field(FourOctaves());
+// CurlNoise3<float>::VelocityBatch of `params` over one batch at time t.
+void RunCurlNoise3Batch(benchmark::State& state, const CurlNoiseParams& params, float t) {
+  const CurlNoise3<float> field(params);
   const Points<3> pts(kBatch, kExtent);
   Out3 out(kBatch);
   for (auto _ : state) {
-    field.VelocityBatch(View(pts), 0.f, out.View());
+    field.VelocityBatch(View(pts), t, out.View());
     benchmark::DoNotOptimize(out.axis[0].data());
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
 }
+
+// The fast path: CurlNoise3<float>::VelocityBatch over one batch.
+void BM_CurlNoise3(benchmark::State& state) { RunCurlNoise3Batch(state, FourOctaves(), 0.f); }
 BENCHMARK(BM_CurlNoise3);
 
 // The same field with the C4 (nonic) interpolant.
 void BM_CurlNoise3_Nonic(benchmark::State& state) {
   CurlNoiseParams p = FourOctaves();
   p.fbm.fade = NoiseFade::kNonic;
-  const CurlNoise3<float> field(p);
-  const Points<3> pts(kBatch, kExtent);
-  Out3 out(kBatch);
-  for (auto _ : state) {
-    field.VelocityBatch(View(pts), 0.f, out.View());
-    benchmark::DoNotOptimize(out.axis[0].data());
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+  RunCurlNoise3Batch(state, p, 0.f);
 }
 BENCHMARK(BM_CurlNoise3_Nonic);
 
@@ -219,15 +214,7 @@ void BM_CurlNoise3_Obstacles(benchmark::State& state) {
   sphere.radius = 0.5;
   p.obstacles.shapes.push_back(sphere);
   p.obstacles.influence = 0.5;
-  const CurlNoise3<float> field(p);
-  const Points<3> pts(kBatch, kExtent);
-  Out3 out(kBatch);
-  for (auto _ : state) {
-    field.VelocityBatch(View(pts), 0.f, out.View());
-    benchmark::DoNotOptimize(out.axis[0].data());
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+  RunCurlNoise3Batch(state, p, 0.f);
 }
 BENCHMARK(BM_CurlNoise3_Obstacles);
 
@@ -235,15 +222,7 @@ BENCHMARK(BM_CurlNoise3_Obstacles);
 void BM_CurlNoise3_TimeVarying(benchmark::State& state) {
   CurlNoiseParams p = FourOctaves();
   p.time_scale = 1;
-  const CurlNoise3<float> field(p);
-  const Points<3> pts(kBatch, kExtent);
-  Out3 out(kBatch);
-  for (auto _ : state) {
-    field.VelocityBatch(View(pts), 0.25f, out.View());
-    benchmark::DoNotOptimize(out.axis[0].data());
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+  RunCurlNoise3Batch(state, p, 0.25f);
 }
 BENCHMARK(BM_CurlNoise3_TimeVarying);
 
