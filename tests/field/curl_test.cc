@@ -98,23 +98,32 @@ TEST(CurlNoise3, FastKernelEqualsGenericJetPath) {
   }
 }
 
+// n random float points, and the field's VelocityBatch at them; checks that
+// every batched velocity equals the pointwise Velocity bit for bit.
+struct FloatBatch {
+  std::vector<float> x, y, z, u, v, w;
+
+  FloatBatch(const CurlNoise3<float>& field, uint64_t seed, int n)
+      : x(n), y(n), z(n), u(n), v(n), w(n) {
+    SplitMix64 rng(seed);
+    for (int i = 0; i < n; ++i) {
+      const Vec3 p = RandomPoint(rng, 5);
+      x[i] = float(p.x), y[i] = float(p.y), z[i] = float(p.z);
+    }
+    field.VelocityBatch({{x.data(), y.data(), z.data()}, size_t(n)}, 0.f,
+                        {{u.data(), v.data(), w.data()}, size_t(n)});
+    for (int i = 0; i < n; ++i) {
+      const glm::vec3 ref = field.Velocity(glm::vec3(x[i], y[i], z[i]), 0.f);
+      EXPECT_EQ(u[i], ref.x);
+      EXPECT_EQ(v[i], ref.y);
+      EXPECT_EQ(w[i], ref.z);
+    }
+  }
+};
+
 TEST(CurlNoise3, BatchEqualsPointwiseBitForBit) {
   const CurlNoise3<float> field(FourOctaves(5));
-  SplitMix64 rng(6);
-  const int n = 257;
-  std::vector<float> x(n), y(n), z(n), u(n), v(n), w(n);
-  for (int i = 0; i < n; ++i) {
-    const Vec3 p = RandomPoint(rng, 5);
-    x[i] = float(p.x), y[i] = float(p.y), z[i] = float(p.z);
-  }
-  field.VelocityBatch({{x.data(), y.data(), z.data()}, size_t(n)}, 0.f,
-                      {{u.data(), v.data(), w.data()}, size_t(n)});
-  for (int i = 0; i < n; ++i) {
-    const glm::vec3 ref = field.Velocity(glm::vec3(x[i], y[i], z[i]), 0.f);
-    ASSERT_EQ(u[i], ref.x);
-    ASSERT_EQ(v[i], ref.y);
-    ASSERT_EQ(w[i], ref.z);
-  }
+  FloatBatch(field, 6, 257);
 }
 
 TEST(CurlNoise3, NonicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
@@ -122,21 +131,9 @@ TEST(CurlNoise3, NonicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
   p.fbm.fade = NoiseFade::kNonic;
   const CurlNoise3<float> field(p);
   const CurlNoise3<double> exact(p);
-  SplitMix64 rng(7);
-  const int n = 130;
-  std::vector<float> x(n), y(n), z(n), u(n), v(n), w(n);
-  for (int i = 0; i < n; ++i) {
-    const Vec3 q = RandomPoint(rng, 5);
-    x[i] = float(q.x), y[i] = float(q.y), z[i] = float(q.z);
-  }
-  field.VelocityBatch({{x.data(), y.data(), z.data()}, size_t(n)}, 0.f,
-                      {{u.data(), v.data(), w.data()}, size_t(n)});
-  for (int i = 0; i < n; ++i) {
-    const glm::vec3 ref = field.Velocity(glm::vec3(x[i], y[i], z[i]), 0.f);
-    ASSERT_EQ(u[i], ref.x);
-    ASSERT_EQ(v[i], ref.y);
-    ASSERT_EQ(w[i], ref.z);
-    const Vec3 q(x[i], y[i], z[i]);
+  const FloatBatch b(field, 7, 130);
+  for (size_t i = 0; i < b.x.size(); ++i) {
+    const Vec3 q(b.x[i], b.y[i], b.z[i]);
     Mat3 j;
     exact.VelocityJacobian(q, 0, &j);
     ASSERT_LT(std::abs(j[0][0] + j[1][1] + j[2][2]), 1e-12 * (1 + FrobeniusNorm(j)));
@@ -145,7 +142,7 @@ TEST(CurlNoise3, NonicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
   }
   // A different field from the quintic one.
   const CurlNoise3<float> quintic(FourOctaves(7));
-  EXPECT_NE(quintic.Velocity(glm::vec3(x[0], y[0], z[0]), 0.f).x, u[0]);
+  EXPECT_NE(quintic.Velocity(glm::vec3(b.x[0], b.y[0], b.z[0]), 0.f).x, b.u[0]);
 }
 
 TEST(CurlNoise3, FloatAgreesWithDouble) {
