@@ -23,46 +23,15 @@
 #include "server/field/jet.h"
 #include "server/field/perlin.h"
 #include "server/service/limits.h"
+#include "tests/service/service_test_server.h"
 
 namespace eddy::service {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// An in-process eddyd serving Fields on 127.0.0.1 (a free port).
-class FieldsServer {
- public:
-  explicit FieldsServer(const ServerLimits& limits = ServerLimits()) : service_(limits) {
-    grpc::ServerBuilder builder;
-    int port = 0;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
-    builder.SetMaxReceiveMessageSize(limits.max_message_bytes);
-    builder.SetMaxSendMessageSize(limits.max_message_bytes);
-    builder.RegisterService(&service_);
-    server_ = builder.BuildAndStart();
-    channel_ =
-        grpc::CreateChannel(absl::StrCat("127.0.0.1:", port), grpc::InsecureChannelCredentials());
-    stub_ = v1::Fields::NewStub(channel_);
-  }
-  ~FieldsServer() { Shutdown(); }
-
-  v1::Fields::Stub& stub() { return *stub_; }
-
-  // Waits for running handlers to return (no cancellation): how long that
-  // takes shows whether a handler stopped when its call ended.
-  double Shutdown() {
-    const auto start = Clock::now();
-    if (server_ != nullptr) server_->Shutdown();
-    server_.reset();
-    return std::chrono::duration<double>(Clock::now() - start).count();
-  }
-
- private:
-  FieldsService service_;
-  std::unique_ptr<grpc::Server> server_;
-  std::shared_ptr<grpc::Channel> channel_;
-  std::unique_ptr<v1::Fields::Stub> stub_;
-};
+// An in-process server of Fields on 127.0.0.1 (a free port).
+using FieldsServer = ServiceTestServer<FieldsService, v1::Fields>;
 
 void SetPoints(int dimension, const std::vector<double>& coords, v1::PointList* points) {
   points->set_dimension(dimension);
@@ -76,12 +45,6 @@ void SetGrid(const std::vector<uint32_t>& counts, const std::vector<double>& min
   for (double m : max) grid->add_max(m);
 }
 
-// The code and a message that names `field`.
-void ExpectError(const grpc::Status& status, grpc::StatusCode code, const std::string& field) {
-  EXPECT_EQ(status.error_code(), code) << status.error_message();
-  EXPECT_NE(status.error_message().find(field), std::string::npos)
-      << "message \"" << status.error_message() << "\" does not name " << field;
-}
 
 double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();

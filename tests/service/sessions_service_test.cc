@@ -675,8 +675,8 @@ TEST(WatchSession, PausingSendsTheStateTheSessionStopsAt) {
   const int64_t final_step = Get(t, s.id()).step();
   // Within a couple of viewer intervals the last snapshot is the final state.
   const auto start = Clock::now();
-  while (snap.step() != final_step &&
-         Clock::now() - start < std::chrono::seconds(5) && reader->Read(&snap)) {
+  while (snap.step() != final_step && Clock::now() - start < std::chrono::seconds(5) &&
+         reader->Read(&snap)) {
   }
   EXPECT_EQ(snap.step(), final_step);
   ctx->TryCancel();

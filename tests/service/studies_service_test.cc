@@ -15,6 +15,7 @@
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
 #include "server/service/limits.h"
+#include "tests/service/service_test_server.h"
 
 namespace eddy::service {
 namespace {
@@ -23,21 +24,11 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kPi = 3.14159265358979323846;
 
-// An in-process eddyd serving Studies on 127.0.0.1 (a free port).
-class StudiesServer {
+// An in-process server of Studies on 127.0.0.1; Run() calls
+// RunConvergence with an optional deadline (0 = none).
+class StudiesServer : public ServiceTestServer<StudiesService, v1::Studies> {
  public:
-  explicit StudiesServer(const ServerLimits& limits = ServerLimits()) : service_(limits) {
-    grpc::ServerBuilder builder;
-    int port = 0;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
-    builder.RegisterService(&service_);
-    server_ = builder.BuildAndStart();
-    stub_ = v1::Studies::NewStub(
-        grpc::CreateChannel(absl::StrCat("127.0.0.1:", port), grpc::InsecureChannelCredentials()));
-  }
-  ~StudiesServer() { Shutdown(); }
-
-  // RunConvergence with an optional deadline (0 = none).
+  using ServiceTestServer::ServiceTestServer;
   grpc::Status Run(const v1::RunConvergenceRequest& request, v1::RunConvergenceResponse* response,
                    int deadline_ms = 0) {
     grpc::ClientContext context;
@@ -45,22 +36,8 @@ class StudiesServer {
       context.set_deadline(std::chrono::system_clock::now() +
                            std::chrono::milliseconds(deadline_ms));
     }
-    return stub_->RunConvergence(&context, request, response);
+    return stub().RunConvergence(&context, request, response);
   }
-  v1::Studies::Stub& stub() { return *stub_; }
-
-  // Waits for running handlers to return (no cancellation).
-  double Shutdown() {
-    const auto start = Clock::now();
-    if (server_ != nullptr) server_->Shutdown();
-    server_.reset();
-    return std::chrono::duration<double>(Clock::now() - start).count();
-  }
-
- private:
-  StudiesService service_;
-  std::unique_ptr<grpc::Server> server_;
-  std::unique_ptr<v1::Studies::Stub> stub_;
 };
 
 const v1::IntegratorSummary* Summary(const v1::RunConvergenceResponse& response,
@@ -69,12 +46,6 @@ const v1::IntegratorSummary* Summary(const v1::RunConvergenceResponse& response,
     if (s.integrator() == integrator) return &s;
   }
   return nullptr;
-}
-
-void ExpectError(const grpc::Status& status, grpc::StatusCode code, const std::string& field) {
-  EXPECT_EQ(status.error_code(), code) << status.error_message();
-  EXPECT_NE(status.error_message().find(field), std::string::npos)
-      << "message \"" << status.error_message() << "\" does not name " << field;
 }
 
 // Halving h divides an order-p error by 2^p: RK4 ≈ 4, Euler ≈ 1.
