@@ -124,6 +124,25 @@ absl::Status ImageAxes(const Where& where, int* ax, int* ay) {
   return absl::OkStatus();
 }
 
+// The samples of a request: --grid/--bounds or --points for `dimension`,
+// put into *request; for a PNG output also the image axes (*ax, *ay).
+template <typename Request>
+absl::StatusOr<Where> PlaceSamples(const FlagSet& flags, const WhereFlags& w, int dimension,
+                                   const std::string& out_path, Request* request, int* ax,
+                                   int* ay) {
+  absl::StatusOr<Where> where = BuildWhere(flags, w, dimension);
+  if (!where.ok()) return where.status();
+  if (Extension(out_path) == "png") {
+    if (absl::Status s = ImageAxes(*where, ax, ay); !s.ok()) return s;
+  }
+  if (where->is_grid) {
+    *request->mutable_grid() = where->grid;
+  } else {
+    *request->mutable_points() = where->points;
+  }
+  return where;
+}
+
 // The sample index at image pixel (px, py); row 0 is the top (max y).
 uint64_t PixelSample(const Where& where, int ax, int ay, int px, int py) {
   uint64_t stride = 1, index = 0;
@@ -225,19 +244,10 @@ int RunSampleNoise(CommandContext& ctx, const Args& args) {
   if (absl::Status s = BuildFbm(flags, fbm, request.mutable_fbm()); !s.ok()) {
     return ctx.UsageError(flags, std::string(s.message()));
   }
-  absl::StatusOr<Where> where = BuildWhere(flags, where_flags, static_cast<int>(dimension));
-  if (!where.ok()) return ctx.UsageError(flags, std::string(where.status().message()));
   int ax = 0, ay = 1;
-  if (Extension(out_path) == "png") {
-    if (absl::Status s = ImageAxes(*where, &ax, &ay); !s.ok()) {
-      return ctx.UsageError(flags, std::string(s.message()));
-    }
-  }
-  if (where->is_grid) {
-    *request.mutable_grid() = where->grid;
-  } else {
-    *request.mutable_points() = where->points;
-  }
+  const absl::StatusOr<Where> where =
+      PlaceSamples(flags, where_flags, static_cast<int>(dimension), out_path, &request, &ax, &ay);
+  if (!where.ok()) return ctx.UsageError(flags, std::string(where.status().message()));
 
   v1::SampleNoiseResponse response;
   auto stub = v1::Fields::NewStub(ctx.Channel());
@@ -368,19 +378,10 @@ int RunSampleVelocity(CommandContext& ctx, const Args& args) {
   request.set_time(time);
   request.set_jacobian(jacobian);
   request.set_divergence(divergence);
-  absl::StatusOr<Where> where = BuildWhere(flags, where_flags, d);
-  if (!where.ok()) return ctx.UsageError(flags, std::string(where.status().message()));
   int ax = 0, ay = 1;
-  if (Extension(out_path) == "png") {
-    if (absl::Status s = ImageAxes(*where, &ax, &ay); !s.ok()) {
-      return ctx.UsageError(flags, std::string(s.message()));
-    }
-  }
-  if (where->is_grid) {
-    *request.mutable_grid() = where->grid;
-  } else {
-    *request.mutable_points() = where->points;
-  }
+  const absl::StatusOr<Where> where =
+      PlaceSamples(flags, where_flags, d, out_path, &request, &ax, &ay);
+  if (!where.ok()) return ctx.UsageError(flags, std::string(where.status().message()));
 
   v1::SampleVelocityResponse response;
   auto stub = v1::Fields::NewStub(ctx.Channel());
