@@ -37,6 +37,9 @@ find_package(glm REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
+# Highway (libhwy-dev) ships pkg-config files, not a CMake package.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy)
 
 # Warnings for eddy's own code (never for third-party headers).
 add_library(eddy_warnings INTERFACE)

@@ -9,6 +9,8 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev libglm-dev libgtest-dev libgmock-dev libbenchmark-dev libpng-dev
+  # Highway: the SIMD kernels with run-time dispatch (server/field/simd.h).
+  libhwy-dev
   # eddy-view: SDL2 window, OpenGL via Mesa (EGL surfaceless offscreen), and
   # Xvfb + xdotool for its windowed-mode test.
   libsdl2-dev libgl-dev libegl-dev libgl1-mesa-dri libegl-mesa0 libglx-mesa0 xvfb xdotool
