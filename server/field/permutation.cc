@@ -42,7 +42,10 @@ Permutation::Permutation(uint64_t seed) : seed_(seed) {
       std::swap(base[i], base[j]);
     }
   }
-  for (int i = 0; i < 512; ++i) p_[i] = base[i & 255];
+  for (int i = 0; i < 512; ++i) {
+    p_[i] = base[i & 255];
+    pairs_[i] = base[i & 255] | (base[(i + 1) & 255] << 8);
+  }
 }
 
 uint64_t Permutation::ChannelSeed(uint64_t seed, int channel) {

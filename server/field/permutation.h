@@ -32,6 +32,11 @@ class Permutation {
   int operator[](int i) const { return p_[i]; }
   uint64_t seed() const { return seed_; }
 
+  // Pairs for the SIMD kernels' gathers: pairs()[i] = p[i] | p[i + 1] << 8
+  // (i + 1 taken mod 512), so one 32-bit load yields both corners of an
+  // axis. REQUIRES: 0 <= i < 512.
+  const int32_t* pairs() const { return pairs_.data(); }
+
   // ChannelSeed: the seed of noise channel `channel` derived from `seed`,
   // for fields that need several decorrelated noises from one seed:
   //   ChannelSeed(seed, 0) = seed
@@ -46,6 +51,7 @@ class Permutation {
  private:
   uint64_t seed_;
   std::array<uint8_t, 512> p_;
+  std::array<int32_t, 512> pairs_;
 };
 
 }  // namespace eddy
