@@ -11,9 +11,16 @@ eddy_add_library(eddy_field NUMERICS
     field/permutation.cc
     field/noise.cc
     field/fbm.cc
+    field/fbm_kernels.cc
     field/obstacles.cc
     field/field_params.cc
-  PUBLIC_LIBS eddy_util glm::glm absl::status absl::strings)
+    field/simd.cc
+  PUBLIC_LIBS eddy_util glm::glm absl::status absl::statusor absl::strings
+  PRIVATE_LIBS PkgConfig::HWY)
+# Highway targets of the SIMD kernels (simd.h): AVX-512, AVX2, SSE4 and the
+# scalar fallback. SSSE3 is left out: every x86-64 CPU with SSSE3 but not
+# SSE4 is older than 2008, and each target costs a compilation of the kernels.
+target_compile_definitions(eddy_field PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3)
 
 eddy_add_library(eddy_integrate NUMERICS
   PUBLIC_LIBS eddy_util absl::status absl::statusor absl::strings)

@@ -1,0 +1,560 @@
+// The Highway kernels of fbm_kernels.h. foreach_target.h compiles this file
+// once per target (HWY_TARGETS: AVX-512, AVX2, SSE4 and the EMU128 scalar
+// fallback); HWY_DYNAMIC_DISPATCH runs the one simd.h chose.
+//
+// Bit-identity across targets rests on three rules, kept throughout:
+//   - Mul then Add, never MulAdd (and the file is compiled with
+//     -ffp-contract=off, so the compiler fuses nothing either);
+//   - the operations of the scalar kernels (noise_kernels.h, fbm.h), in their
+//     order: lerps along x, then y, z and w; the product rule as there;
+//   - exact integer work (floors, cells, hashes, gradient vectors), so
+//     gathers and lane selections are not a source of difference.
+
+#include "server/field/fbm_kernels.h"
+
+#include <cstdint>
+#include <limits>
+
+#ifndef EDDY_SERVER_FIELD_FBM_KERNELS_ARGS_
+#define EDDY_SERVER_FIELD_FBM_KERNELS_ARGS_
+namespace eddy {
+namespace fbm_kernels_internal {
+
+// The kernel's arguments, as FbmGradientBlock's; one type for every target
+// (outside HWY_NAMESPACE), since one dispatch table holds them all.
+template <typename T>
+struct Args {
+  const FbmBands<T>* bands;
+  const int32_t* const* pairs;  // Permutation::pairs() of each channel
+  int channels, dims;
+  bool has_time;
+  T time_coord;
+  FbmBlock<T>* block;
+};
+
+}  // namespace fbm_kernels_internal
+}  // namespace eddy
+#endif  // EDDY_SERVER_FIELD_FBM_KERNELS_ARGS_
+
+// clang-format off
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "server/field/fbm_kernels.cc"
+#include "hwy/foreach_target.h"  // IWYU pragma: keep
+#include "hwy/highway.h"
+// clang-format on
+
+HWY_BEFORE_NAMESPACE();
+namespace eddy {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+template <class D>
+using V = hn::VFromD<D>;
+// Lattice indices: 32-bit lanes, as many as D has (half a vector for
+// doubles).
+template <class D>
+using IndexTag = hn::Rebind<int32_t, D>;
+template <class D>
+using VI = hn::VFromD<IndexTag<D>>;
+
+template <class D>
+HWY_INLINE V<D> ToReal(D d, VI<D> v) {
+  if constexpr (sizeof(hn::TFromD<D>) == 4) {
+    return hn::ConvertTo(d, v);
+  } else {
+    return hn::PromoteTo(d, v);
+  }
+}
+
+// Truncation to int32. REQUIRES: |v| < 2^31.
+template <class D>
+HWY_INLINE VI<D> ToIndex(D d, V<D> v) {
+  const IndexTag<D> di;
+  if constexpr (sizeof(hn::TFromD<D>) == 4) {
+    (void)d;
+    return hn::ConvertTo(di, v);
+  } else {
+    return hn::DemoteTo(di, v);
+  }
+}
+
+// std::floor bit for bit. Highway's portable Floor returns +0 for -0;
+// floor(x) always has the sign of x, so the sign is copied back.
+template <class Vec>
+HWY_INLINE Vec ExactFloor(Vec v) {
+#if HWY_TARGET == HWY_EMU128 || HWY_TARGET == HWY_SCALAR
+  return hn::CopySign(hn::Floor(v), v);
+#else
+  return hn::Floor(v);
+#endif
+}
+
+// One noise axis of a band: noise.h's Cell and the fade weights.
+template <class D>
+struct Axis {
+  VI<D> cell;        // floor(q) mod 256
+  V<D> frac, frac1;  // q - floor(q), and that minus 1
+  V<D> fade, dfade;  // Fade(frac), DFade(frac)
+};
+
+template <class D>
+HWY_INLINE Axis<D> SetAxis(D d, V<D> q, bool nonic) {
+  using T = hn::TFromD<D>;
+  const IndexTag<D> di;
+  Axis<D> a;
+  const V<D> f = ExactFloor(q);
+  a.frac = hn::Sub(q, f);
+  a.frac1 = hn::Sub(a.frac, hn::Set(d, T(1)));
+  V<D> wrapped;
+  if constexpr (sizeof(T) == 4) {
+    // Floats of magnitude >= 2^31 are multiples of 256: cell 0, as for NaN.
+    wrapped = hn::IfThenElseZero(hn::Lt(hn::Abs(f), hn::Set(d, T(2147483648.0))), f);
+  } else {
+    // f mod 256, exactly: f / 256, its floor and the product by 256 are
+    // exact, and so is the difference (less than 256, a multiple of f's
+    // ulp). Infinities and NaN give 0.
+    const V<D> m =
+        hn::Sub(f, hn::Mul(ExactFloor(hn::Mul(f, hn::Set(d, T(1.0 / 256)))), hn::Set(d, T(256))));
+    wrapped =
+        hn::IfThenElseZero(hn::Lt(hn::Abs(f), hn::Set(d, std::numeric_limits<T>::infinity())), m);
+  }
+  a.cell = hn::And(ToIndex(d, wrapped), hn::Set(di, 255));
+  const V<D> t = a.frac;
+  const V<D> one = hn::Set(d, T(1));
+  if (nonic) {
+    // NonicFade and DNonicFade (fade.h), operation for operation.
+    V<D> poly = hn::Add(hn::Set(d, T(-315)), hn::Mul(t, hn::Set(d, T(70))));
+    poly = hn::Add(hn::Set(d, T(540)), hn::Mul(t, poly));
+    poly = hn::Add(hn::Set(d, T(-420)), hn::Mul(t, poly));
+    poly = hn::Add(hn::Set(d, T(126)), hn::Mul(t, poly));
+    const V<D> t5 = hn::Mul(hn::Mul(hn::Mul(hn::Mul(t, t), t), t), t);
+    a.fade = hn::Mul(t5, poly);
+    const V<D> am = hn::Mul(t, hn::Sub(one, t));
+    a.dfade = hn::Mul(hn::Mul(hn::Mul(hn::Mul(hn::Set(d, T(630)), am), am), am), am);
+  } else {
+    // QuinticFade and DQuinticFade.
+    const V<D> inner = hn::Add(hn::Mul(t, hn::Sub(hn::Mul(t, hn::Set(d, T(6))), hn::Set(d, T(15)))),
+                               hn::Set(d, T(10)));
+    a.fade = hn::Mul(hn::Mul(hn::Mul(t, t), t), inner);
+    a.dfade = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, T(30)), t), t),
+                      hn::Add(hn::Mul(t, hn::Sub(t, hn::Set(d, T(2)))), one));
+  }
+  return a;
+}
+
+// A noise value and its gradient along the (up to three) spatial axes.
+template <class D>
+struct ValueGrad {
+  V<D> v, g[3];
+};
+
+// Lerp of two corners (or partial lerps) with weight t along kAxis:
+// a + t (b - a) for the value and each of the kGrads gradient components,
+// plus the derivative of the weight, dt (b - a), on component kAxis when it
+// is spatial (kAxis < kGrads). noise_kernels.h's Noise3Lerps, term for term.
+template <int kAxis, int kGrads, class D>
+HWY_INLINE ValueGrad<D> Lerp(const ValueGrad<D>& a, const ValueGrad<D>& b, V<D> t, V<D> dt) {
+  ValueGrad<D> r = a;  // components k >= kGrads are not used
+  const V<D> diff = hn::Sub(b.v, a.v);
+  r.v = hn::Add(a.v, hn::Mul(t, diff));
+  for (int k = 0; k < kGrads; ++k) {
+    r.g[k] = hn::Add(a.g[k], hn::Mul(t, hn::Sub(b.g[k], a.g[k])));
+    if (k == kAxis) r.g[k] = hn::Add(r.g[k], hn::Mul(dt, diff));
+  }
+  return r;
+}
+
+// Gather of pairs()[index]: p[index] in the low byte, p[index + 1] above.
+template <class D>
+HWY_INLINE VI<D> Pair(D, const int32_t* pairs, VI<D> index) {
+  return hn::GatherIndex(IndexTag<D>(), pairs, index);
+}
+template <class D>
+HWY_INLINE VI<D> Low(D, VI<D> pair) {
+  return hn::And(pair, hn::Set(IndexTag<D>(), 255));
+}
+template <class D>
+HWY_INLINE VI<D> High(D, VI<D> pair) {
+  return hn::ShiftRight<8>(pair);
+}
+
+// Grad3Table (noise_kernels.h) at hashes h & 15 as reals: one permute per
+// component where a vector holds the 16 entries (AVX-512 floats), two and
+// a blend where it holds 8 (AVX2 floats), else Grad3Vector's integer
+// formula (the same ±1/0 values).
+template <class D>
+HWY_INLINE void Grad3(D d, VI<D> h, V<D>* gx, V<D>* gy, V<D>* gz) {
+  using T = hn::TFromD<D>;
+  const IndexTag<D> di;
+  h = hn::And(h, hn::Set(di, 15));
+  using G = noise_internal::Grad3Table<T>;
+  constexpr size_t kLanes = hn::MaxLanes(D());
+  if constexpr (sizeof(T) == 4 && kLanes == 16) {
+    const auto idx = hn::IndicesFromVec(d, h);
+    *gx = hn::TableLookupLanes(hn::LoadU(d, G::kX), idx);
+    *gy = hn::TableLookupLanes(hn::LoadU(d, G::kY), idx);
+    *gz = hn::TableLookupLanes(hn::LoadU(d, G::kZ), idx);
+  } else if constexpr (sizeof(T) == 4 && kLanes == 8) {
+    const auto idx = hn::IndicesFromVec(d, hn::And(h, hn::Set(di, 7)));
+    const auto upper = hn::RebindMask(d, hn::Gt(h, hn::Set(di, 7)));
+    *gx = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kX + 8), idx),
+                         hn::TableLookupLanes(hn::LoadU(d, G::kX), idx));
+    *gy = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kY + 8), idx),
+                         hn::TableLookupLanes(hn::LoadU(d, G::kY), idx));
+    *gz = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kZ + 8), idx),
+                         hn::TableLookupLanes(hn::LoadU(d, G::kZ), idx));
+  } else {
+    // Signs of u and v from bits 0 and 1; h < 8: u = x, else u = y; h < 4:
+    // v = y, h = 12 or 14: v = x, else v = z.
+    const VI<D> one = hn::Set(di, 1), zero = hn::Zero(di);
+    const VI<D> su = hn::Sub(one, hn::ShiftLeft<1>(hn::And(h, one)));
+    const VI<D> sv = hn::Sub(one, hn::And(h, hn::Set(di, 2)));
+    const VI<D> ge8 = hn::Sub(zero, hn::ShiftRight<3>(h));               // all ones if h >= 8
+    const VI<D> b2 = hn::Sub(zero, hn::And(hn::ShiftRight<2>(h), one));  // all ones if bit 2
+    const VI<D> vx = hn::VecFromMask(di, hn::Eq(hn::And(h, hn::Set(di, 13)), hn::Set(di, 12)));
+    *gx = ToReal(d, hn::Or(hn::AndNot(ge8, su), hn::And(hn::And(sv, ge8), vx)));
+    *gy = ToReal(d, hn::Or(hn::AndNot(b2, hn::AndNot(ge8, sv)), hn::And(su, ge8)));
+    *gz = ToReal(d, hn::Or(hn::And(hn::AndNot(ge8, sv), b2), hn::AndNot(vx, hn::And(sv, ge8))));
+  }
+}
+
+// Grad2 (noise.h) of hashes h & 7: (±1, ±1) for h < 4, (±1, 0) for 4 and
+// 5, (0, ±1) for 6 and 7.
+template <class D>
+HWY_INLINE void Grad2(D d, VI<D> h, V<D>* gx, V<D>* gy) {
+  const IndexTag<D> di;
+  h = hn::And(h, hn::Set(di, 7));
+  const VI<D> one = hn::Set(di, 1);
+  const VI<D> s0 = hn::Sub(one, hn::ShiftLeft<1>(hn::And(h, one)));
+  const VI<D> s1 = hn::Sub(one, hn::And(h, hn::Set(di, 2)));
+  const VI<D> lt4 = hn::VecFromMask(di, hn::Lt(h, hn::Set(di, 4)));
+  const VI<D> lt6 = hn::VecFromMask(di, hn::Lt(h, hn::Set(di, 6)));
+  *gx = ToReal(d, hn::And(s0, lt6));
+  *gy = ToReal(d, hn::Or(hn::And(s1, lt4), hn::AndNot(lt6, s0)));
+}
+
+// Grad4 (noise.h) of hashes h & 31: component h >> 3 is zero, the others
+// are ±1 by the bits 0, 1, 2 of h in axis order.
+template <class D>
+HWY_INLINE void Grad4(D d, VI<D> h, V<D> (&g)[4]) {
+  const IndexTag<D> di;
+  h = hn::And(h, hn::Set(di, 31));
+  const VI<D> one = hn::Set(di, 1);
+  const VI<D> za = hn::ShiftRight<3>(h);
+  const VI<D> s0 = hn::Sub(one, hn::ShiftLeft<1>(hn::And(h, one)));
+  const VI<D> s1 = hn::Sub(one, hn::And(h, hn::Set(di, 2)));
+  const VI<D> s2 = hn::Sub(one, hn::ShiftRight<1>(hn::And(h, hn::Set(di, 4))));
+  const auto z0 = hn::Eq(za, hn::Zero(di)), z1 = hn::Eq(za, one);
+  const auto z2 = hn::Eq(za, hn::Set(di, 2)), z3 = hn::Eq(za, hn::Set(di, 3));
+  g[0] = ToReal(d, hn::IfThenZeroElse(z0, s0));
+  g[1] = ToReal(d, hn::IfThenZeroElse(z1, hn::IfThenElse(z0, s0, s1)));
+  g[2] = ToReal(d, hn::IfThenZeroElse(z2, hn::IfThenElse(hn::Or(z0, z1), s1, s2)));
+  g[3] = ToReal(d, hn::IfThenZeroElse(z3, s2));
+}
+
+// The corners of a 3D cell: value g·(f - k) and gradient g of corner k =
+// i + 2j + 4l with hash h.
+template <class D>
+HWY_INLINE ValueGrad<D> Corner3(D d, VI<D> h, int k, const Axis<D>& ax, const Axis<D>& ay,
+                                const Axis<D>& az) {
+  ValueGrad<D> c;
+  Grad3(d, h, &c.g[0], &c.g[1], &c.g[2]);
+  const V<D> rx = (k & 1) ? ax.frac1 : ax.frac;
+  const V<D> ry = (k & 2) ? ay.frac1 : ay.frac;
+  const V<D> rz = (k & 4) ? az.frac1 : az.frac;
+  c.v = hn::Add(hn::Add(hn::Mul(c.g[0], rx), hn::Mul(c.g[1], ry)), hn::Mul(c.g[2], rz));
+  return c;
+}
+
+// The hashes of a 3D cell, as the pairs (p[AA], p[AA + 1]), (p[BA], ..),
+// (p[AB], ..), (p[BB], ..): gathered for every channel before any
+// arithmetic, so that the channels' dependent gathers overlap.
+template <class D>
+struct Hashes3 {
+  VI<D> aa, ba, ab, bb;
+};
+
+template <class D>
+HWY_INLINE Hashes3<D> Hash3(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay,
+                            const Axis<D>& az) {
+  const VI<D> pX = Pair(d, pairs, ax.cell);
+  const VI<D> pA = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
+  const VI<D> pB = Pair(d, pairs, hn::Add(High(d, pX), ay.cell));
+  Hashes3<D> h;
+  h.aa = Pair(d, pairs, hn::Add(Low(d, pA), az.cell));
+  h.ab = Pair(d, pairs, hn::Add(High(d, pA), az.cell));
+  h.ba = Pair(d, pairs, hn::Add(Low(d, pB), az.cell));
+  h.bb = Pair(d, pairs, hn::Add(High(d, pB), az.cell));
+  return h;
+}
+
+// Noise3 with gradient, as Noise3Gradient (noise_kernels.h): lerps along x
+// as soon as both corners are known, then y, then z. kGrads = 2 leaves out
+// ∂/∂z (the time axis of 2D fields).
+template <int kGrads, class D>
+HWY_INLINE ValueGrad<D> Noise3(D d, const Hashes3<D>& h, const Axis<D>& ax, const Axis<D>& ay,
+                               const Axis<D>& az) {
+  // Corners (0, 1), (2, 3), (4, 5), (6, 7): hashes p[AA] p[BA], p[AB] p[BB],
+  // p[AA + 1] p[BA + 1], p[AB + 1] p[BB + 1].
+  const ValueGrad<D> x0 = Lerp<0, 3>(Corner3(d, Low(d, h.aa), 0, ax, ay, az),
+                                     Corner3(d, Low(d, h.ba), 1, ax, ay, az), ax.fade, ax.dfade);
+  const ValueGrad<D> x1 = Lerp<0, 3>(Corner3(d, Low(d, h.ab), 2, ax, ay, az),
+                                     Corner3(d, Low(d, h.bb), 3, ax, ay, az), ax.fade, ax.dfade);
+  const ValueGrad<D> y0 = Lerp<1, 3>(x0, x1, ay.fade, ay.dfade);
+  const ValueGrad<D> x2 = Lerp<0, 3>(Corner3(d, High(d, h.aa), 4, ax, ay, az),
+                                     Corner3(d, High(d, h.ba), 5, ax, ay, az), ax.fade, ax.dfade);
+  const ValueGrad<D> x3 = Lerp<0, 3>(Corner3(d, High(d, h.ab), 6, ax, ay, az),
+                                     Corner3(d, High(d, h.bb), 7, ax, ay, az), ax.fade, ax.dfade);
+  const ValueGrad<D> y1 = Lerp<1, 3>(x2, x3, ay.fade, ay.dfade);
+  return Lerp<(kGrads == 3 ? 2 : -1), kGrads>(y0, y1, az.fade, az.dfade);
+}
+
+// Noise2 with gradient (x, y).
+template <class D>
+HWY_INLINE ValueGrad<D> Noise2(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay) {
+  const VI<D> pX = Pair(d, pairs, ax.cell);
+  const VI<D> pA = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
+  const VI<D> pB = Pair(d, pairs, hn::Add(High(d, pX), ay.cell));
+  // Corner k = i + 2j: hashes p[A], p[B], p[A + 1], p[B + 1].
+  const VI<D> hash[4] = {Low(d, pA), Low(d, pB), High(d, pA), High(d, pB)};
+  ValueGrad<D> c[4];
+  for (int k = 0; k < 4; ++k) {
+    Grad2(d, hash[k], &c[k].g[0], &c[k].g[1]);
+    c[k].g[2] = hn::Zero(d);  // unused
+    const V<D> rx = (k & 1) ? ax.frac1 : ax.frac;
+    const V<D> ry = (k & 2) ? ay.frac1 : ay.frac;
+    c[k].v = hn::Add(hn::Mul(c[k].g[0], rx), hn::Mul(c[k].g[1], ry));
+  }
+  const ValueGrad<D> x0 = Lerp<0, 2>(c[0], c[1], ax.fade, ax.dfade);
+  const ValueGrad<D> x1 = Lerp<0, 2>(c[2], c[3], ax.fade, ax.dfade);
+  return Lerp<1, 2>(x0, x1, ay.fade, ay.dfade);
+}
+
+// Noise4 with gradient (x, y, z); the fourth axis (time) is not spatial.
+// Lerps as noise.h's Noise4: along x, then y, z and w.
+template <class D>
+HWY_INLINE ValueGrad<D> Noise4(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay,
+                               const Axis<D>& az, const Axis<D>& aw) {
+  // Level by level: p[X + i] + Y, then p[. + j] + Z, then p[. + k] + W, then
+  // the hashes p[. + l]; index (i, j, k, l) packed as i + 2j + 4k + 8l.
+  const VI<D> pX = Pair(d, pairs, ax.cell);
+  const VI<D> a[2] = {hn::Add(Low(d, pX), ay.cell), hn::Add(High(d, pX), ay.cell)};
+  VI<D> b[4];
+  for (int i = 0; i < 2; ++i) {
+    const VI<D> p = Pair(d, pairs, a[i]);
+    b[i] = hn::Add(Low(d, p), az.cell);       // j = 0
+    b[i + 2] = hn::Add(High(d, p), az.cell);  // j = 1
+  }
+  VI<D> c[8];
+  for (int ij = 0; ij < 4; ++ij) {
+    const VI<D> p = Pair(d, pairs, b[ij]);
+    c[ij] = hn::Add(Low(d, p), aw.cell);       // k = 0
+    c[ij + 4] = hn::Add(High(d, p), aw.cell);  // k = 1
+  }
+  VI<D> hash[8];  // pairs: corner ijk + 8l has hash hash[ijk] byte l
+  for (int ijk = 0; ijk < 8; ++ijk) hash[ijk] = Pair(d, pairs, c[ijk]);
+  auto corner = [&](int k) {
+    const VI<D> h = (k & 8) ? High(d, hash[k & 7]) : Low(d, hash[k & 7]);
+    V<D> g[4];
+    Grad4(d, h, g);
+    const V<D> rx = (k & 1) ? ax.frac1 : ax.frac;
+    const V<D> ry = (k & 2) ? ay.frac1 : ay.frac;
+    const V<D> rz = (k & 4) ? az.frac1 : az.frac;
+    const V<D> rw = (k & 8) ? aw.frac1 : aw.frac;
+    ValueGrad<D> out;
+    out.v = hn::Add(hn::Add(hn::Add(hn::Mul(g[0], rx), hn::Mul(g[1], ry)), hn::Mul(g[2], rz)),
+                    hn::Mul(g[3], rw));
+    for (int m = 0; m < 3; ++m) out.g[m] = g[m];
+    return out;
+  };
+  // Along x for each (j, k, l), then y, z, w, each as soon as its inputs are.
+  ValueGrad<D> z[2];
+  for (int l = 0; l < 2; ++l) {
+    ValueGrad<D> y[2];
+    for (int kk = 0; kk < 2; ++kk) {
+      ValueGrad<D> x[2];
+      for (int j = 0; j < 2; ++j) {
+        const int base = 2 * j + 4 * kk + 8 * l;
+        x[j] = Lerp<0, 3>(corner(base), corner(base + 1), ax.fade, ax.dfade);
+      }
+      y[kk] = Lerp<1, 3>(x[0], x[1], ay.fade, ay.dfade);
+    }
+    z[l] = Lerp<2, 3>(y[0], y[1], az.fade, az.dfade);
+  }
+  return Lerp<-1, 3>(z[0], z[1], aw.fade, aw.dfade);
+}
+
+using fbm_kernels_internal::Args;
+
+// Adds band weight times noise to channel c's sums at lanes [i, i + N):
+// value += w n, gradient += ∇n (w f) (+ ∇w n with a region), as FbmGradient3.
+template <int kDims, class D, typename T = hn::TFromD<D>>
+HWY_INLINE void Accumulate(D d, const FbmBands<T>& bands, int b, const ValueGrad<D>& n,
+                           FbmBlock<T>* blk, int c, size_t i) {
+  const T a = bands.amplitude[b];
+  const T f = bands.frequency[b];
+  T* value = blk->value[c] + i;
+  if (!bands.region_enabled) {
+    const V<D> wf = hn::Set(d, a * f);
+    hn::Store(hn::Add(hn::Load(d, value), hn::Mul(hn::Set(d, a), n.v)), d, value);
+    for (int k = 0; k < kDims; ++k) {
+      T* g = blk->gradient[c][k] + i;
+      hn::Store(hn::Add(hn::Load(d, g), hn::Mul(n.g[k], wf)), d, g);
+    }
+    return;
+  }
+  // Band weight w = a (1 + (g - 1) s(x)) and its gradient a (g - 1) ∇s.
+  const T g1 = bands.region_gain[b] - T(1);
+  const V<D> w =
+      hn::Mul(hn::Set(d, a),
+              hn::Add(hn::Mul(hn::Load(d, blk->blend + i), hn::Set(d, g1)), hn::Set(d, T(1))));
+  const V<D> wf = hn::Mul(w, hn::Set(d, f));
+  const V<D> ag1 = hn::Set(d, a * g1);
+  hn::Store(hn::Add(hn::Load(d, value), hn::Mul(w, n.v)), d, value);
+  for (int k = 0; k < kDims; ++k) {
+    T* g = blk->gradient[c][k] + i;
+    V<D> sum = hn::Add(hn::Load(d, g), hn::Mul(n.g[k], wf));
+    sum = hn::Add(sum, hn::Mul(hn::Mul(hn::Load(d, blk->blend_grad[k] + i), ag1), n.v));
+    hn::Store(sum, d, g);
+  }
+}
+
+// Lanes [i, i + Lanes(d)) of the block: every band, every channel.
+template <int kDims, bool kTime, class D, typename T = hn::TFromD<D>>
+HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
+  const FbmBands<T>& bands = *args.bands;
+  FbmBlock<T>* blk = args.block;
+  const bool nonic = bands.fade == NoiseFade::kNonic;
+  const int channels = args.channels;
+  for (int c = 0; c < channels; ++c) {
+    hn::Store(hn::Zero(d), d, blk->value[c] + i);
+    for (int k = 0; k < kDims; ++k) hn::Store(hn::Zero(d), d, blk->gradient[c][k] + i);
+  }
+  V<D> x[kDims];
+  for (int k = 0; k < kDims; ++k) x[k] = hn::Load(d, blk->x[k] + i);
+  for (int b = bands.first; b < bands.last; ++b) {
+    const T shift = static_cast<T>(b);
+    const T f = bands.frequency[b];
+    Axis<D> axes[kDims + 1];
+    for (int k = 0; k < kDims; ++k) {
+      const T s = shift * T(kFbmOctaveShift[k]);
+      axes[k] = SetAxis(d, hn::Add(hn::Mul(x[k], hn::Set(d, f)), hn::Set(d, s)), nonic);
+    }
+    if constexpr (kTime) {
+      const T q = args.time_coord + shift * T(kFbmOctaveShift[kDims]);
+      axes[kDims] = SetAxis(d, hn::Set(d, q), nonic);
+    }
+    if constexpr (kDims == 3 && kTime) {
+      for (int c = 0; c < channels; ++c) {
+        Accumulate<3>(d, bands, b, Noise4(d, args.pairs[c], axes[0], axes[1], axes[2], axes[3]),
+                      blk, c, i);
+      }
+    } else if constexpr (kDims == 3 || kTime) {
+      // 3D noise: steady 3D, or 2D with the time axis.
+      Hashes3<D> h[3];
+      for (int c = 0; c < channels; ++c) h[c] = Hash3(d, args.pairs[c], axes[0], axes[1], axes[2]);
+      for (int c = 0; c < channels; ++c) {
+        Accumulate<kDims>(d, bands, b, Noise3<kDims>(d, h[c], axes[0], axes[1], axes[2]), blk, c,
+                          i);
+      }
+    } else {
+      for (int c = 0; c < channels; ++c) {
+        Accumulate<2>(d, bands, b, Noise2(d, args.pairs[c], axes[0], axes[1]), blk, c, i);
+      }
+    }
+  }
+}
+
+template <int kDims, bool kTime, typename T>
+HWY_INLINE void GradientBlockOf(const Args<T>& args) {
+  const hn::ScalableTag<T> d;
+  const size_t lanes = hn::Lanes(d);
+  const size_t n = static_cast<size_t>(args.block->n);
+  size_t i = 0;
+  for (; i + lanes <= n; i += lanes) Group<kDims, kTime>(d, args, i);
+  // The rest by 128-bit vectors (a single point costs 4 lanes, not 16).
+  const hn::CappedTag<T, 16 / sizeof(T)> d128;
+  for (; i < n; i += hn::Lanes(d128)) Group<kDims, kTime>(d128, args, i);
+}
+
+template <typename T>
+HWY_INLINE void GradientBlock(const Args<T>& args) {
+  if (args.dims == 3) {
+    args.has_time ? GradientBlockOf<3, true>(args) : GradientBlockOf<3, false>(args);
+  } else {
+    args.has_time ? GradientBlockOf<2, true>(args) : GradientBlockOf<2, false>(args);
+  }
+}
+
+void GradientBlockF32(const Args<float>& args) { GradientBlock(args); }
+void GradientBlockF64(const Args<double>& args) { GradientBlock(args); }
+
+}  // namespace HWY_NAMESPACE
+}  // namespace eddy
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace eddy {
+
+HWY_EXPORT(GradientBlockF32);
+HWY_EXPORT(GradientBlockF64);
+
+namespace {
+
+using fbm_kernels_internal::Args;
+
+// The region weight s(x) and its gradient per point, by jets, exactly as
+// FbmGradient3 (fbm.h) computes them.
+template <typename T, int Dims>
+void RegionBlend(const FbmBands<T>& bands, FbmBlock<T>* blk) {
+  using J = Jet1<T, Dims>;
+  for (int i = 0; i < blk->n; ++i) {
+    std::array<J, Dims> xj;
+    for (int k = 0; k < Dims; ++k) xj[k] = J::Variable(blk->x[k][i], k);
+    const J s = FbmRegionBlend<J, Dims>(bands, xj);
+    blk->blend[i] = s.v;
+    for (int k = 0; k < Dims; ++k) blk->blend_grad[k][i] = s.d[k];
+  }
+  // Padding lanes are computed too: give them defined weights.
+  const int padded = std::min(FbmBlock<T>::kSize, (blk->n + 3) / 4 * 4);
+  for (int i = blk->n; i < padded; ++i) {
+    blk->blend[i] = T(0);
+    for (int k = 0; k < Dims; ++k) blk->blend_grad[k][i] = T(0);
+  }
+}
+
+template <typename T>
+Args<T> Prepare(const FbmBands<T>& bands, const Permutation* const* perms, int channels, int dims,
+                bool has_time, T time_coord, FbmBlock<T>* block, const int32_t* (&pairs)[3]) {
+  EDDY_DCHECK_GE(channels, 1);
+  EDDY_DCHECK_LE(channels, 3);
+  EDDY_DCHECK(dims == 2 || dims == 3);
+  for (int c = 0; c < channels; ++c) pairs[c] = perms[c]->pairs();
+  if (bands.region_enabled) {
+    if (dims == 3) {
+      RegionBlend<T, 3>(bands, block);
+    } else {
+      RegionBlend<T, 2>(bands, block);
+    }
+  }
+  return Args<T>{&bands, pairs, channels, dims, has_time, time_coord, block};
+}
+
+}  // namespace
+
+void FbmGradientBlock(const FbmBands<float>& bands, const Permutation* const* perms, int channels,
+                      int dims, bool has_time, float time_coord, FbmBlock<float>* block) {
+  const int32_t* pairs[3];
+  HWY_DYNAMIC_DISPATCH(GradientBlockF32)
+  (Prepare(bands, perms, channels, dims, has_time, time_coord, block, pairs));
+}
+
+void FbmGradientBlock(const FbmBands<double>& bands, const Permutation* const* perms, int channels,
+                      int dims, bool has_time, double time_coord, FbmBlock<double>* block) {
+  const int32_t* pairs[3];
+  HWY_DYNAMIC_DISPATCH(GradientBlockF64)
+  (Prepare(bands, perms, channels, dims, has_time, time_coord, block, pairs));
+}
+
+}  // namespace eddy
+#endif  // HWY_ONCE
