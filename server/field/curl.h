@@ -14,11 +14,11 @@
 // time_scale), shared by every band. Obstacles modulate ψ before the curl
 // is taken (obstacles.h).
 //
-// Velocity uses analytic first derivatives of the potential (the hand-written
-// FbmGradient3 kernel for steady 3D fields, and in VelocityBatch its block
-// form FbmGradient3Block, bit-identical to it; jets otherwise); the Jacobian
-// uses exact second derivatives (Jet2). Its trace, the divergence, is zero up
-// to rounding.
+// Velocity uses analytic first derivatives of the potential from the SIMD
+// kernels of fbm_kernels.h, one point (Velocity) or blocks of points
+// (VelocityBatch) with the same bits, on every target of simd.h; the
+// Jacobian uses exact second derivatives (Jet2). Its trace, the divergence,
+// is zero up to rounding.
 //
 // Example:
 //   CurlNoiseParams p;
@@ -37,6 +37,7 @@
 
 #include "absl/status/status.h"
 #include "server/field/fbm.h"
+#include "server/field/fbm_kernels.h"
 #include "server/field/field.h"
 #include "server/field/jet.h"
 #include "server/field/obstacles.h"
@@ -81,12 +82,12 @@ class CurlNoise3 final : public VelocityField<T, 3> {
         inv_time_scale_(params.time_scale > 0 ? T(1 / params.time_scale) : T(0)),
         obstacles_(params.obstacles) {}
 
-  // Steady fields evaluate one point with FbmGradient3 and batches with
-  // FbmGradient3Block: the same arithmetic, so the results are identical.
+  // One point and batches run the same kernel: the results are identical.
   Vec Velocity(const Vec& x, T t) const override {
-    std::array<Jet1<T, 3>, 3> psi;
-    Potential1(x, t, &psi);
-    return Curl(psi);
+    FbmBlock<T> block;
+    Vec v;
+    VelocityBlock(1, &x.x, &x.y, &x.z, t, &v.x, &v.y, &v.z, &block);
+    return v;
   }
 
   Vec VelocityJacobian(const Vec& x, T t, Mat* jacobian) const override {
@@ -100,26 +101,18 @@ class CurlNoise3 final : public VelocityField<T, 3> {
       (*jacobian)[j][1] = psi[0].h[2][j] - psi[2].h[0][j];
       (*jacobian)[j][2] = psi[1].h[0][j] - psi[0].h[1][j];
     }
-    return Vec(psi[2].d[1] - psi[1].d[2], psi[0].d[2] - psi[2].d[0], psi[1].d[0] - psi[0].d[1]);
+    // The velocity of Velocity(), bit for bit (the jets' equals it to rounding).
+    return Velocity(x, t);
   }
 
   void VelocityBatch(const ConstSoaView<T, 3>& x, T t, const SoaView<T, 3>& v) const override {
-    if (TimeDependent()) {
-      for (size_t i = 0; i < x.size; ++i) {
-        std::array<Jet1<T, 3>, 3> psi;
-        Potential1(Vec(x.axis[0][i], x.axis[1][i], x.axis[2][i]), t, &psi);
-        const Vec u = Curl(psi);
-        v.axis[0][i] = u.x;
-        v.axis[1][i] = u.y;
-        v.axis[2][i] = u.z;
-      }
-      return;
-    }
-    constexpr size_t kBlock = FbmGradientBlock<T, 3>::kSize;
+    EDDY_DCHECK_EQ(v.size, x.size);
+    constexpr size_t kBlock = FbmBlock<T>::kSize;
+    FbmBlock<T> block;
     for (size_t b = 0; b < x.size; b += kBlock) {
       const int n = static_cast<int>(std::min(kBlock, x.size - b));
-      SteadyVelocityBlock(n, x.axis[0] + b, x.axis[1] + b, x.axis[2] + b, v.axis[0] + b,
-                          v.axis[1] + b, v.axis[2] + b);
+      VelocityBlock(n, x.axis[0] + b, x.axis[1] + b, x.axis[2] + b, t, v.axis[0] + b, v.axis[1] + b,
+                    v.axis[2] + b, &block);
     }
   }
 
@@ -141,43 +134,19 @@ class CurlNoise3 final : public VelocityField<T, 3> {
     return Vec(psi[2].d[1] - psi[1].d[2], psi[0].d[2] - psi[2].d[0], psi[1].d[0] - psi[0].d[1]);
   }
 
-  // Potential with first derivatives: the shared-lattice kernel when steady,
-  // generic jets when time-varying; then the obstacle modulation.
-  void Potential1(const Vec& x, T t, std::array<Jet1<T, 3>, 3>* psi) const {
-    using J1 = Jet1<T, 3>;
-    if (inv_time_scale_ > T(0)) {
-      const std::array<J1, 3> xj = {J1::Variable(x.x, 0), J1::Variable(x.y, 1),
-                                    J1::Variable(x.z, 2)};
-      PotentialS(xj, t, psi);
-      return;
-    }
-    const Permutation* const perms[3] = {&perms_[0], &perms_[1], &perms_[2]};
-    T value[3];
-    Vec grad[3];
-    FbmGradient3<T, 3>(bands_, perms, x, value, grad);
-    for (int c = 0; c < 3; ++c) {
-      (*psi)[c].v = value[c];
-      for (int k = 0; k < 3; ++k) (*psi)[c].d[k] = grad[c][k];
-    }
-    if (!obstacles_.empty()) {
-      const std::array<J1, 3> xj = {J1::Variable(x.x, 0), J1::Variable(x.y, 1),
-                                    J1::Variable(x.z, 2)};
-      ModulatePotential3(obstacles_, xj, psi);
-    }
-  }
-
-  // Velocity of a steady field at n points (x[i], y[i], z[i]): the block
-  // kernel FbmGradient3Block for the potential and its gradient, then the
-  // obstacle modulation (jets, point by point) and the curl.
-  // REQUIRES: 0 <= n <= FbmGradientBlock<T, 3>::kSize.
-  void SteadyVelocityBlock(int n, const T* x, const T* y, const T* z, T* vx, T* vy, T* vz) const {
+  // Velocity at n points (x[i], y[i], z[i]) and time t: the SIMD kernel
+  // for the potential and its gradient, then the obstacle modulation (jets,
+  // point by point) and the curl.
+  // REQUIRES: 0 <= n <= FbmBlock<T>::kSize.
+  void VelocityBlock(int n, const T* x, const T* y, const T* z, T t, T* vx, T* vy, T* vz,
+                     FbmBlock<T>* b) const {
     using J1 = Jet1<T, 3>;
     const Permutation* const perms[3] = {&perms_[0], &perms_[1], &perms_[2]};
-    FbmGradientBlock<T, 3> b;
-    FbmGradient3Block<T, 3>(bands_, perms, n, x, y, z, &b);
+    b->SetPoints(n, x, y, z);
+    FbmGradientBlock(bands_, perms, 3, 3, TimeDependent(), t * inv_time_scale_, b);
     if (obstacles_.empty()) {
       // v = ∇×ψ = (∂2ψ3 − ∂3ψ2, ∂3ψ1 − ∂1ψ3, ∂1ψ2 − ∂2ψ1).
-      const auto& g = b.gradient;
+      const auto& g = b->gradient;
       for (int i = 0; i < n; ++i) {
         vx[i] = g[2][1][i] - g[1][2][i];
         vy[i] = g[0][2][i] - g[2][0][i];
@@ -188,11 +157,11 @@ class CurlNoise3 final : public VelocityField<T, 3> {
     for (int i = 0; i < n; ++i) {
       std::array<J1, 3> psi;
       for (int c = 0; c < 3; ++c) {
-        psi[c].v = b.value[c][i];
-        for (int k = 0; k < 3; ++k) psi[c].d[k] = b.gradient[c][k][i];
+        psi[c].v = b->value[c][i];
+        for (int k = 0; k < 3; ++k) psi[c].d[k] = b->gradient[c][k][i];
       }
-      const std::array<J1, 3> xj = {J1::Variable(x[i], 0), J1::Variable(y[i], 1),
-                                    J1::Variable(z[i], 2)};
+      const std::array<J1, 3> xj = {J1::Variable(b->x[0][i], 0), J1::Variable(b->x[1][i], 1),
+                                    J1::Variable(b->x[2][i], 2)};
       ModulatePotential3(obstacles_, xj, &psi);
       const Vec u = Curl(psi);
       vx[i] = u.x;
@@ -222,10 +191,12 @@ class CurlNoise2 final : public VelocityField<T, 2> {
         inv_time_scale_(params.time_scale > 0 ? T(1 / params.time_scale) : T(0)),
         obstacles_(params.obstacles) {}
 
+  // One point and batches run the same kernel: the results are identical.
   Vec Velocity(const Vec& x, T t) const override {
-    using J1 = Jet1<T, 2>;
-    const J1 psi = PotentialS(std::array<J1, 2>{J1::Variable(x.x, 0), J1::Variable(x.y, 1)}, t);
-    return Vec(psi.d[1], -psi.d[0]);
+    FbmBlock<T> block;
+    Vec v;
+    VelocityBlock(1, &x.x, &x.y, t, &v.x, &v.y, &block);
+    return v;
   }
 
   Vec VelocityJacobian(const Vec& x, T t, Mat* jacobian) const override {
@@ -235,7 +206,17 @@ class CurlNoise2 final : public VelocityField<T, 2> {
       (*jacobian)[j][0] = psi.h[1][j];
       (*jacobian)[j][1] = -psi.h[0][j];
     }
-    return Vec(psi.d[1], -psi.d[0]);
+    return Velocity(x, t);  // bit for bit that of Velocity(), as in 3D
+  }
+
+  void VelocityBatch(const ConstSoaView<T, 2>& x, T t, const SoaView<T, 2>& v) const override {
+    EDDY_DCHECK_EQ(v.size, x.size);
+    constexpr size_t kBlock = FbmBlock<T>::kSize;
+    FbmBlock<T> block;
+    for (size_t b = 0; b < x.size; b += kBlock) {
+      const int n = static_cast<int>(std::min(kBlock, x.size - b));
+      VelocityBlock(n, x.axis[0] + b, x.axis[1] + b, t, v.axis[0] + b, v.axis[1] + b, &block);
+    }
   }
 
   bool TimeDependent() const override { return inv_time_scale_ > T(0); }
@@ -249,6 +230,26 @@ class CurlNoise2 final : public VelocityField<T, 2> {
   }
 
  private:
+  // Velocity (∂ψ/∂y, −∂ψ/∂x) at n points and time t, as CurlNoise3's.
+  void VelocityBlock(int n, const T* x, const T* y, T t, T* vx, T* vy, FbmBlock<T>* b) const {
+    using J1 = Jet1<T, 2>;
+    const Permutation* const perms[1] = {&perm_};
+    b->SetPoints(n, x, y, nullptr);
+    FbmGradientBlock(bands_, perms, 1, 2, TimeDependent(), t * inv_time_scale_, b);
+    for (int i = 0; i < n; ++i) {
+      J1 psi;
+      psi.v = b->value[0][i];
+      psi.d[0] = b->gradient[0][0][i];
+      psi.d[1] = b->gradient[0][1][i];
+      if (!obstacles_.empty()) {
+        const std::array<J1, 2> xj = {J1::Variable(b->x[0][i], 0), J1::Variable(b->x[1][i], 1)};
+        ModulatePotential2(obstacles_, xj, &psi);
+      }
+      vx[i] = psi.d[1];
+      vy[i] = -psi.d[0];
+    }
+  }
+
   FbmBands<T> bands_;
   Permutation perm_;
   T inv_time_scale_;

@@ -220,105 +220,11 @@ S FbmNoise4(const FbmBands<T>& bands, const Permutation& p, const std::array<S, 
   return sum;
 }
 
-// The output of FbmGradient3Block: channel c of point i has value
-// value[c][i] and gradient (gradient[c][0][i], gradient[c][1][i],
-// gradient[c][2][i]).
-template <typename T, int C>
-struct FbmGradientBlock {
-  static constexpr int kSize = Noise3CellBlock<T>::kSize;
-  T value[C][kSize];
-  T gradient[C][3][kSize];
-};
-
-// FbmGradient3Block: the hot-path kernel. Evaluates C channels of steady 3D
-// fBm (one permutation each) at the n points (x[i], y[i], z[i]), sharing
-// every octave's lattice set-up across channels; each loop runs over the
-// points of the block (structure of arrays), so the compiler vectorises all
-// but the permutation look-ups. Per point the arithmetic does not depend on
-// n or on the other points. Equals FbmNoise on Jet1<T, 3> to rounding.
-// REQUIRES: 0 <= n <= FbmGradientBlock<T, C>::kSize.
-template <typename T, int C>
-inline void FbmGradient3Block(const FbmBands<T>& bands, const Permutation* const (&perms)[C], int n,
-                              const T* x, const T* y, const T* z, FbmGradientBlock<T, C>* out) {
-  constexpr int kSize = FbmGradientBlock<T, C>::kSize;
-  EDDY_DCHECK_GE(n, 0);
-  EDDY_DCHECK_LE(n, kSize);
-  for (int c = 0; c < C; ++c) {
-    for (int i = 0; i < n; ++i) {
-      out->value[c][i] = T(0);
-      for (int k = 0; k < 3; ++k) out->gradient[c][k][i] = T(0);
-    }
-  }
-  // Region blend s(x) and its gradient, point by point (jets); 0 without a
-  // region (then unused).
-  const bool region = bands.region_enabled;
-  T blend[kSize], blend_grad[3][kSize];
-  for (int i = 0; i < n; ++i) {
-    Jet1<T, 3> s(T(0));
-    if (region) {
-      const std::array<Jet1<T, 3>, 3> xj = {Jet1<T, 3>::Variable(x[i], 0),
-                                            Jet1<T, 3>::Variable(y[i], 1),
-                                            Jet1<T, 3>::Variable(z[i], 2)};
-      s = FbmRegionBlend<Jet1<T, 3>, 3>(bands, xj);
-    }
-    blend[i] = s.v;
-    for (int k = 0; k < 3; ++k) blend_grad[k][i] = s.d[k];
-  }
-  Noise3CellBlock<T> cell;
-  T q[3][kSize], noise[kSize], grad[3][kSize];
-  for (int b = bands.first; b < bands.last; ++b) {
-    const T shift = static_cast<T>(b);
-    const T f = bands.frequency[b];
-    const T s0 = shift * T(kFbmOctaveShift[0]), s1 = shift * T(kFbmOctaveShift[1]),
-            s2 = shift * T(kFbmOctaveShift[2]);
-    for (int i = 0; i < n; ++i) {
-      q[0][i] = x[i] * f + s0;
-      q[1][i] = y[i] * f + s1;
-      q[2][i] = z[i] * f + s2;
-    }
-    cell.Set(n, q[0], q[1], q[2], bands.fade);
-    const T a = bands.amplitude[b];
-    for (int c = 0; c < C; ++c) {
-      Noise3GradientBlock(*perms[c], cell, noise, grad[0], grad[1], grad[2]);
-      T* value = out->value[c];
-      T* gx = out->gradient[c][0];
-      T* gy = out->gradient[c][1];
-      T* gz = out->gradient[c][2];
-      if (!region) {
-        const T wf = a * f;
-        for (int i = 0; i < n; ++i) {
-          value[i] += a * noise[i];
-          gx[i] += grad[0][i] * wf;
-          gy[i] += grad[1][i] * wf;
-          gz[i] += grad[2][i] * wf;
-        }
-      } else {
-        // Band weight w = a (1 + (g - 1) s(x)) and its gradient a (g - 1) ∇s.
-        const T g1 = bands.region_gain[b] - T(1);
-        const T ag1 = a * g1;
-        for (int i = 0; i < n; ++i) {
-          const T w = a * (blend[i] * g1 + T(1));
-          const T wf = w * f;
-          value[i] += w * noise[i];
-          gx[i] += grad[0][i] * wf;
-          gy[i] += grad[1][i] * wf;
-          gz[i] += grad[2][i] * wf;
-          gx[i] += blend_grad[0][i] * ag1 * noise[i];
-          gy[i] += blend_grad[1][i] * ag1 * noise[i];
-          gz[i] += blend_grad[2][i] * ag1 * noise[i];
-        }
-      }
-    }
-  }
-}
-
-// FbmGradient3: the point kernel. Evaluates C channels of steady 3D fBm (one
-// permutation each) at x, sharing every octave's lattice set-up across
-// channels: value[c] and gradient[c] receive channel c. Equals FbmNoise on
-// Jet1<T, 3> to rounding, and FbmGradient3Block bit for bit: the operations
-// per point are the same (Noise3Cell's floor and wrap equal the block's,
-// the gradient table equals Grad3Vector, the lerps are shared), which
-// curl_test and noise_kernels_test check.
+// FbmGradient3: the scalar point kernel of steady 3D fBm, the reference of
+// the SIMD kernels (fbm_kernels.h), which equal it bit for bit on every
+// target. Evaluates C channels (one permutation each) at x, sharing every
+// octave's lattice set-up across channels: value[c] and gradient[c] receive
+// channel c. Equals FbmNoise on Jet1<T, 3> to rounding.
 template <typename T, int C>
 inline void FbmGradient3(const FbmBands<T>& bands, const Permutation* const (&perms)[C],
                          const glm::vec<3, T>& x, T (&value)[C], glm::vec<3, T> (&gradient)[C]) {

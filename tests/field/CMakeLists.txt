@@ -1,7 +1,7 @@
 eddy_add_test(permutation_test SOURCES permutation_test.cc LIBS eddy_field)
 eddy_add_test(fade_test SOURCES fade_test.cc LIBS eddy_field)
 eddy_add_test(noise_test SOURCES noise_test.cc LIBS eddy_field)
-eddy_add_test(noise_kernels_test SOURCES noise_kernels_test.cc LIBS eddy_field)
+eddy_add_test(simd_test SOURCES simd_test.cc LIBS eddy_field)
 eddy_add_test(curl_test SOURCES curl_test.cc LIBS eddy_field)
 eddy_add_test(fbm_test SOURCES fbm_test.cc LIBS eddy_field)
 eddy_add_test(obstacles_test SOURCES obstacles_test.cc LIBS eddy_field)

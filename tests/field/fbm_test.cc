@@ -8,6 +8,7 @@
 #include "gtest/gtest.h"
 #include "server/field/curl.h"
 #include "server/field/fade.h"
+#include "server/field/fbm_kernels.h"
 #include "server/field/jet.h"
 #include "server/field/noise.h"
 #include "server/field/permutation.h"
@@ -183,7 +184,8 @@ TEST(Fbm, RegionBlendIsOneInsideZeroOutsideAndSmoothBetween) {
 }
 
 // FbmGradient3 (the point kernel) equals FbmNoise on jets to rounding, and
-// FbmGradient3Block equals FbmGradient3 bit for bit, with the region on.
+// the SIMD FbmGradientBlock equals FbmGradient3 bit for bit, with the region
+// on (simd_test checks every target).
 template <typename T>
 void ExpectKernelsAgree(double tolerance) {
   const FbmParams params = WeightedWithRegion(Spectrum::kPowerLaw);
@@ -197,8 +199,9 @@ void ExpectKernelsAgree(double tolerance) {
     const glm::dvec3 q = RandomPoint(rng, 2.5);
     x[i] = T(q.x), y[i] = T(q.y), z[i] = T(q.z);
   }
-  FbmGradientBlock<T, 2> block;
-  FbmGradient3Block<T, 2>(bands, perms, kN, x, y, z, &block);
+  FbmBlock<T> block;
+  block.SetPoints(kN, x, y, z);
+  FbmGradientBlock(bands, perms, 2, 3, /*has_time=*/false, T(0), &block);
   using J = Jet1<T, 3>;
   for (int i = 0; i < kN; ++i) {
     T value[2];
