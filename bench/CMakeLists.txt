@@ -1,10 +1,12 @@
 # eddy_bench: Google Benchmark microbenchmarks of the numerical core.
 #   ./build/bench/eddy_bench --benchmark_min_time=0.5
+#   EDDY_SIMD=avx2 ./build/bench/eddy_bench     # one SIMD target (simd.h)
 # The binary links the engine with its numerics flags (eddy_numerics:
 # -ffp-contract=off, no fast-math); the GLM reference is compiled with
 # -O3 -march=native, the strongest honest build of it.
 
 add_executable(eddy_bench
+  bench_main.cc
   field_bench.cc
   glm_reference_bench.cc
   lic_bench.cc
@@ -14,12 +16,12 @@ add_executable(eddy_bench
 # no-FMA rule; the reference may contract a*b+c as a GLM user's build would.
 set_source_files_properties(glm_reference_bench.cc PROPERTIES COMPILE_OPTIONS "-O3;-march=native;-ffp-contract=fast")
 target_link_libraries(eddy_bench PRIVATE
-  eddy_field eddy_sim eddy_analysis benchmark::benchmark benchmark::benchmark_main eddy_warnings)
+  eddy_field eddy_sim eddy_analysis benchmark::benchmark eddy_warnings)
 
 # eddy_service_bench: the service over loopback against an in-process eddyd
 # (streaming vs a raw gRPC stream, viewer fan-out CPU, StepSession vs the
 # core).
 #   ./build/bench/eddy_service_bench --benchmark_min_time=1
-add_executable(eddy_service_bench service_bench.cc)
+add_executable(eddy_service_bench bench_main.cc service_bench.cc)
 target_link_libraries(eddy_service_bench PRIVATE
-  eddy_service benchmark::benchmark eddy_warnings)
+  eddy_service eddy_field benchmark::benchmark eddy_warnings)

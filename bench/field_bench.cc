@@ -9,6 +9,7 @@
 // glm::perlin (classic 3D Perlin noise), with the curl taken by central
 // differences as most published curl-noise code does it.
 
+#include <algorithm>
 #include <cstddef>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "benchmark/benchmark.h"
 #include "glm/glm.hpp"
 #include "server/field/curl.h"
+#include "server/field/fbm_kernels.h"
 #include "server/field/noise.h"
 
 namespace eddy {
@@ -75,6 +77,39 @@ void BM_Noise3(benchmark::State& state) {
 }
 BENCHMARK(BM_Noise3);
 
+// Perlin noise value + gradient, batched: the SIMD kernel (fbm_kernels.h)
+// on one band of frequency 1 and amplitude 1, which is Noise3 with its
+// gradient, over blocks of FbmBlock::kSize points.
+void BM_Perlin3(benchmark::State& state) {
+  FbmParams params;
+  params.octaves = 1;
+  params.frequency = 1;
+  const FbmBands<float> bands(params);
+  const Permutation perm(0);
+  const Permutation* const perms[1] = {&perm};
+  const Points<3> pts(kBatch, kExtent);
+  std::vector<float> value(kBatch);
+  Out3 grad(kBatch);
+  FbmBlock<float> block;
+  constexpr size_t kBlock = FbmBlock<float>::kSize;
+  for (auto _ : state) {
+    for (size_t b = 0; b < kBatch; b += kBlock) {
+      const int n = static_cast<int>(std::min(kBlock, kBatch - b));
+      block.SetPoints(n, pts.axis[0].data() + b, pts.axis[1].data() + b, pts.axis[2].data() + b);
+      FbmGradientBlock(bands, perms, 1, 3, false, 0.f, &block);
+      std::copy(block.value[0], block.value[0] + n, value.data() + b);
+      for (int k = 0; k < 3; ++k) {
+        std::copy(block.gradient[0][k], block.gradient[0][k] + n, grad.axis[k].data() + b);
+      }
+    }
+    benchmark::DoNotOptimize(value.data());
+    benchmark::DoNotOptimize(grad.axis[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_Perlin3);
+
 // --- 3D curl noise ---------------------------------------------------------
 
 // CurlNoise3<float>::VelocityBatch of `params` over one batch at time t.
@@ -93,6 +128,25 @@ void RunCurlNoise3Batch(benchmark::State& state, const CurlNoiseParams& params, 
 // The fast path: CurlNoise3<float>::VelocityBatch over one batch.
 void BM_CurlNoise3(benchmark::State& state) { RunCurlNoise3Batch(state, FourOctaves(), 0.f); }
 BENCHMARK(BM_CurlNoise3);
+
+// The same field in double precision.
+void BM_CurlNoise3_Double(benchmark::State& state) {
+  const CurlNoise3<double> field(FourOctaves());
+  const Points<3> pts(kBatch, kExtent);
+  std::vector<double> in[3], out[3];
+  for (int k = 0; k < 3; ++k) {
+    in[k].assign(pts.axis[k].begin(), pts.axis[k].end());
+    out[k].resize(kBatch);
+  }
+  for (auto _ : state) {
+    field.VelocityBatch({{in[0].data(), in[1].data(), in[2].data()}, kBatch}, 0.0,
+                        {{out[0].data(), out[1].data(), out[2].data()}, kBatch});
+    benchmark::DoNotOptimize(out[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_CurlNoise3_Double);
 
 // The same field with the C4 (nonic) interpolant.
 void BM_CurlNoise3_Nonic(benchmark::State& state) {
@@ -161,7 +215,7 @@ void BM_CurlNoise3_Obstacles(benchmark::State& state) {
 }
 BENCHMARK(BM_CurlNoise3_Obstacles);
 
-// Time-varying 3D curl noise (4D noise, generic jet path).
+// Time-varying 3D curl noise (4D noise).
 void BM_CurlNoise3_TimeVarying(benchmark::State& state) {
   CurlNoiseParams p = FourOctaves();
   p.time_scale = 1;
