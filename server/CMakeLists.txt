@@ -70,5 +70,5 @@ eddy_add_library(eddy_service
   PRIVATE_LIBS gRPC::grpc++_reflection glm::glm absl::int128)
 
 add_executable(eddyd main.cc)
-target_link_libraries(eddyd PRIVATE eddy_service absl::flags absl::flags_config absl::flags_parse
-                      absl::flags_usage absl::strings absl::time eddy_warnings)
+target_link_libraries(eddyd PRIVATE eddy_service eddy_field absl::flags absl::flags_config
+                      absl::flags_parse absl::flags_usage absl::strings absl::time eddy_warnings)

@@ -1,6 +1,6 @@
 // eddyd: the eddy simulation server.
 //
-//   eddyd [--listen=0.0.0.0:50051] [--threads=N] [--max_sessions=64] ...
+//   eddyd [--listen=0.0.0.0:50051] [--threads=N] [--simd=auto] [--max_sessions=64] ...
 //
 // Serves eddy.v1.Sessions, Fields and Studies plus grpc.health.v1 and
 // server reflection. SIGTERM or SIGINT: health goes NOT_SERVING, snapshot
@@ -22,11 +22,15 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
+#include "server/field/simd.h"
 #include "server/service/log.h"
 #include "server/service/server.h"
 
 ABSL_FLAG(std::string, listen, "0.0.0.0:50051", "Address to listen on (host:port; port 0 = any).");
 ABSL_FLAG(int, threads, 0, "Simulation worker threads; 0 = all cores.");
+ABSL_FLAG(std::string, simd, "auto",
+          "SIMD target of the field kernels: auto (the best this CPU supports), avx512, avx2, "
+          "sse4 or scalar. Every target gives the same bits; only the speed differs.");
 ABSL_FLAG(std::string, advertise, "",
           "Address clients should use for this replica's sessions (reported as Session.owner); "
           "empty = the listen address.");
@@ -65,7 +69,7 @@ int main(int argc, char** argv) {
   absl::SetFlagsUsageConfig(usage);
   absl::SetProgramUsageMessage(
       "eddy simulation server: sessions of particles in procedural flow fields, streamed over "
-      "gRPC.\nUsage: eddyd [--listen=HOST:PORT] [--threads=N] [limits...]");
+      "gRPC.\nUsage: eddyd [--listen=HOST:PORT] [--threads=N] [--simd=TARGET] [limits...]");
   absl::ParseCommandLine(argc, argv);
 
   using eddy::service::EddyServer;
@@ -97,6 +101,12 @@ int main(int argc, char** argv) {
         "--max_study_steps <= 1e12)");
   }
   if (!(grace >= 0 && grace <= 3600)) return Fail("--shutdown_grace must be in [0, 3600]");
+  // Before the server starts: the choice is process-wide (simd.h).
+  const absl::StatusOr<eddy::SimdTarget> simd = eddy::ParseSimdTarget(absl::GetFlag(FLAGS_simd));
+  if (!simd.ok()) return Fail(absl::StrCat("--simd: ", simd.status().message()));
+  if (const absl::Status used = eddy::UseSimdTarget(*simd); !used.ok()) {
+    return Fail(absl::StrCat("--simd: ", used.message()));
+  }
 
   // Block the shutdown signals in every thread; one thread waits for them
   // with sigwait, so no work happens inside a signal handler.

@@ -11,6 +11,7 @@
 #include "grpcpp/health_check_service_interface.h"
 #include "grpcpp/security/server_credentials.h"
 #include "grpcpp/server_builder.h"
+#include "server/field/simd.h"
 #include "server/service/log.h"
 #include "server/service/parse_errors.h"
 
@@ -57,8 +58,8 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
     s->owner_ = options.advertise;
   }
   s->server_->GetHealthCheckService()->SetServingStatus(true);
-  LogEvent("listening on %s (port %d), %d simulation workers, owner %s", options.listen, s->port_,
-           workers, s->owner_);
+  LogEvent("listening on %s (port %d), %d simulation workers, owner %s, simd=%s", options.listen,
+           s->port_, workers, s->owner_, SimdTargetName(CurrentSimdTarget()));
   return s;
 }
 
