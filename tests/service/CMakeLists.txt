@@ -10,6 +10,12 @@ eddy_add_test(shutdown_test SOURCES shutdown_test.cc LIBS eddy_proto eddy_test_s
 add_dependencies(shutdown_test eddyd)
 target_compile_definitions(shutdown_test PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
 
+# The real eddyd binary under each --simd target.
+eddy_add_test(eddyd_simd_test SOURCES eddyd_simd_test.cc
+              LIBS eddy_proto eddy_field eddy_test_support gRPC::grpc++ absl::strings)
+add_dependencies(eddyd_simd_test eddyd)
+target_compile_definitions(eddyd_simd_test PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
+
 # The service's conversions, without a server.
 eddy_add_test(convert_test SOURCES convert_test.cc LIBS eddy_service)
 
