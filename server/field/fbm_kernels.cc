@@ -30,6 +30,7 @@ struct Args {
   bool has_time;
   T time_coord;
   FbmBlock<T>* block;
+  FbmBlock2<T>* block2;  // the same block, for second derivatives; else null
 };
 
 }  // namespace fbm_kernels_internal
@@ -95,9 +96,10 @@ struct Axis {
   VI<D> cell;        // floor(q) mod 256
   V<D> frac, frac1;  // q - floor(q), and that minus 1
   V<D> fade, dfade;  // Fade(frac), DFade(frac)
+  V<D> ddfade;       // DDFade(frac), with second derivatives only
 };
 
-template <class D>
+template <int kOrder, class D>
 HWY_INLINE Axis<D> SetAxis(D d, V<D> q, bool nonic) {
   using T = hn::TFromD<D>;
   const IndexTag<D> di;
@@ -131,6 +133,11 @@ HWY_INLINE Axis<D> SetAxis(D d, V<D> q, bool nonic) {
     a.fade = hn::Mul(t5, poly);
     const V<D> am = hn::Mul(t, hn::Sub(one, t));
     a.dfade = hn::Mul(hn::Mul(hn::Mul(hn::Mul(hn::Set(d, T(630)), am), am), am), am);
+    if constexpr (kOrder == 2) {
+      // DDNonicFade: 2520 a^3 (1 - 2t).
+      a.ddfade = hn::Mul(hn::Mul(hn::Mul(hn::Mul(hn::Set(d, T(2520)), am), am), am),
+                         hn::Sub(one, hn::Mul(hn::Set(d, T(2)), t)));
+    }
   } else {
     // QuinticFade and DQuinticFade.
     const V<D> inner = hn::Add(hn::Mul(t, hn::Sub(hn::Mul(t, hn::Set(d, T(6))), hn::Set(d, T(15)))),
@@ -138,30 +145,69 @@ HWY_INLINE Axis<D> SetAxis(D d, V<D> q, bool nonic) {
     a.fade = hn::Mul(hn::Mul(hn::Mul(t, t), t), inner);
     a.dfade = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, T(30)), t), t),
                       hn::Add(hn::Mul(t, hn::Sub(t, hn::Set(d, T(2)))), one));
+    if constexpr (kOrder == 2) {
+      // DDQuinticFade: 60 t (2t^2 - 3t + 1).
+      const V<D> quad = hn::Add(
+          hn::Sub(hn::Mul(hn::Mul(hn::Set(d, T(2)), t), t), hn::Mul(hn::Set(d, T(3)), t)), one);
+      a.ddfade = hn::Mul(hn::Mul(hn::Set(d, T(60)), t), quad);
+    }
   }
   return a;
 }
 
 // A noise value and its gradient along the (up to three) spatial axes.
+// With second derivatives also its Hessian, h[kHessianSlot[a][b]].
 template <class D>
 struct ValueGrad {
-  V<D> v, g[3];
+  V<D> v, g[3], h[6];
 };
 
 // Lerp of two corners (or partial lerps) with weight t along kAxis:
 // a + t (b - a) for the value and each of the kGrads gradient components,
 // plus the derivative of the weight, dt (b - a), on component kAxis when it
 // is spatial (kAxis < kGrads). noise_kernels.h's Noise3Lerps, term for term.
-template <int kAxis, int kGrads, class D>
-HWY_INLINE ValueGrad<D> Lerp(const ValueGrad<D>& a, const ValueGrad<D>& b, V<D> t, V<D> dt) {
+// With kOrder = 2 the Hessian too, by the product rule once more:
+//   h_ij = a_ij + t (b_ij - a_ij) + [i = kAxis] dt D_j + [j = kAxis] dt D_i
+//          + [i = j = kAxis] ddt (b - a),   D_k = b.g[k] - a.g[k],
+// with the two dt terms of h_kk summed as (dt + dt) D_k.
+template <int kAxis, int kGrads, int kOrder, class D>
+HWY_INLINE ValueGrad<D> Lerp(const ValueGrad<D>& a, const ValueGrad<D>& b, V<D> t, V<D> dt,
+                             V<D> ddt) {
   ValueGrad<D> r = a;  // components k >= kGrads are not used
   const V<D> diff = hn::Sub(b.v, a.v);
   r.v = hn::Add(a.v, hn::Mul(t, diff));
+  V<D> dg[3];
   for (int k = 0; k < kGrads; ++k) {
-    r.g[k] = hn::Add(a.g[k], hn::Mul(t, hn::Sub(b.g[k], a.g[k])));
+    dg[k] = hn::Sub(b.g[k], a.g[k]);
+    r.g[k] = hn::Add(a.g[k], hn::Mul(t, dg[k]));
     if (k == kAxis) r.g[k] = hn::Add(r.g[k], hn::Mul(dt, diff));
   }
+  if constexpr (kOrder == 2) {
+    for (int i = 0; i < kGrads; ++i) {
+      for (int j = i; j < kGrads; ++j) {
+        const int slot = kHessianSlot[i][j];
+        V<D> h = hn::Add(a.h[slot], hn::Mul(t, hn::Sub(b.h[slot], a.h[slot])));
+        if (i == kAxis && j == kAxis) {
+          h = hn::Add(h, hn::Mul(hn::Add(dt, dt), dg[i]));
+          h = hn::Add(h, hn::Mul(ddt, diff));
+        } else if (i == kAxis) {
+          h = hn::Add(h, hn::Mul(dt, dg[j]));
+        } else if (j == kAxis) {
+          h = hn::Add(h, hn::Mul(dt, dg[i]));
+        }
+        r.h[slot] = h;
+      }
+    }
+  }
   return r;
+}
+
+// A corner's Hessian is zero (its value is linear in the position).
+template <int kOrder, class D>
+HWY_INLINE void ZeroHessian(D d, ValueGrad<D>* c) {
+  if constexpr (kOrder == 2) {
+    for (int k = 0; k < 6; ++k) c->h[k] = hn::Zero(d);
+  }
 }
 
 // Gather of pairs()[index]: p[index] in the low byte, p[index + 1] above.
@@ -254,10 +300,11 @@ HWY_INLINE void Grad4(D d, VI<D> h, V<D> (&g)[4]) {
 
 // The corners of a 3D cell: value g·(f - k) and gradient g of corner k =
 // i + 2j + 4l with hash h.
-template <class D>
+template <int kOrder, class D>
 HWY_INLINE ValueGrad<D> Corner3(D d, VI<D> h, int k, const Axis<D>& ax, const Axis<D>& ay,
                                 const Axis<D>& az) {
   ValueGrad<D> c;
+  ZeroHessian<kOrder>(d, &c);
   Grad3(d, h, &c.g[0], &c.g[1], &c.g[2]);
   const V<D> rx = (k & 1) ? ax.frac1 : ax.frac;
   const V<D> ry = (k & 2) ? ay.frac1 : ay.frac;
@@ -291,26 +338,27 @@ HWY_INLINE Hashes3<D> Hash3(D d, const int32_t* pairs, const Axis<D>& ax, const 
 // Noise3 with gradient, as Noise3Gradient (noise_kernels.h): lerps along x
 // as soon as both corners are known, then y, then z. kGrads = 2 leaves out
 // ∂/∂z (the time axis of 2D fields).
-template <int kGrads, class D>
+template <int kGrads, int kOrder, class D>
 HWY_INLINE ValueGrad<D> Noise3(D d, const Hashes3<D>& h, const Axis<D>& ax, const Axis<D>& ay,
                                const Axis<D>& az) {
   // Corners (0, 1), (2, 3), (4, 5), (6, 7): hashes p[AA] p[BA], p[AB] p[BB],
   // p[AA + 1] p[BA + 1], p[AB + 1] p[BB + 1].
-  const ValueGrad<D> x0 = Lerp<0, 3>(Corner3(d, Low(d, h.aa), 0, ax, ay, az),
-                                     Corner3(d, Low(d, h.ba), 1, ax, ay, az), ax.fade, ax.dfade);
-  const ValueGrad<D> x1 = Lerp<0, 3>(Corner3(d, Low(d, h.ab), 2, ax, ay, az),
-                                     Corner3(d, Low(d, h.bb), 3, ax, ay, az), ax.fade, ax.dfade);
-  const ValueGrad<D> y0 = Lerp<1, 3>(x0, x1, ay.fade, ay.dfade);
-  const ValueGrad<D> x2 = Lerp<0, 3>(Corner3(d, High(d, h.aa), 4, ax, ay, az),
-                                     Corner3(d, High(d, h.ba), 5, ax, ay, az), ax.fade, ax.dfade);
-  const ValueGrad<D> x3 = Lerp<0, 3>(Corner3(d, High(d, h.ab), 6, ax, ay, az),
-                                     Corner3(d, High(d, h.bb), 7, ax, ay, az), ax.fade, ax.dfade);
-  const ValueGrad<D> y1 = Lerp<1, 3>(x2, x3, ay.fade, ay.dfade);
-  return Lerp<(kGrads == 3 ? 2 : -1), kGrads>(y0, y1, az.fade, az.dfade);
+  auto along_x = [&](VI<D> h0, VI<D> h1, int k) {
+    return Lerp<0, 3, kOrder>(Corner3<kOrder>(d, h0, k, ax, ay, az),
+                              Corner3<kOrder>(d, h1, k + 1, ax, ay, az), ax.fade, ax.dfade,
+                              ax.ddfade);
+  };
+  const ValueGrad<D> x0 = along_x(Low(d, h.aa), Low(d, h.ba), 0);
+  const ValueGrad<D> x1 = along_x(Low(d, h.ab), Low(d, h.bb), 2);
+  const ValueGrad<D> y0 = Lerp<1, 3, kOrder>(x0, x1, ay.fade, ay.dfade, ay.ddfade);
+  const ValueGrad<D> x2 = along_x(High(d, h.aa), High(d, h.ba), 4);
+  const ValueGrad<D> x3 = along_x(High(d, h.ab), High(d, h.bb), 6);
+  const ValueGrad<D> y1 = Lerp<1, 3, kOrder>(x2, x3, ay.fade, ay.dfade, ay.ddfade);
+  return Lerp<(kGrads == 3 ? 2 : -1), kGrads, kOrder>(y0, y1, az.fade, az.dfade, az.ddfade);
 }
 
 // Noise2 with gradient (x, y).
-template <class D>
+template <int kOrder, class D>
 HWY_INLINE ValueGrad<D> Noise2(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay) {
   const VI<D> pX = Pair(d, pairs, ax.cell);
   const VI<D> pA = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
@@ -321,18 +369,19 @@ HWY_INLINE ValueGrad<D> Noise2(D d, const int32_t* pairs, const Axis<D>& ax, con
   for (int k = 0; k < 4; ++k) {
     Grad2(d, hash[k], &c[k].g[0], &c[k].g[1]);
     c[k].g[2] = hn::Zero(d);  // unused
+    ZeroHessian<kOrder>(d, &c[k]);
     const V<D> rx = (k & 1) ? ax.frac1 : ax.frac;
     const V<D> ry = (k & 2) ? ay.frac1 : ay.frac;
     c[k].v = hn::Add(hn::Mul(c[k].g[0], rx), hn::Mul(c[k].g[1], ry));
   }
-  const ValueGrad<D> x0 = Lerp<0, 2>(c[0], c[1], ax.fade, ax.dfade);
-  const ValueGrad<D> x1 = Lerp<0, 2>(c[2], c[3], ax.fade, ax.dfade);
-  return Lerp<1, 2>(x0, x1, ay.fade, ay.dfade);
+  const ValueGrad<D> x0 = Lerp<0, 2, kOrder>(c[0], c[1], ax.fade, ax.dfade, ax.ddfade);
+  const ValueGrad<D> x1 = Lerp<0, 2, kOrder>(c[2], c[3], ax.fade, ax.dfade, ax.ddfade);
+  return Lerp<1, 2, kOrder>(x0, x1, ay.fade, ay.dfade, ay.ddfade);
 }
 
 // Noise4 with gradient (x, y, z); the fourth axis (time) is not spatial.
 // Lerps as noise.h's Noise4: along x, then y, z and w.
-template <class D>
+template <int kOrder, class D>
 HWY_INLINE ValueGrad<D> Noise4(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay,
                                const Axis<D>& az, const Axis<D>& aw) {
   // Level by level: p[X + i] + Y, then p[. + j] + Z, then p[. + k] + W, then
@@ -362,6 +411,7 @@ HWY_INLINE ValueGrad<D> Noise4(D d, const int32_t* pairs, const Axis<D>& ax, con
     const V<D> rz = (k & 4) ? az.frac1 : az.frac;
     const V<D> rw = (k & 8) ? aw.frac1 : aw.frac;
     ValueGrad<D> out;
+    ZeroHessian<kOrder>(d, &out);
     out.v = hn::Add(hn::Add(hn::Add(hn::Mul(g[0], rx), hn::Mul(g[1], ry)), hn::Mul(g[2], rz)),
                     hn::Mul(g[3], rw));
     for (int m = 0; m < 3; ++m) out.g[m] = g[m];
@@ -375,31 +425,46 @@ HWY_INLINE ValueGrad<D> Noise4(D d, const int32_t* pairs, const Axis<D>& ax, con
       ValueGrad<D> x[2];
       for (int j = 0; j < 2; ++j) {
         const int base = 2 * j + 4 * kk + 8 * l;
-        x[j] = Lerp<0, 3>(corner(base), corner(base + 1), ax.fade, ax.dfade);
+        x[j] = Lerp<0, 3, kOrder>(corner(base), corner(base + 1), ax.fade, ax.dfade, ax.ddfade);
       }
-      y[kk] = Lerp<1, 3>(x[0], x[1], ay.fade, ay.dfade);
+      y[kk] = Lerp<1, 3, kOrder>(x[0], x[1], ay.fade, ay.dfade, ay.ddfade);
     }
-    z[l] = Lerp<2, 3>(y[0], y[1], az.fade, az.dfade);
+    z[l] = Lerp<2, 3, kOrder>(y[0], y[1], az.fade, az.dfade, az.ddfade);
   }
-  return Lerp<-1, 3>(z[0], z[1], aw.fade, aw.dfade);
+  return Lerp<-1, 3, kOrder>(z[0], z[1], aw.fade, aw.dfade, aw.ddfade);
 }
 
 using fbm_kernels_internal::Args;
 
 // Adds band weight times noise to channel c's sums at lanes [i, i + N):
-// value += w n, gradient += ∇n (w f) (+ ∇w n with a region), as FbmGradient3.
-template <int kDims, class D, typename T = hn::TFromD<D>>
-HWY_INLINE void Accumulate(D d, const FbmBands<T>& bands, int b, const ValueGrad<D>& n,
-                           FbmBlock<T>* blk, int c, size_t i) {
+// value += w n, gradient += ∇n (w f) (+ ∇w n with a region), as FbmGradient3;
+// with kOrder = 2 also Hessian += H_n (w f²) (+ H_w n + f (∇w ∇nᵀ + ∇n ∇wᵀ)).
+template <int kDims, int kOrder, class D, typename T = hn::TFromD<D>>
+HWY_INLINE void Accumulate(D d, const Args<T>& args, int b, const ValueGrad<D>& n, int c,
+                           size_t i) {
+  const FbmBands<T>& bands = *args.bands;
+  FbmBlock<T>* blk = args.block;
   const T a = bands.amplitude[b];
   const T f = bands.frequency[b];
   T* value = blk->value[c] + i;
+  auto add_hessian = [&](int slot, V<D> term) {
+    T* h = args.block2->hessian[c][slot] + i;
+    hn::Store(hn::Add(hn::Load(d, h), term), d, h);
+  };
   if (!bands.region_enabled) {
     const V<D> wf = hn::Set(d, a * f);
     hn::Store(hn::Add(hn::Load(d, value), hn::Mul(hn::Set(d, a), n.v)), d, value);
     for (int k = 0; k < kDims; ++k) {
       T* g = blk->gradient[c][k] + i;
       hn::Store(hn::Add(hn::Load(d, g), hn::Mul(n.g[k], wf)), d, g);
+    }
+    if constexpr (kOrder == 2) {
+      const V<D> wf2 = hn::Set(d, a * f * f);
+      for (int p = 0; p < kDims; ++p) {
+        for (int q = p; q < kDims; ++q) {
+          add_hessian(kHessianSlot[p][q], hn::Mul(n.h[kHessianSlot[p][q]], wf2));
+        }
+      }
     }
     return;
   }
@@ -411,16 +476,33 @@ HWY_INLINE void Accumulate(D d, const FbmBands<T>& bands, int b, const ValueGrad
   const V<D> wf = hn::Mul(w, hn::Set(d, f));
   const V<D> ag1 = hn::Set(d, a * g1);
   hn::Store(hn::Add(hn::Load(d, value), hn::Mul(w, n.v)), d, value);
+  V<D> dw[3];  // ∇w
   for (int k = 0; k < kDims; ++k) {
+    dw[k] = hn::Mul(hn::Load(d, blk->blend_grad[k] + i), ag1);
     T* g = blk->gradient[c][k] + i;
     V<D> sum = hn::Add(hn::Load(d, g), hn::Mul(n.g[k], wf));
-    sum = hn::Add(sum, hn::Mul(hn::Mul(hn::Load(d, blk->blend_grad[k] + i), ag1), n.v));
+    sum = hn::Add(sum, hn::Mul(dw[k], n.v));
     hn::Store(sum, d, g);
+  }
+  if constexpr (kOrder == 2) {
+    const V<D> wf2 = hn::Mul(wf, hn::Set(d, f));
+    const V<D> fv = hn::Set(d, f);
+    for (int p = 0; p < kDims; ++p) {
+      for (int q = p; q < kDims; ++q) {
+        const int slot = kHessianSlot[p][q];
+        V<D> term = hn::Mul(n.h[slot], wf2);
+        term = hn::Add(term,
+                       hn::Mul(hn::Mul(hn::Load(d, args.block2->blend_hess[slot] + i), ag1), n.v));
+        term = hn::Add(term, hn::Mul(hn::Mul(dw[p], fv), n.g[q]));
+        term = hn::Add(term, hn::Mul(hn::Mul(dw[q], fv), n.g[p]));
+        add_hessian(slot, term);
+      }
+    }
   }
 }
 
 // Lanes [i, i + Lanes(d)) of the block: every band, every channel.
-template <int kDims, bool kTime, class D, typename T = hn::TFromD<D>>
+template <int kDims, bool kTime, int kOrder, class D, typename T = hn::TFromD<D>>
 HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
   const FbmBands<T>& bands = *args.bands;
   FbmBlock<T>* blk = args.block;
@@ -429,6 +511,9 @@ HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
   for (int c = 0; c < channels; ++c) {
     hn::Store(hn::Zero(d), d, blk->value[c] + i);
     for (int k = 0; k < kDims; ++k) hn::Store(hn::Zero(d), d, blk->gradient[c][k] + i);
+    if constexpr (kOrder == 2) {
+      for (int k = 0; k < 6; ++k) hn::Store(hn::Zero(d), d, args.block2->hessian[c][k] + i);
+    }
   }
   V<D> x[kDims];
   for (int k = 0; k < kDims; ++k) x[k] = hn::Load(d, blk->x[k] + i);
@@ -438,56 +523,60 @@ HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
     Axis<D> axes[kDims + 1];
     for (int k = 0; k < kDims; ++k) {
       const T s = shift * T(kFbmOctaveShift[k]);
-      axes[k] = SetAxis(d, hn::Add(hn::Mul(x[k], hn::Set(d, f)), hn::Set(d, s)), nonic);
+      axes[k] = SetAxis<kOrder>(d, hn::Add(hn::Mul(x[k], hn::Set(d, f)), hn::Set(d, s)), nonic);
     }
     if constexpr (kTime) {
       const T q = args.time_coord + shift * T(kFbmOctaveShift[kDims]);
-      axes[kDims] = SetAxis(d, hn::Set(d, q), nonic);
+      axes[kDims] = SetAxis<kOrder>(d, hn::Set(d, q), nonic);
     }
     if constexpr (kDims == 3 && kTime) {
       for (int c = 0; c < channels; ++c) {
-        Accumulate<3>(d, bands, b, Noise4(d, args.pairs[c], axes[0], axes[1], axes[2], axes[3]),
-                      blk, c, i);
+        Accumulate<3, kOrder>(
+            d, args, b, Noise4<kOrder>(d, args.pairs[c], axes[0], axes[1], axes[2], axes[3]), c, i);
       }
     } else if constexpr (kDims == 3 || kTime) {
       // 3D noise: steady 3D, or 2D with the time axis.
       Hashes3<D> h[3];
       for (int c = 0; c < channels; ++c) h[c] = Hash3(d, args.pairs[c], axes[0], axes[1], axes[2]);
       for (int c = 0; c < channels; ++c) {
-        Accumulate<kDims>(d, bands, b, Noise3<kDims>(d, h[c], axes[0], axes[1], axes[2]), blk, c,
-                          i);
+        Accumulate<kDims, kOrder>(d, args, b,
+                                  Noise3<kDims, kOrder>(d, h[c], axes[0], axes[1], axes[2]), c, i);
       }
     } else {
       for (int c = 0; c < channels; ++c) {
-        Accumulate<2>(d, bands, b, Noise2(d, args.pairs[c], axes[0], axes[1]), blk, c, i);
+        Accumulate<2, kOrder>(d, args, b, Noise2<kOrder>(d, args.pairs[c], axes[0], axes[1]), c, i);
       }
     }
   }
 }
 
-template <int kDims, bool kTime, typename T>
+template <int kDims, bool kTime, int kOrder, typename T>
 HWY_INLINE void GradientBlockOf(const Args<T>& args) {
   const hn::ScalableTag<T> d;
   const size_t lanes = hn::Lanes(d);
   const size_t n = static_cast<size_t>(args.block->n);
   size_t i = 0;
-  for (; i + lanes <= n; i += lanes) Group<kDims, kTime>(d, args, i);
+  for (; i + lanes <= n; i += lanes) Group<kDims, kTime, kOrder>(d, args, i);
   // The rest by 128-bit vectors (a single point costs 4 lanes, not 16).
   const hn::CappedTag<T, 16 / sizeof(T)> d128;
-  for (; i < n; i += hn::Lanes(d128)) Group<kDims, kTime>(d128, args, i);
+  for (; i < n; i += hn::Lanes(d128)) Group<kDims, kTime, kOrder>(d128, args, i);
 }
 
-template <typename T>
+template <int kOrder, typename T>
 HWY_INLINE void GradientBlock(const Args<T>& args) {
   if (args.dims == 3) {
-    args.has_time ? GradientBlockOf<3, true>(args) : GradientBlockOf<3, false>(args);
+    args.has_time ? GradientBlockOf<3, true, kOrder>(args)
+                  : GradientBlockOf<3, false, kOrder>(args);
   } else {
-    args.has_time ? GradientBlockOf<2, true>(args) : GradientBlockOf<2, false>(args);
+    args.has_time ? GradientBlockOf<2, true, kOrder>(args)
+                  : GradientBlockOf<2, false, kOrder>(args);
   }
 }
 
-void GradientBlockF32(const Args<float>& args) { GradientBlock(args); }
-void GradientBlockF64(const Args<double>& args) { GradientBlock(args); }
+void GradientBlockF32(const Args<float>& args) { GradientBlock<1>(args); }
+void GradientBlockF64(const Args<double>& args) { GradientBlock<1>(args); }
+void HessianBlockF32(const Args<float>& args) { GradientBlock<2>(args); }
+void HessianBlockF64(const Args<double>& args) { GradientBlock<2>(args); }
 
 }  // namespace HWY_NAMESPACE
 }  // namespace eddy
@@ -498,46 +587,62 @@ namespace eddy {
 
 HWY_EXPORT(GradientBlockF32);
 HWY_EXPORT(GradientBlockF64);
+HWY_EXPORT(HessianBlockF32);
+HWY_EXPORT(HessianBlockF64);
 
 namespace {
 
 using fbm_kernels_internal::Args;
 
-// The region weight s(x) and its gradient per point, by jets, exactly as
-// FbmGradient3 (fbm.h) computes them.
-template <typename T, int Dims>
-void RegionBlend(const FbmBands<T>& bands, FbmBlock<T>* blk) {
-  using J = Jet1<T, Dims>;
+// The region weight s(x), its gradient and (with `hessian`) its Hessian per
+// point, by jets, exactly as FbmGradient3 (fbm.h) computes the first two.
+template <typename T, int Dims, typename J>
+void RegionBlend(const FbmBands<T>& bands, FbmBlock<T>* blk, T (*hessian)[FbmBlock<T>::kSize]) {
   for (int i = 0; i < blk->n; ++i) {
     std::array<J, Dims> xj;
     for (int k = 0; k < Dims; ++k) xj[k] = J::Variable(blk->x[k][i], k);
     const J s = FbmRegionBlend<J, Dims>(bands, xj);
     blk->blend[i] = s.v;
     for (int k = 0; k < Dims; ++k) blk->blend_grad[k][i] = s.d[k];
+    if constexpr (J::kOrder == 2) {
+      for (int a = 0; a < Dims; ++a) {
+        for (int b = a; b < Dims; ++b) hessian[kHessianSlot[a][b]][i] = s.h[a][b];
+      }
+    }
   }
   // Padding lanes are computed too: give them defined weights.
   const int padded = std::min(FbmBlock<T>::kSize, (blk->n + 3) / 4 * 4);
   for (int i = blk->n; i < padded; ++i) {
     blk->blend[i] = T(0);
     for (int k = 0; k < Dims; ++k) blk->blend_grad[k][i] = T(0);
+    if (hessian != nullptr) {
+      for (int k = 0; k < 6; ++k) hessian[k][i] = T(0);
+    }
   }
 }
 
 template <typename T>
 Args<T> Prepare(const FbmBands<T>& bands, const Permutation* const* perms, int channels, int dims,
-                bool has_time, T time_coord, FbmBlock<T>* block, const int32_t* (&pairs)[3]) {
+                bool has_time, T time_coord, FbmBlock<T>* block, FbmBlock2<T>* block2,
+                const int32_t* (&pairs)[3]) {
   EDDY_DCHECK_GE(channels, 1);
   EDDY_DCHECK_LE(channels, 3);
   EDDY_DCHECK(dims == 2 || dims == 3);
   for (int c = 0; c < channels; ++c) pairs[c] = perms[c]->pairs();
   if (bands.region_enabled) {
-    if (dims == 3) {
-      RegionBlend<T, 3>(bands, block);
+    if (block2 != nullptr) {
+      if (dims == 3) {
+        RegionBlend<T, 3, Jet2<T, 3>>(bands, block, block2->blend_hess);
+      } else {
+        RegionBlend<T, 2, Jet2<T, 2>>(bands, block, block2->blend_hess);
+      }
+    } else if (dims == 3) {
+      RegionBlend<T, 3, Jet1<T, 3>>(bands, block, nullptr);
     } else {
-      RegionBlend<T, 2>(bands, block);
+      RegionBlend<T, 2, Jet1<T, 2>>(bands, block, nullptr);
     }
   }
-  return Args<T>{&bands, pairs, channels, dims, has_time, time_coord, block};
+  return Args<T>{&bands, pairs, channels, dims, has_time, time_coord, block, block2};
 }
 
 }  // namespace
@@ -546,14 +651,30 @@ void FbmGradientBlock(const FbmBands<float>& bands, const Permutation* const* pe
                       int dims, bool has_time, float time_coord, FbmBlock<float>* block) {
   const int32_t* pairs[3];
   HWY_DYNAMIC_DISPATCH(GradientBlockF32)
-  (Prepare(bands, perms, channels, dims, has_time, time_coord, block, pairs));
+  (Prepare<float>(bands, perms, channels, dims, has_time, time_coord, block, nullptr, pairs));
 }
 
 void FbmGradientBlock(const FbmBands<double>& bands, const Permutation* const* perms, int channels,
                       int dims, bool has_time, double time_coord, FbmBlock<double>* block) {
   const int32_t* pairs[3];
   HWY_DYNAMIC_DISPATCH(GradientBlockF64)
-  (Prepare(bands, perms, channels, dims, has_time, time_coord, block, pairs));
+  (Prepare<double>(bands, perms, channels, dims, has_time, time_coord, block, nullptr, pairs));
+}
+
+void FbmGradientHessianBlock(const FbmBands<float>& bands, const Permutation* const* perms,
+                             int channels, int dims, bool has_time, float time_coord,
+                             FbmBlock2<float>* block) {
+  const int32_t* pairs[3];
+  HWY_DYNAMIC_DISPATCH(HessianBlockF32)
+  (Prepare<float>(bands, perms, channels, dims, has_time, time_coord, block, block, pairs));
+}
+
+void FbmGradientHessianBlock(const FbmBands<double>& bands, const Permutation* const* perms,
+                             int channels, int dims, bool has_time, double time_coord,
+                             FbmBlock2<double>* block) {
+  const int32_t* pairs[3];
+  HWY_DYNAMIC_DISPATCH(HessianBlockF64)
+  (Prepare<double>(bands, perms, channels, dims, has_time, time_coord, block, block, pairs));
 }
 
 }  // namespace eddy

@@ -61,6 +61,18 @@ struct FbmBlock {
   }
 };
 
+// The slot of ∂²/∂x_a ∂x_b in a Hessian of six (symmetric) entries: xx, yy,
+// zz, xy, xz, yz; in 2D xx, yy and xy use slots 0, 1 and 3.
+inline constexpr int kHessianSlot[3][3] = {{0, 3, 4}, {3, 1, 5}, {4, 5, 2}};
+
+// FbmBlock2: an FbmBlock with second derivatives, for FbmGradientHessianBlock.
+template <typename T>
+struct FbmBlock2 : FbmBlock<T> {
+  static constexpr int kSize = FbmBlock<T>::kSize;
+  alignas(64) T hessian[3][6][kSize];  // channel c, slot kHessianSlot[a][b], point i
+  alignas(64) T blend_hess[6][kSize];  // scratch: the region weight's Hessian
+};
+
 // Evaluates `channels` fBm channels of `bands` at the block's points (see
 // the top of the file); writes value[c][i] and gradient[c][k][i] for
 // c < channels, k < dims, i < block->n.
@@ -69,6 +81,17 @@ void FbmGradientBlock(const FbmBands<float>& bands, const Permutation* const* pe
                       int dims, bool has_time, float time_coord, FbmBlock<float>* block);
 void FbmGradientBlock(const FbmBands<double>& bands, const Permutation* const* perms, int channels,
                       int dims, bool has_time, double time_coord, FbmBlock<double>* block);
+
+// FbmGradientBlock with the Hessians too: hessian[c][kHessianSlot[a][b]][i]
+// = ∂² channel c / ∂x_a ∂x_b (spatial axes a, b < dims). Values and
+// gradients are FbmGradientBlock's, bit for bit; the Hessians equal
+// FbmNoise on Jet2 to rounding.
+void FbmGradientHessianBlock(const FbmBands<float>& bands, const Permutation* const* perms,
+                             int channels, int dims, bool has_time, float time_coord,
+                             FbmBlock2<float>* block);
+void FbmGradientHessianBlock(const FbmBands<double>& bands, const Permutation* const* perms,
+                             int channels, int dims, bool has_time, double time_coord,
+                             FbmBlock2<double>* block);
 
 }  // namespace eddy
 
