@@ -90,19 +90,25 @@ class CurlNoise3 final : public VelocityField<T, 3> {
     return v;
   }
 
+  // The velocity is Velocity()'s, bit for bit; the Jacobian comes from
+  // the kernel's exact second derivatives of the potential.
   Vec VelocityJacobian(const Vec& x, T t, Mat* jacobian) const override {
-    using J2 = Jet2<T, 3>;
-    const std::array<J2, 3> xj = {J2::Variable(x.x, 0), J2::Variable(x.y, 1), J2::Variable(x.z, 2)};
-    std::array<J2, 3> psi;
-    PotentialS(xj, t, &psi);
-    // v = (∂2ψ3 − ∂3ψ2, ∂3ψ1 − ∂1ψ3, ∂1ψ2 − ∂2ψ1), column j = ∂v/∂x_j.
-    for (int j = 0; j < 3; ++j) {
-      (*jacobian)[j][0] = psi[2].h[1][j] - psi[1].h[2][j];
-      (*jacobian)[j][1] = psi[0].h[2][j] - psi[2].h[0][j];
-      (*jacobian)[j][2] = psi[1].h[0][j] - psi[0].h[1][j];
+    FbmBlock2<T> block;
+    Vec v;
+    JacobianBlock(1, &x.x, &x.y, &x.z, t, &v.x, &v.y, &v.z, jacobian, &block);
+    return v;
+  }
+
+  void VelocityJacobianBatch(const ConstSoaView<T, 3>& x, T t, const SoaView<T, 3>& v,
+                             Mat* jacobian) const override {
+    EDDY_DCHECK_EQ(v.size, x.size);
+    constexpr size_t kBlock = FbmBlock2<T>::kSize;
+    FbmBlock2<T> block;
+    for (size_t b = 0; b < x.size; b += kBlock) {
+      const int n = static_cast<int>(std::min(kBlock, x.size - b));
+      JacobianBlock(n, x.axis[0] + b, x.axis[1] + b, x.axis[2] + b, t, v.axis[0] + b, v.axis[1] + b,
+                    v.axis[2] + b, jacobian + b, &block);
     }
-    // The velocity of Velocity(), bit for bit (the jets' equals it to rounding).
-    return Velocity(x, t);
   }
 
   void VelocityBatch(const ConstSoaView<T, 3>& x, T t, const SoaView<T, 3>& v) const override {
@@ -170,6 +176,43 @@ class CurlNoise3 final : public VelocityField<T, 3> {
     }
   }
 
+  // Velocity and Jacobian at n points: the kernel's potential with its
+  // gradient and Hessian, then the obstacle modulation (Jet2, point by
+  // point) and the curl and its derivatives.
+  // REQUIRES: 0 <= n <= FbmBlock2<T>::kSize.
+  void JacobianBlock(int n, const T* x, const T* y, const T* z, T t, T* vx, T* vy, T* vz,
+                     Mat* jacobian, FbmBlock2<T>* b) const {
+    using J2 = Jet2<T, 3>;
+    const Permutation* const perms[3] = {&perms_[0], &perms_[1], &perms_[2]};
+    b->SetPoints(n, x, y, z);
+    FbmGradientHessianBlock(bands_, perms, 3, 3, TimeDependent(), t * inv_time_scale_, b);
+    for (int i = 0; i < n; ++i) {
+      std::array<J2, 3> psi;
+      for (int c = 0; c < 3; ++c) {
+        psi[c].v = b->value[c][i];
+        for (int k = 0; k < 3; ++k) {
+          psi[c].d[k] = b->gradient[c][k][i];
+          for (int l = 0; l < 3; ++l) psi[c].h[k][l] = b->hessian[c][kHessianSlot[k][l]][i];
+        }
+      }
+      if (!obstacles_.empty()) {
+        const std::array<J2, 3> xj = {J2::Variable(b->x[0][i], 0), J2::Variable(b->x[1][i], 1),
+                                      J2::Variable(b->x[2][i], 2)};
+        ModulatePotential3(obstacles_, xj, &psi);
+      }
+      // v = (∂2ψ3 − ∂3ψ2, ∂3ψ1 − ∂1ψ3, ∂1ψ2 − ∂2ψ1), column j = ∂v/∂x_j.
+      Mat& jac = jacobian[i];
+      for (int j = 0; j < 3; ++j) {
+        jac[j][0] = psi[2].h[1][j] - psi[1].h[2][j];
+        jac[j][1] = psi[0].h[2][j] - psi[2].h[0][j];
+        jac[j][2] = psi[1].h[0][j] - psi[0].h[1][j];
+      }
+      vx[i] = psi[2].d[1] - psi[1].d[2];
+      vy[i] = psi[0].d[2] - psi[2].d[0];
+      vz[i] = psi[1].d[0] - psi[0].d[1];
+    }
+  }
+
   FbmBands<T> bands_;
   Permutation perms_[3];
   T inv_time_scale_;
@@ -199,14 +242,24 @@ class CurlNoise2 final : public VelocityField<T, 2> {
     return v;
   }
 
+  // As CurlNoise3's: Velocity()'s velocity and the kernel's Hessians.
   Vec VelocityJacobian(const Vec& x, T t, Mat* jacobian) const override {
-    using J2 = Jet2<T, 2>;
-    const J2 psi = PotentialS(std::array<J2, 2>{J2::Variable(x.x, 0), J2::Variable(x.y, 1)}, t);
-    for (int j = 0; j < 2; ++j) {
-      (*jacobian)[j][0] = psi.h[1][j];
-      (*jacobian)[j][1] = -psi.h[0][j];
+    FbmBlock2<T> block;
+    Vec v;
+    JacobianBlock(1, &x.x, &x.y, t, &v.x, &v.y, jacobian, &block);
+    return v;
+  }
+
+  void VelocityJacobianBatch(const ConstSoaView<T, 2>& x, T t, const SoaView<T, 2>& v,
+                             Mat* jacobian) const override {
+    EDDY_DCHECK_EQ(v.size, x.size);
+    constexpr size_t kBlock = FbmBlock2<T>::kSize;
+    FbmBlock2<T> block;
+    for (size_t b = 0; b < x.size; b += kBlock) {
+      const int n = static_cast<int>(std::min(kBlock, x.size - b));
+      JacobianBlock(n, x.axis[0] + b, x.axis[1] + b, t, v.axis[0] + b, v.axis[1] + b, jacobian + b,
+                    &block);
     }
-    return Velocity(x, t);  // bit for bit that of Velocity(), as in 3D
   }
 
   void VelocityBatch(const ConstSoaView<T, 2>& x, T t, const SoaView<T, 2>& v) const override {
@@ -244,6 +297,34 @@ class CurlNoise2 final : public VelocityField<T, 2> {
       if (!obstacles_.empty()) {
         const std::array<J1, 2> xj = {J1::Variable(b->x[0][i], 0), J1::Variable(b->x[1][i], 1)};
         ModulatePotential2(obstacles_, xj, &psi);
+      }
+      vx[i] = psi.d[1];
+      vy[i] = -psi.d[0];
+    }
+  }
+
+  // Velocity and Jacobian at n points, as CurlNoise3's JacobianBlock.
+  void JacobianBlock(int n, const T* x, const T* y, T t, T* vx, T* vy, Mat* jacobian,
+                     FbmBlock2<T>* b) const {
+    using J2 = Jet2<T, 2>;
+    const Permutation* const perms[1] = {&perm_};
+    b->SetPoints(n, x, y, nullptr);
+    FbmGradientHessianBlock(bands_, perms, 1, 2, TimeDependent(), t * inv_time_scale_, b);
+    for (int i = 0; i < n; ++i) {
+      J2 psi;
+      psi.v = b->value[0][i];
+      for (int k = 0; k < 2; ++k) {
+        psi.d[k] = b->gradient[0][k][i];
+        for (int l = 0; l < 2; ++l) psi.h[k][l] = b->hessian[0][kHessianSlot[k][l]][i];
+      }
+      if (!obstacles_.empty()) {
+        const std::array<J2, 2> xj = {J2::Variable(b->x[0][i], 0), J2::Variable(b->x[1][i], 1)};
+        ModulatePotential2(obstacles_, xj, &psi);
+      }
+      Mat& jac = jacobian[i];
+      for (int j = 0; j < 2; ++j) {
+        jac[j][0] = psi.h[1][j];
+        jac[j][1] = -psi.h[0][j];
       }
       vx[i] = psi.d[1];
       vy[i] = -psi.d[0];

@@ -65,6 +65,22 @@ class VelocityField {
     }
   }
 
+  // Velocity and Jacobian of many points at one time: v as VelocityBatch,
+  // and jacobian[i] the Jacobian at point i as VelocityJacobian writes it.
+  // The default loops over VelocityJacobian; results equal it per point.
+  // REQUIRES: v.size == x.size; jacobian holds x.size matrices; the arrays
+  // of v do not alias those of x.
+  virtual void VelocityJacobianBatch(const ConstSoaView<T, D>& x, T t, const SoaView<T, D>& v,
+                                     Mat* jacobian) const {
+    EDDY_DCHECK_EQ(v.size, x.size);
+    for (size_t i = 0; i < x.size; ++i) {
+      Vec p;
+      for (int k = 0; k < D; ++k) p[k] = x.axis[k][i];
+      const Vec u = VelocityJacobian(p, t, &jacobian[i]);
+      for (int k = 0; k < D; ++k) v.axis[k][i] = u[k];
+    }
+  }
+
   // True if the field changes with time (so integrators must pass t).
   virtual bool TimeDependent() const { return false; }
 };

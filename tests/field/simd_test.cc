@@ -121,16 +121,19 @@ std::vector<std::array<T, 3>> TestPoints() {
 template <typename T>
 struct Outputs {
   std::vector<T> value[3], gradient[3][3];
+  std::vector<T> hessian[3][6];  // with second derivatives only
 };
 
+// With `hessians`, FbmGradientHessianBlock, else FbmGradientBlock.
 template <typename T>
-Outputs<T> Evaluate(const Case& c, const std::vector<std::array<T, 3>>& pts, T time) {
+Outputs<T> Evaluate(const Case& c, const std::vector<std::array<T, 3>>& pts, T time,
+                    bool hessians = false) {
   const FbmBands<T> bands(ParamsOf(c));
   const Permutation p0(5), p1(Permutation::ChannelSeed(5, 1)), p2(Permutation::ChannelSeed(5, 2));
   const Permutation* const perms[3] = {&p0, &p1, &p2};
   Outputs<T> out;
   const int sizes[] = {1, 5, 64, 17, 3, 64, 33};
-  FbmBlock<T> block;
+  FbmBlock2<T> block;
   size_t start = 0;
   for (int s = 0; start < pts.size(); ++s) {
     const int n = static_cast<int>(std::min<size_t>(sizes[s % 7], pts.size() - start));
@@ -139,11 +142,21 @@ Outputs<T> Evaluate(const Case& c, const std::vector<std::array<T, 3>>& pts, T t
       for (int k = 0; k < 3; ++k) x[k][i] = pts[start + i][k];
     }
     block.SetPoints(n, x[0], x[1], c.dims == 3 ? x[2] : nullptr);
-    FbmGradientBlock(bands, perms, c.channels, c.dims, c.has_time, time, &block);
+    if (hessians) {
+      FbmGradientHessianBlock(bands, perms, c.channels, c.dims, c.has_time, time, &block);
+    } else {
+      FbmGradientBlock(bands, perms, c.channels, c.dims, c.has_time, time, &block);
+    }
     for (int i = 0; i < n; ++i) {
       for (int ch = 0; ch < c.channels; ++ch) {
         out.value[ch].push_back(block.value[ch][i]);
         for (int k = 0; k < c.dims; ++k) out.gradient[ch][k].push_back(block.gradient[ch][k][i]);
+        for (int a = 0; hessians && a < c.dims; ++a) {
+          for (int b = a; b < c.dims; ++b) {
+            const int slot = kHessianSlot[a][b];
+            out.hessian[ch][slot].push_back(block.hessian[ch][slot][i]);
+          }
+        }
       }
     }
     start += n;
@@ -170,6 +183,13 @@ void ExpectSameBits(const Outputs<T>& a, const Outputs<T>& b, const Case& c) {
             << a.gradient[ch][k][i] << " vs " << b.gradient[ch][k][i];
       }
     }
+    for (int slot = 0; slot < 6; ++slot) {
+      ASSERT_EQ(a.hessian[ch][slot].size(), b.hessian[ch][slot].size());
+      for (size_t i = 0; i < a.hessian[ch][slot].size(); ++i) {
+        ASSERT_TRUE(SameBits(a.hessian[ch][slot][i], b.hessian[ch][slot][i]))
+            << c.name << " channel " << ch << " Hessian slot " << slot << " point " << i;
+      }
+    }
   }
 }
 
@@ -180,10 +200,19 @@ void ExpectEveryTargetEqualsScalar() {
   for (const Case& c : Cases()) {
     ASSERT_TRUE(UseSimdTarget(SimdTarget::kScalar).ok());
     const Outputs<T> scalar = Evaluate<T>(c, pts, T(0.37));
+    const Outputs<T> scalar2 = Evaluate<T>(c, pts, T(0.37), /*hessians=*/true);
     for (SimdTarget t : targets) {
       SCOPED_TRACE(SimdTargetName(t));
       ASSERT_TRUE(UseSimdTarget(t).ok());
       ExpectSameBits(Evaluate<T>(c, pts, T(0.37)), scalar, c);
+      const Outputs<T> second = Evaluate<T>(c, pts, T(0.37), /*hessians=*/true);
+      ExpectSameBits(second, scalar2, c);
+      // The Hessian kernel's values and gradients are the first one's.
+      Outputs<T> first_part = second;
+      for (auto& h : first_part.hessian) {
+        for (auto& slot : h) slot.clear();
+      }
+      ExpectSameBits(first_part, scalar, c);
     }
   }
 }
@@ -248,20 +277,21 @@ TEST_F(Simd, Steady3DEqualsThePointKernelBitForBitDouble) {
 }
 
 // Every case equals FbmNoise on jets (the definition, fbm.h) to rounding:
-// this checks the 2D and 4D (time-varying) kernels' values and gradients.
+// this checks the 2D and 4D (time-varying) kernels' values and gradients,
+// and every kernel's Hessians against Jet2.
 TEST_F(Simd, EveryCaseEqualsFbmNoiseOnJetsToRounding) {
-  using J3 = Jet1<double, 3>;
-  using J2 = Jet1<double, 2>;
+  using J3 = Jet2<double, 3>;
+  using J2 = Jet2<double, 2>;
   const std::vector<std::array<double, 3>> all = TestPoints<double>();
   const std::vector<std::array<double, 3>> pts(all.begin(), all.begin() + 300);  // random ones
   const double time = 0.37;
   for (const Case& c : Cases()) {
-    const Outputs<double> out = Evaluate<double>(c, pts, time);
+    const Outputs<double> out = Evaluate<double>(c, pts, time, /*hessians=*/true);
     const FbmBands<double> bands(ParamsOf(c));
     for (int ch = 0; ch < c.channels; ++ch) {
       const Permutation p(Permutation::ChannelSeed(5, ch));
       for (size_t i = 0; i < pts.size(); ++i) {
-        double v, d[3];
+        double v, d[3], h[3][3];
         if (c.dims == 3) {
           const J3 j =
               FbmNoise<3>(bands, p,
@@ -270,12 +300,14 @@ TEST_F(Simd, EveryCaseEqualsFbmNoiseOnJetsToRounding) {
                           c.has_time, time);
           v = j.v;
           std::copy(j.d, j.d + 3, d);
+          for (int a = 0; a < 3; ++a) std::copy(j.h[a], j.h[a] + 3, h[a]);
         } else {
           const J2 j = FbmNoise<2>(
               bands, p, std::array<J2, 2>{J2::Variable(pts[i][0], 0), J2::Variable(pts[i][1], 1)},
               c.has_time, time);
           v = j.v;
           std::copy(j.d, j.d + 2, d);
+          for (int a = 0; a < 2; ++a) std::copy(j.h[a], j.h[a] + 2, h[a]);
         }
         // Values about 1, gradients about 10 (four bands at f up to 6):
         // a few hundred roundings each.
@@ -283,13 +315,21 @@ TEST_F(Simd, EveryCaseEqualsFbmNoiseOnJetsToRounding) {
         for (int k = 0; k < c.dims; ++k) {
           ASSERT_NEAR(out.gradient[ch][k][i], d[k], 1e-12) << c.name << " point " << i << " " << k;
         }
+        // Hessians about 100 (f^2 up to 36 times the fades' second derivatives).
+        for (int a = 0; a < c.dims; ++a) {
+          for (int b = a; b < c.dims; ++b) {
+            ASSERT_NEAR(out.hessian[ch][kHessianSlot[a][b]][i], h[a][b], 1e-10)
+                << c.name << " point " << i << " (" << a << ", " << b << ")";
+          }
+        }
       }
     }
   }
 }
 
-// Curl noise: one point (Velocity) and a batch give the same bits on every
-// target, and every target the same bits as the scalar one.
+// Curl noise: one point (Velocity, and VelocityJacobian's velocity) and a
+// batch give the same bits on every target, and every target the same bits
+// as the scalar one; the Jacobian's trace (divergence) vanishes.
 template <typename T, int D>
 void ExpectCurlNoiseAgreesAcrossTargets(bool time_varying, bool obstacles) {
   CurlNoiseParams p;
@@ -325,7 +365,16 @@ void ExpectCurlNoiseAgreesAcrossTargets(bool time_varying, bool obstacles) {
       glm::vec<D, T> q;
       for (int k = 0; k < D; ++k) q[k] = x[k][i];
       const glm::vec<D, T> u = field.Velocity(q, T(0.8));
-      for (int k = 0; k < D; ++k) EXPECT_TRUE(SameBits(u[k], v[k][i])) << i;
+      glm::mat<D, D, T> jac;
+      const glm::vec<D, T> w = field.VelocityJacobian(q, T(0.8), &jac);
+      T trace = 0, scale = 1;
+      for (int k = 0; k < D; ++k) {
+        EXPECT_TRUE(SameBits(u[k], v[k][i])) << i;
+        EXPECT_TRUE(SameBits(w[k], v[k][i])) << "VelocityJacobian's velocity, point " << i;
+        trace += jac[k][k];
+        for (int l = 0; l < D; ++l) scale += std::abs(jac[k][l]);
+      }
+      EXPECT_LT(std::abs(trace), (sizeof(T) == 4 ? 1e-5 : 1e-13) * scale) << "divergence " << i;
     }
     return std::vector<T>(v[0]);
   };
