@@ -110,43 +110,54 @@ absl::Status SampleNoiseD(const NoiseParams& params, const SampleSet& where, dou
   return absl::InternalError("SampleNoise: unknown noise kind");
 }
 
-// Velocity only: the field's batch kernel over structure-of-arrays chunks.
+// Positions and velocities of one chunk in structure-of-arrays form, for
+// the fields' batch kernels; with `jacobians`, room for them too.
 template <int D>
-void VelocityChunk(const VelocityField<double, D>& field, double time, const SampleSet& where,
-                   int64_t begin, int64_t end, std::array<std::vector<double>, D>* xs,
-                   std::array<std::vector<double>, D>* vs, double* velocity) {
-  const size_t n = static_cast<size_t>(end - begin);
+struct ChunkBuffers {
+  ChunkBuffers(int64_t count, bool jacobians) {
+    const size_t n = static_cast<size_t>(std::min(count, kSamplesPerPoll));
+    for (int k = 0; k < D; ++k) {
+      xs[k].resize(n);
+      vs[k].resize(n);
+    }
+    if (jacobians) jacs.resize(n);
+  }
+  // Fills the positions of samples [begin, end) and sets the views.
+  void Load(const SampleSet& where, int64_t begin, int64_t end) {
+    in.size = out.size = static_cast<size_t>(end - begin);
+    for (int k = 0; k < D; ++k) {
+      in.axis[k] = xs[k].data();
+      out.axis[k] = vs[k].data();
+    }
+    double x[D];
+    for (size_t j = 0; j < in.size; ++j) {
+      where.Position(begin + static_cast<int64_t>(j), x);
+      for (int k = 0; k < D; ++k) xs[k][j] = x[k];
+    }
+  }
+  std::array<std::vector<double>, D> xs, vs;
+  std::vector<glm::mat<D, D, double>> jacs;  // GLM column-major: jac[c][r] = ∂v_r/∂x_c
   ConstSoaView<double, D> in;
   SoaView<double, D> out;
-  in.size = out.size = n;
-  for (int k = 0; k < D; ++k) {
-    in.axis[k] = (*xs)[k].data();
-    out.axis[k] = (*vs)[k].data();
-  }
-  double x[D];
-  for (size_t j = 0; j < n; ++j) {
-    where.Position(begin + static_cast<int64_t>(j), x);
-    for (int k = 0; k < D; ++k) (*xs)[k][j] = x[k];
-  }
-  field.VelocityBatch(in, time, out);
-  for (size_t j = 0; j < n; ++j) {
-    for (int k = 0; k < D; ++k) velocity[(begin + static_cast<int64_t>(j)) * D + k] = (*vs)[k][j];
-  }
-}
+};
 
-// Velocity with the Jacobian (and its trace), point by point.
+// Velocity (with the Jacobian and its trace when asked) of samples
+// [begin, end): the field's batch kernel over one chunk.
 template <int D>
-void VelocityJacobianChunk(const VelocityField<double, D>& field, double time,
-                           const SampleSet& where, int64_t begin, int64_t end,
-                           const VelocityOutputs& out) {
-  double x[D];
-  for (int64_t i = begin; i < end; ++i) {
-    where.Position(i, x);
-    glm::vec<D, double> p;
-    for (int k = 0; k < D; ++k) p[k] = x[k];
-    glm::mat<D, D, double> jac;  // GLM column-major: jac[j][i] = ∂v_i/∂x_j
-    const glm::vec<D, double> v = field.VelocityJacobian(p, time, &jac);
-    for (int k = 0; k < D; ++k) out.velocity[i * D + k] = v[k];
+void VelocityChunk(const VelocityField<double, D>& field, double time, const SampleSet& where,
+                   int64_t begin, int64_t end, ChunkBuffers<D>* buf, const VelocityOutputs& out) {
+  buf->Load(where, begin, end);
+  const bool jacobians = !buf->jacs.empty();
+  if (jacobians) {
+    field.VelocityJacobianBatch(buf->in, time, buf->out, buf->jacs.data());
+  } else {
+    field.VelocityBatch(buf->in, time, buf->out);
+  }
+  for (size_t j = 0; j < buf->in.size; ++j) {
+    const int64_t i = begin + static_cast<int64_t>(j);
+    for (int k = 0; k < D; ++k) out.velocity[i * D + k] = buf->vs[k][j];
+    if (!jacobians) continue;
+    const glm::mat<D, D, double>& jac = buf->jacs[j];
     if (out.jacobian != nullptr) {
       double* row = out.jacobian + i * D * D;  // row-major: row[r * D + c] = ∂v_r/∂x_c
       for (int r = 0; r < D; ++r) {
@@ -166,18 +177,9 @@ absl::Status SampleVelocityD(const FieldParams& params, double time, const Sampl
                              const VelocityOutputs& out,
                              const std::function<bool()>& should_cancel) {
   const std::unique_ptr<VelocityField<double, D>> field = MakeField<double, D>(params);
-  if (out.jacobian != nullptr || out.divergence != nullptr) {
-    return ForEachChunk(where.count, should_cancel, [&](int64_t begin, int64_t end) {
-      VelocityJacobianChunk<D>(*field, time, where, begin, end, out);
-    });
-  }
-  std::array<std::vector<double>, D> xs, vs;
-  for (int k = 0; k < D; ++k) {
-    xs[k].resize(static_cast<size_t>(std::min(where.count, kSamplesPerPoll)));
-    vs[k].resize(xs[k].size());
-  }
+  ChunkBuffers<D> buf(where.count, out.jacobian != nullptr || out.divergence != nullptr);
   return ForEachChunk(where.count, should_cancel, [&](int64_t begin, int64_t end) {
-    VelocityChunk<D>(*field, time, where, begin, end, &xs, &vs, out.velocity);
+    VelocityChunk<D>(*field, time, where, begin, end, &buf, out);
   });
 }
 
