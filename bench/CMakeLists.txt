@@ -22,6 +22,6 @@ target_link_libraries(eddy_bench PRIVATE
 # (streaming vs a raw gRPC stream, viewer fan-out CPU, StepSession vs the
 # core).
 #   ./build/bench/eddy_service_bench --benchmark_min_time=1
-add_executable(eddy_service_bench bench_main.cc service_bench.cc)
+add_executable(eddy_service_bench service_bench.cc)
 target_link_libraries(eddy_service_bench PRIVATE
-  eddy_service eddy_field benchmark::benchmark eddy_warnings)
+  eddy_service benchmark::benchmark eddy_warnings)

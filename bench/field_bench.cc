@@ -177,24 +177,17 @@ void BM_CurlNoise3_Pointwise(benchmark::State& state) {
 }
 BENCHMARK(BM_CurlNoise3_Pointwise);
 
-// Velocity and exact Jacobian (second derivatives through Jet2).
+// Velocity and exact Jacobian (the kernel's second derivatives),
+// CurlNoise3<float>::VelocityJacobianBatch over one batch.
 void BM_CurlNoise3Jacobian(benchmark::State& state) {
   const CurlNoise3<float> field(FourOctaves());
   const Points<3> pts(kBatch, kExtent);
   Out3 out(kBatch);
-  std::vector<float> trace(kBatch);
+  std::vector<glm::mat3> jac(kBatch);
   for (auto _ : state) {
-    for (size_t i = 0; i < kBatch; ++i) {
-      glm::mat3 j;
-      const glm::vec3 v = field.VelocityJacobian(
-          glm::vec3(pts.axis[0][i], pts.axis[1][i], pts.axis[2][i]), 0.f, &j);
-      out.axis[0][i] = v.x;
-      out.axis[1][i] = v.y;
-      out.axis[2][i] = v.z;
-      trace[i] = j[0][0] + j[1][1] + j[2][2];
-    }
+    field.VelocityJacobianBatch(View(pts), 0.f, out.View(), jac.data());
     benchmark::DoNotOptimize(out.axis[0].data());
-    benchmark::DoNotOptimize(trace.data());
+    benchmark::DoNotOptimize(jac.data());
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
