@@ -9,7 +9,9 @@
 //   2D: ψ' = r(d/d0) ψ
 //   3D: ψ' = α ψ + (1 - α) n (n·ψ),  α = r(d/d0)
 // so the flow has zero normal velocity on every surface and stays
-// divergence-free (it is still a curl).
+// divergence-free (it is still a curl). Where d >= d0 (outside every
+// shape's influence band) r = 1 and ψ' = ψ exactly: the modulation is
+// skipped there, and the potential is the unmodulated one bit for bit.
 //
 // Everything is written over a generic scalar S so that gradients and
 // Hessians of d and n (needed for the exact velocity and Jacobian) come from
@@ -114,6 +116,16 @@ class Obstacles {
     }
   }
 
+  // Whether x (over any scalar S: its value is used) is in the influence
+  // band, d(x) / d0 < 1, where the ramp differs from 1. The test is the
+  // ramp's own (ObstacleRamp of d * (1 / d0)).
+  template <typename S>
+  bool Influences(const std::array<S, D>& x) const {
+    std::array<T, D> xv;
+    for (int k = 0; k < D; ++k) xv[k] = ValueOf(x[k]);
+    return Distance(xv) * (T(1) / influence_) < T(1);
+  }
+
   // Distance only (plain scalar), e.g. for respawning particles.
   T Distance(const std::array<T, D>& x) const {
     T d = 0;
@@ -200,6 +212,7 @@ class Obstacles {
 template <typename T, typename S>
 void ModulatePotential3(const Obstacles<T, 3>& obstacles, const std::array<S, 3>& x,
                         std::array<S, 3>* psi) {
+  if (!obstacles.Influences(x)) return;  // r = 1: the identity
   S d(T(0));
   std::array<S, 3> n{};
   obstacles.Distance(x, &d, &n);
@@ -212,6 +225,7 @@ void ModulatePotential3(const Obstacles<T, 3>& obstacles, const std::array<S, 3>
 // Bridson's modulation of a scalar potential (2D) in place.
 template <typename T, typename S>
 void ModulatePotential2(const Obstacles<T, 2>& obstacles, const std::array<S, 2>& x, S* psi) {
+  if (!obstacles.Influences(x)) return;  // r = 1: the identity
   S d(T(0));
   std::array<S, 2> n{};
   obstacles.Distance(x, &d, &n);

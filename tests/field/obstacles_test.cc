@@ -158,6 +158,40 @@ TEST(Obstacles, ModulationRemovesTheNormalPartOnTheSurfaceAndNothingFarAway) {
   }
 }
 
+// The modulation is skipped exactly where the ramp is 1: from d = d0 out.
+// There a jet potential keeps its value and derivatives bit for bit; just
+// inside the band both change.
+TEST(Obstacles, InfluenceBandEndsWhereTheRampReachesOne) {
+  const double influence = 0.5;
+  const Obstacles<double, 3> obstacles(Params({Sphere({0, 0, 0}, 1)}, influence));
+  using J = Jet1<double, 3>;
+  auto at = [](double x) {
+    return std::array<J, 3>{J::Variable(x, 0), J::Variable(0, 1), J::Variable(0, 2)};
+  };
+  auto psi0 = [] {
+    std::array<J, 3> psi;
+    for (int c = 0; c < 3; ++c) {
+      psi[c].v = 0.3 * (c + 1);
+      for (int k = 0; k < 3; ++k) psi[c].d[k] = 0.1 * (c + 1) - 0.2 * k;
+    }
+    return psi;
+  };
+  EXPECT_FALSE(obstacles.Influences(at(1.5)));  // d = d0: r(1) = 1
+  EXPECT_FALSE(obstacles.Influences(at(3)));
+  EXPECT_TRUE(obstacles.Influences(at(1.4999)));
+  EXPECT_TRUE(obstacles.Influences(at(0.2)));  // inside the sphere
+  std::array<J, 3> psi = psi0();
+  ModulatePotential3(obstacles, at(1.5), &psi);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(psi[c].v, psi0()[c].v);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(psi[c].d[k], psi0()[c].d[k]);
+  }
+  psi = psi0();
+  ModulatePotential3(obstacles, at(1.4), &psi);
+  EXPECT_NE(psi[1].v, psi0()[1].v);  // the tangential part is damped
+  EXPECT_NE(psi[1].d[0], psi0()[1].d[0]);
+}
+
 TEST(Obstacles, InvalidParamsNameTheField) {
   auto expect_error = [](const ObstacleParams& p, int dimension, const std::string& needle) {
     const absl::Status s = ValidateObstacleParams(p, dimension, "obstacles.");
