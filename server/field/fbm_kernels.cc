@@ -33,6 +33,31 @@ struct Args {
   FbmBlock2<T>* block2;  // the same block, for second derivatives; else null
 };
 
+// Grad4 (noise.h) as a table: component k of hash h (0..31) is 0 when
+// k = h >> 3, else -1 or 1 by the next of h's bits 0, 1, 2 in axis order.
+template <typename T>
+struct Grad4Table {
+  T g[4][32];
+};
+template <typename T>
+constexpr Grad4Table<T> MakeGrad4Table() {
+  Grad4Table<T> t{};
+  for (int h = 0; h < 32; ++h) {
+    int bit = 0;
+    for (int k = 0; k < 4; ++k) {
+      if (k == (h >> 3)) {
+        t.g[k][h] = T(0);
+      } else {
+        t.g[k][h] = ((h >> bit) & 1) ? T(-1) : T(1);
+        ++bit;
+      }
+    }
+  }
+  return t;
+}
+template <typename T>
+inline constexpr Grad4Table<T> kGrad4 = MakeGrad4Table<T>();
+
 }  // namespace fbm_kernels_internal
 }  // namespace eddy
 #endif  // EDDY_SERVER_FIELD_FBM_KERNELS_ARGS_
@@ -280,11 +305,23 @@ HWY_INLINE void Grad2(D d, VI<D> h, V<D>* gx, V<D>* gy) {
 }
 
 // Grad4 (noise.h) of hashes h & 31: component h >> 3 is zero, the others
-// are ±1 by the bits 0, 1, 2 of h in axis order.
+// are ±1 by the bits 0, 1, 2 of h in axis order. AVX-512 floats look the
+// table up (two permutes and a blend per component); others compute it.
 template <class D>
 HWY_INLINE void Grad4(D d, VI<D> h, V<D> (&g)[4]) {
+  using T = hn::TFromD<D>;
   const IndexTag<D> di;
   h = hn::And(h, hn::Set(di, 31));
+  if constexpr (sizeof(T) == 4 && hn::MaxLanes(D()) == 16) {
+    const auto& table = fbm_kernels_internal::kGrad4<T>;
+    const auto idx = hn::IndicesFromVec(d, hn::And(h, hn::Set(di, 15)));
+    const auto upper = hn::RebindMask(d, hn::Gt(h, hn::Set(di, 15)));
+    for (int k = 0; k < 4; ++k) {
+      g[k] = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, table.g[k] + 16), idx),
+                            hn::TableLookupLanes(hn::LoadU(d, table.g[k]), idx));
+    }
+    return;
+  }
   const VI<D> one = hn::Set(di, 1);
   const VI<D> za = hn::ShiftRight<3>(h);
   const VI<D> s0 = hn::Sub(one, hn::ShiftLeft<1>(hn::And(h, one)));
@@ -379,11 +416,16 @@ HWY_INLINE ValueGrad<D> Noise2(D d, const int32_t* pairs, const Axis<D>& ax, con
   return Lerp<1, 2, kOrder>(x0, x1, ay.fade, ay.dfade, ay.ddfade);
 }
 
-// Noise4 with gradient (x, y, z); the fourth axis (time) is not spatial.
-// Lerps as noise.h's Noise4: along x, then y, z and w.
-template <int kOrder, class D>
-HWY_INLINE ValueGrad<D> Noise4(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay,
-                               const Axis<D>& az, const Axis<D>& aw) {
+// The hashes of a 4D cell, as pairs: corner ijk + 8l has hash byte l of
+// hash[ijk]. Gathered for every channel before any arithmetic, as Hash3.
+template <class D>
+struct Hashes4 {
+  VI<D> hash[8];
+};
+
+template <class D>
+HWY_INLINE Hashes4<D> Hash4(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay,
+                            const Axis<D>& az, const Axis<D>& aw) {
   // Level by level: p[X + i] + Y, then p[. + j] + Z, then p[. + k] + W, then
   // the hashes p[. + l]; index (i, j, k, l) packed as i + 2j + 4k + 8l.
   const VI<D> pX = Pair(d, pairs, ax.cell);
@@ -400,8 +442,17 @@ HWY_INLINE ValueGrad<D> Noise4(D d, const int32_t* pairs, const Axis<D>& ax, con
     c[ij] = hn::Add(Low(d, p), aw.cell);       // k = 0
     c[ij + 4] = hn::Add(High(d, p), aw.cell);  // k = 1
   }
-  VI<D> hash[8];  // pairs: corner ijk + 8l has hash hash[ijk] byte l
-  for (int ijk = 0; ijk < 8; ++ijk) hash[ijk] = Pair(d, pairs, c[ijk]);
+  Hashes4<D> h;
+  for (int ijk = 0; ijk < 8; ++ijk) h.hash[ijk] = Pair(d, pairs, c[ijk]);
+  return h;
+}
+
+// Noise4 with gradient (x, y, z); the fourth axis (time) is not spatial.
+// Lerps as noise.h's Noise4: along x, then y, z and w.
+template <int kOrder, class D>
+HWY_INLINE ValueGrad<D> Noise4(D d, const Hashes4<D>& hashes, const Axis<D>& ax, const Axis<D>& ay,
+                               const Axis<D>& az, const Axis<D>& aw) {
+  const VI<D>(&hash)[8] = hashes.hash;
   auto corner = [&](int k) {
     const VI<D> h = (k & 8) ? High(d, hash[k & 7]) : Low(d, hash[k & 7]);
     V<D> g[4];
@@ -530,9 +581,13 @@ HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
       axes[kDims] = SetAxis<kOrder>(d, hn::Set(d, q), nonic);
     }
     if constexpr (kDims == 3 && kTime) {
+      Hashes4<D> h[3];
       for (int c = 0; c < channels; ++c) {
-        Accumulate<3, kOrder>(
-            d, args, b, Noise4<kOrder>(d, args.pairs[c], axes[0], axes[1], axes[2], axes[3]), c, i);
+        h[c] = Hash4(d, args.pairs[c], axes[0], axes[1], axes[2], axes[3]);
+      }
+      for (int c = 0; c < channels; ++c) {
+        Accumulate<3, kOrder>(d, args, b,
+                              Noise4<kOrder>(d, h[c], axes[0], axes[1], axes[2], axes[3]), c, i);
       }
     } else if constexpr (kDims == 3 || kTime) {
       // 3D noise: steady 3D, or 2D with the time axis.
