@@ -251,8 +251,8 @@ HWY_INLINE VI<D> High(D, VI<D> pair) {
 
 // Grad3Table (noise_kernels.h) at hashes h & 15 as reals: one permute per
 // component where a vector holds the 16 entries (AVX-512 floats), two and
-// a blend where it holds 8 (AVX2 floats), else Grad3Vector's integer
-// formula (the same ±1/0 values).
+// a blend where it holds 8 (AVX2 floats, AVX-512 doubles), else noise.h's
+// Grad3 rule computed on integers (the same ±1/0 values).
 template <class D>
 HWY_INLINE void Grad3(D d, VI<D> h, V<D>* gx, V<D>* gy, V<D>* gz) {
   using T = hn::TFromD<D>;
@@ -265,6 +265,18 @@ HWY_INLINE void Grad3(D d, VI<D> h, V<D>* gx, V<D>* gy, V<D>* gz) {
     *gx = hn::TableLookupLanes(hn::LoadU(d, G::kX), idx);
     *gy = hn::TableLookupLanes(hn::LoadU(d, G::kY), idx);
     *gz = hn::TableLookupLanes(hn::LoadU(d, G::kZ), idx);
+  } else if constexpr (sizeof(T) == 8 && kLanes == 8) {
+    // AVX-512 doubles: 64-bit indices, two 8-entry halves and a blend.
+    const hn::Rebind<int64_t, D> di64;
+    const auto h64 = hn::PromoteTo(di64, h);
+    const auto idx = hn::IndicesFromVec(d, hn::And(h64, hn::Set(di64, 7)));
+    const auto upper = hn::RebindMask(d, hn::Gt(h64, hn::Set(di64, 7)));
+    *gx = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kX + 8), idx),
+                         hn::TableLookupLanes(hn::LoadU(d, G::kX), idx));
+    *gy = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kY + 8), idx),
+                         hn::TableLookupLanes(hn::LoadU(d, G::kY), idx));
+    *gz = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kZ + 8), idx),
+                         hn::TableLookupLanes(hn::LoadU(d, G::kZ), idx));
   } else if constexpr (sizeof(T) == 4 && kLanes == 8) {
     const auto idx = hn::IndicesFromVec(d, hn::And(h, hn::Set(di, 7)));
     const auto upper = hn::RebindMask(d, hn::Gt(h, hn::Set(di, 7)));
