@@ -149,8 +149,8 @@ class CurlNoise3 final : public VelocityField<T, 3> {
     using J1 = Jet1<T, 3>;
     const Permutation* const perms[3] = {&perms_[0], &perms_[1], &perms_[2]};
     b->SetPoints(n, x, y, z);
-    FbmGradientBlock(bands_, perms, 3, 3, TimeDependent(), t * inv_time_scale_, b);
     if (obstacles_.empty()) {
+      CurlPotentialBlock(bands_, perms, TimeDependent(), t * inv_time_scale_, b);
       // v = ∇×ψ = (∂2ψ3 − ∂3ψ2, ∂3ψ1 − ∂1ψ3, ∂1ψ2 − ∂2ψ1).
       const auto& g = b->gradient;
       for (int i = 0; i < n; ++i) {
@@ -160,6 +160,8 @@ class CurlNoise3 final : public VelocityField<T, 3> {
       }
       return;
     }
+    // The modulation needs the whole gradient of every channel.
+    FbmGradientBlock(bands_, perms, 3, 3, TimeDependent(), t * inv_time_scale_, b);
     for (int i = 0; i < n; ++i) {
       std::array<J1, 3> psi;
       for (int c = 0; c < 3; ++c) {

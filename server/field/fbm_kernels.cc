@@ -31,6 +31,7 @@ struct Args {
   T time_coord;
   FbmBlock<T>* block;
   FbmBlock2<T>* block2;  // the same block, for second derivatives; else null
+  bool skip_own_axis;    // channel c's derivative along axis c is not needed
 };
 
 // Grad4 (noise.h) as a table: component k of hash h (0..31) is 0 when
@@ -194,8 +195,9 @@ struct ValueGrad {
 // With kOrder = 2 the Hessian too, by the product rule once more:
 //   h_ij = a_ij + t (b_ij - a_ij) + [i = kAxis] dt D_j + [j = kAxis] dt D_i
 //          + [i = j = kAxis] ddt (b - a),   D_k = b.g[k] - a.g[k],
-// with the two dt terms of h_kk summed as (dt + dt) D_k.
-template <int kAxis, int kGrads, int kOrder, class D>
+// with the two dt terms of h_kk summed as (dt + dt) D_k. Gradient component
+// kSkip (if >= 0, first order only) is not computed.
+template <int kAxis, int kGrads, int kOrder, int kSkip = -1, class D>
 HWY_INLINE ValueGrad<D> Lerp(const ValueGrad<D>& a, const ValueGrad<D>& b, V<D> t, V<D> dt,
                              V<D> ddt) {
   ValueGrad<D> r = a;  // components k >= kGrads are not used
@@ -203,6 +205,7 @@ HWY_INLINE ValueGrad<D> Lerp(const ValueGrad<D>& a, const ValueGrad<D>& b, V<D> 
   r.v = hn::Add(a.v, hn::Mul(t, diff));
   V<D> dg[3];
   for (int k = 0; k < kGrads; ++k) {
+    if (k == kSkip) continue;
     dg[k] = hn::Sub(b.g[k], a.g[k]);
     r.g[k] = hn::Add(a.g[k], hn::Mul(t, dg[k]));
     if (k == kAxis) r.g[k] = hn::Add(r.g[k], hn::Mul(dt, diff));
@@ -387,23 +390,23 @@ HWY_INLINE Hashes3<D> Hash3(D d, const int32_t* pairs, const Axis<D>& ax, const 
 // Noise3 with gradient, as Noise3Gradient (noise_kernels.h): lerps along x
 // as soon as both corners are known, then y, then z. kGrads = 2 leaves out
 // ∂/∂z (the time axis of 2D fields).
-template <int kGrads, int kOrder, class D>
+template <int kGrads, int kOrder, int kSkip = -1, class D>
 HWY_INLINE ValueGrad<D> Noise3(D d, const Hashes3<D>& h, const Axis<D>& ax, const Axis<D>& ay,
                                const Axis<D>& az) {
   // Corners (0, 1), (2, 3), (4, 5), (6, 7): hashes p[AA] p[BA], p[AB] p[BB],
   // p[AA + 1] p[BA + 1], p[AB + 1] p[BB + 1].
   auto along_x = [&](VI<D> h0, VI<D> h1, int k) {
-    return Lerp<0, 3, kOrder>(Corner3<kOrder>(d, h0, k, ax, ay, az),
-                              Corner3<kOrder>(d, h1, k + 1, ax, ay, az), ax.fade, ax.dfade,
-                              ax.ddfade);
+    return Lerp<0, 3, kOrder, kSkip>(Corner3<kOrder>(d, h0, k, ax, ay, az),
+                                     Corner3<kOrder>(d, h1, k + 1, ax, ay, az), ax.fade, ax.dfade,
+                                     ax.ddfade);
   };
   const ValueGrad<D> x0 = along_x(Low(d, h.aa), Low(d, h.ba), 0);
   const ValueGrad<D> x1 = along_x(Low(d, h.ab), Low(d, h.bb), 2);
-  const ValueGrad<D> y0 = Lerp<1, 3, kOrder>(x0, x1, ay.fade, ay.dfade, ay.ddfade);
+  const ValueGrad<D> y0 = Lerp<1, 3, kOrder, kSkip>(x0, x1, ay.fade, ay.dfade, ay.ddfade);
   const ValueGrad<D> x2 = along_x(High(d, h.aa), High(d, h.ba), 4);
   const ValueGrad<D> x3 = along_x(High(d, h.ab), High(d, h.bb), 6);
-  const ValueGrad<D> y1 = Lerp<1, 3, kOrder>(x2, x3, ay.fade, ay.dfade, ay.ddfade);
-  return Lerp<(kGrads == 3 ? 2 : -1), kGrads, kOrder>(y0, y1, az.fade, az.dfade, az.ddfade);
+  const ValueGrad<D> y1 = Lerp<1, 3, kOrder, kSkip>(x2, x3, ay.fade, ay.dfade, ay.ddfade);
+  return Lerp<(kGrads == 3 ? 2 : -1), kGrads, kOrder, kSkip>(y0, y1, az.fade, az.dfade, az.ddfade);
 }
 
 // Noise2 with gradient (x, y).
@@ -429,7 +432,7 @@ HWY_INLINE ValueGrad<D> Noise2(D d, const int32_t* pairs, const Axis<D>& ax, con
 }
 
 // The hashes of a 4D cell, as pairs: corner ijk + 8l has hash byte l of
-// hash[ijk]. Gathered for every channel before any arithmetic, as Hash3.
+// hash[ijk].
 template <class D>
 struct Hashes4 {
   VI<D> hash[8];
@@ -461,7 +464,7 @@ HWY_INLINE Hashes4<D> Hash4(D d, const int32_t* pairs, const Axis<D>& ax, const 
 
 // Noise4 with gradient (x, y, z); the fourth axis (time) is not spatial.
 // Lerps as noise.h's Noise4: along x, then y, z and w.
-template <int kOrder, class D>
+template <int kOrder, int kSkip = -1, class D>
 HWY_INLINE ValueGrad<D> Noise4(D d, const Hashes4<D>& hashes, const Axis<D>& ax, const Axis<D>& ay,
                                const Axis<D>& az, const Axis<D>& aw) {
   const VI<D>(&hash)[8] = hashes.hash;
@@ -488,13 +491,14 @@ HWY_INLINE ValueGrad<D> Noise4(D d, const Hashes4<D>& hashes, const Axis<D>& ax,
       ValueGrad<D> x[2];
       for (int j = 0; j < 2; ++j) {
         const int base = 2 * j + 4 * kk + 8 * l;
-        x[j] = Lerp<0, 3, kOrder>(corner(base), corner(base + 1), ax.fade, ax.dfade, ax.ddfade);
+        x[j] =
+            Lerp<0, 3, kOrder, kSkip>(corner(base), corner(base + 1), ax.fade, ax.dfade, ax.ddfade);
       }
-      y[kk] = Lerp<1, 3, kOrder>(x[0], x[1], ay.fade, ay.dfade, ay.ddfade);
+      y[kk] = Lerp<1, 3, kOrder, kSkip>(x[0], x[1], ay.fade, ay.dfade, ay.ddfade);
     }
-    z[l] = Lerp<2, 3, kOrder>(y[0], y[1], az.fade, az.dfade, az.ddfade);
+    z[l] = Lerp<2, 3, kOrder, kSkip>(y[0], y[1], az.fade, az.dfade, az.ddfade);
   }
-  return Lerp<-1, 3, kOrder>(z[0], z[1], aw.fade, aw.dfade, aw.ddfade);
+  return Lerp<-1, 3, kOrder, kSkip>(z[0], z[1], aw.fade, aw.dfade, aw.ddfade);
 }
 
 using fbm_kernels_internal::Args;
@@ -502,7 +506,7 @@ using fbm_kernels_internal::Args;
 // Adds band weight times noise to channel c's sums at lanes [i, i + N):
 // value += w n, gradient += ∇n (w f) (+ ∇w n with a region), as FbmGradient3;
 // with kOrder = 2 also Hessian += H_n (w f²) (+ H_w n + f (∇w ∇nᵀ + ∇n ∇wᵀ)).
-template <int kDims, int kOrder, class D, typename T = hn::TFromD<D>>
+template <int kDims, int kOrder, int kSkip = -1, class D, typename T = hn::TFromD<D>>
 HWY_INLINE void Accumulate(D d, const Args<T>& args, int b, const ValueGrad<D>& n, int c,
                            size_t i) {
   const FbmBands<T>& bands = *args.bands;
@@ -518,6 +522,7 @@ HWY_INLINE void Accumulate(D d, const Args<T>& args, int b, const ValueGrad<D>& 
     const V<D> wf = hn::Set(d, a * f);
     hn::Store(hn::Add(hn::Load(d, value), hn::Mul(hn::Set(d, a), n.v)), d, value);
     for (int k = 0; k < kDims; ++k) {
+      if (k == kSkip) continue;
       T* g = blk->gradient[c][k] + i;
       hn::Store(hn::Add(hn::Load(d, g), hn::Mul(n.g[k], wf)), d, g);
     }
@@ -542,6 +547,7 @@ HWY_INLINE void Accumulate(D d, const Args<T>& args, int b, const ValueGrad<D>& 
   V<D> dw[3];  // ∇w
   for (int k = 0; k < kDims; ++k) {
     dw[k] = hn::Mul(hn::Load(d, blk->blend_grad[k] + i), ag1);
+    if (k == kSkip) continue;
     T* g = blk->gradient[c][k] + i;
     V<D> sum = hn::Add(hn::Load(d, g), hn::Mul(n.g[k], wf));
     sum = hn::Add(sum, hn::Mul(dw[k], n.v));
@@ -593,18 +599,28 @@ HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
       axes[kDims] = SetAxis<kOrder>(d, hn::Set(d, q), nonic);
     }
     if constexpr (kDims == 3 && kTime) {
-      Hashes4<D> h[3];
+      // Channel by channel: with 15 gathers each, the channels' hashes
+      // gathered up front only add spills.
       for (int c = 0; c < channels; ++c) {
-        h[c] = Hash4(d, args.pairs[c], axes[0], axes[1], axes[2], axes[3]);
-      }
-      for (int c = 0; c < channels; ++c) {
-        Accumulate<3, kOrder>(d, args, b,
-                              Noise4<kOrder>(d, h[c], axes[0], axes[1], axes[2], axes[3]), c, i);
+        const Hashes4<D> h = Hash4(d, args.pairs[c], axes[0], axes[1], axes[2], axes[3]);
+        Accumulate<3, kOrder>(d, args, b, Noise4<kOrder>(d, h, axes[0], axes[1], axes[2], axes[3]),
+                              c, i);
       }
     } else if constexpr (kDims == 3 || kTime) {
       // 3D noise: steady 3D, or 2D with the time axis.
       Hashes3<D> h[3];
       for (int c = 0; c < channels; ++c) h[c] = Hash3(d, args.pairs[c], axes[0], axes[1], axes[2]);
+      if constexpr (kDims == 3 && kOrder == 1) {
+        if (args.skip_own_axis) {
+          Accumulate<3, 1, 0>(d, args, b, Noise3<3, 1, 0>(d, h[0], axes[0], axes[1], axes[2]), 0,
+                              i);
+          Accumulate<3, 1, 1>(d, args, b, Noise3<3, 1, 1>(d, h[1], axes[0], axes[1], axes[2]), 1,
+                              i);
+          Accumulate<3, 1, 2>(d, args, b, Noise3<3, 1, 2>(d, h[2], axes[0], axes[1], axes[2]), 2,
+                              i);
+          continue;
+        }
+      }
       for (int c = 0; c < channels; ++c) {
         Accumulate<kDims, kOrder>(d, args, b,
                                   Noise3<kDims, kOrder>(d, h[c], axes[0], axes[1], axes[2]), c, i);
@@ -709,7 +725,7 @@ Args<T> Prepare(const FbmBands<T>& bands, const Permutation* const* perms, int c
       RegionBlend<T, 2, Jet1<T, 2>>(bands, block, nullptr);
     }
   }
-  return Args<T>{&bands, pairs, channels, dims, has_time, time_coord, block, block2};
+  return Args<T>{&bands, pairs, channels, dims, has_time, time_coord, block, block2, false};
 }
 
 }  // namespace
@@ -726,6 +742,24 @@ void FbmGradientBlock(const FbmBands<double>& bands, const Permutation* const* p
   const int32_t* pairs[3];
   HWY_DYNAMIC_DISPATCH(GradientBlockF64)
   (Prepare<double>(bands, perms, channels, dims, has_time, time_coord, block, nullptr, pairs));
+}
+
+void CurlPotentialBlock(const FbmBands<float>& bands, const Permutation* const* perms,
+                        bool has_time, float time_coord, FbmBlock<float>* block) {
+  const int32_t* pairs[3];
+  Args<float> args =
+      Prepare<float>(bands, perms, 3, 3, has_time, time_coord, block, nullptr, pairs);
+  args.skip_own_axis = true;
+  HWY_DYNAMIC_DISPATCH(GradientBlockF32)(args);
+}
+
+void CurlPotentialBlock(const FbmBands<double>& bands, const Permutation* const* perms,
+                        bool has_time, double time_coord, FbmBlock<double>* block) {
+  const int32_t* pairs[3];
+  Args<double> args =
+      Prepare<double>(bands, perms, 3, 3, has_time, time_coord, block, nullptr, pairs);
+  args.skip_own_axis = true;
+  HWY_DYNAMIC_DISPATCH(GradientBlockF64)(args);
 }
 
 void FbmGradientHessianBlock(const FbmBands<float>& bands, const Permutation* const* perms,

@@ -82,6 +82,16 @@ void FbmGradientBlock(const FbmBands<float>& bands, const Permutation* const* pe
 void FbmGradientBlock(const FbmBands<double>& bands, const Permutation* const* perms, int channels,
                       int dims, bool has_time, double time_coord, FbmBlock<double>* block);
 
+// CurlPotentialBlock: FbmGradientBlock of a 3D vector potential (three
+// channels, dims = 3) for its curl alone, which never uses channel c's
+// derivative along axis c: gradient[c][c] is unspecified (left 0 where
+// skipping it saves work: steady fields), every other output is
+// FbmGradientBlock's, bit for bit.
+void CurlPotentialBlock(const FbmBands<float>& bands, const Permutation* const* perms,
+                        bool has_time, float time_coord, FbmBlock<float>* block);
+void CurlPotentialBlock(const FbmBands<double>& bands, const Permutation* const* perms,
+                        bool has_time, double time_coord, FbmBlock<double>* block);
+
 // FbmGradientBlock with the Hessians too: hessian[c][kHessianSlot[a][b]][i]
 // = ∂² channel c / ∂x_a ∂x_b (spatial axes a, b < dims). Values and
 // gradients are FbmGradientBlock's, bit for bit; the Hessians equal

@@ -276,6 +276,54 @@ TEST_F(Simd, Steady3DEqualsThePointKernelBitForBitDouble) {
   ExpectSteady3DEqualsPointKernel<double>();
 }
 
+// CurlPotentialBlock gives FbmGradientBlock's bits for everything but
+// channel c's derivative along axis c, on every target.
+template <typename T>
+void ExpectCurlPotentialIsTheGradientKernelLessItsOwnAxes() {
+  const std::vector<std::array<T, 3>> pts = TestPoints<T>();
+  for (bool time : {false, true}) {
+    for (bool region : {false, true}) {
+      Case c;
+      c.has_time = time;
+      c.region = region;
+      const FbmBands<T> bands(ParamsOf(c));
+      const Permutation p0(5), p1(Permutation::ChannelSeed(5, 1)),
+          p2(Permutation::ChannelSeed(5, 2));
+      const Permutation* const perms[3] = {&p0, &p1, &p2};
+      for (SimdTarget t : SupportedSimdTargets()) {
+        SCOPED_TRACE(SimdTargetName(t));
+        ASSERT_TRUE(UseSimdTarget(t).ok());
+        FbmBlock<T> full, curl;
+        for (size_t start = 0; start < pts.size(); start += FbmBlock<T>::kSize) {
+          const int n = static_cast<int>(std::min<size_t>(FbmBlock<T>::kSize, pts.size() - start));
+          T x[3][FbmBlock<T>::kSize];
+          for (int i = 0; i < n; ++i) {
+            for (int k = 0; k < 3; ++k) x[k][i] = pts[start + i][k];
+          }
+          full.SetPoints(n, x[0], x[1], x[2]);
+          curl.SetPoints(n, x[0], x[1], x[2]);
+          FbmGradientBlock(bands, perms, 3, 3, time, T(0.37), &full);
+          CurlPotentialBlock(bands, perms, time, T(0.37), &curl);
+          for (int i = 0; i < n; ++i) {
+            for (int ch = 0; ch < 3; ++ch) {
+              for (int k = 0; k < 3; ++k) {
+                if (k == ch) continue;  // unspecified
+                ASSERT_TRUE(SameBits(curl.gradient[ch][k][i], full.gradient[ch][k][i]))
+                    << "time " << time << " region " << region << " point " << start + i;
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST_F(Simd, CurlPotentialIsTheGradientKernelLessItsOwnAxes) {
+  ExpectCurlPotentialIsTheGradientKernelLessItsOwnAxes<float>();
+  ExpectCurlPotentialIsTheGradientKernelLessItsOwnAxes<double>();
+}
+
 // Every case equals FbmNoise on jets (the definition, fbm.h) to rounding:
 // this checks the 2D and 4D (time-varying) kernels' values and gradients,
 // and every kernel's Hessians against Jet2.
