@@ -243,19 +243,22 @@ inline void FbmGradient3(const FbmBands<T>& bands, const Permutation* const (&pe
     const V q(x.x * f + shift * T(kFbmOctaveShift[0]), x.y * f + shift * T(kFbmOctaveShift[1]),
               x.z * f + shift * T(kFbmOctaveShift[2]));
     const Noise3Cell<T> cell(q, bands.fade);
-    // Band weight w = a (1 + (g - 1) s(x)) and its gradient a (g - 1) ∇s.
-    T w = bands.amplitude[i];
+    // Band weight w = a (1 + (g - 1) s(x)) and its gradient a (g - 1) ∇s;
+    // the value is (n a) (s (g - 1) + 1), as FbmNoise computes it.
+    const T a = bands.amplitude[i];
+    T w = a, s1 = T(1);
     V dw(T(0));
     if (bands.region_enabled) {
       const T g1 = bands.region_gain[i] - T(1);
-      w = bands.amplitude[i] * (blend.v * g1 + T(1));
-      dw = blend_grad * (bands.amplitude[i] * g1);
+      s1 = blend.v * g1 + T(1);
+      w = a * s1;
+      dw = blend_grad * (a * g1);
     }
     const T wf = w * f;
     for (int c = 0; c < C; ++c) {
       V g;
       const T n = Noise3Gradient(*perms[c], cell, &g);
-      value[c] += w * n;
+      value[c] += bands.region_enabled ? n * a * s1 : a * n;
       gradient[c] += g * wf;
       if (bands.region_enabled) gradient[c] += dw * n;
     }

@@ -536,14 +536,14 @@ HWY_INLINE void Accumulate(D d, const Args<T>& args, int b, const ValueGrad<D>& 
     }
     return;
   }
-  // Band weight w = a (1 + (g - 1) s(x)) and its gradient a (g - 1) ∇s.
+  // Band weight w = a (1 + (g - 1) s(x)) and its gradient a (g - 1) ∇s; the
+  // value is (n a) (s (g - 1) + 1), fbm.h's expression.
   const T g1 = bands.region_gain[b] - T(1);
-  const V<D> w =
-      hn::Mul(hn::Set(d, a),
-              hn::Add(hn::Mul(hn::Load(d, blk->blend + i), hn::Set(d, g1)), hn::Set(d, T(1))));
+  const V<D> s1 = hn::Add(hn::Mul(hn::Load(d, blk->blend + i), hn::Set(d, g1)), hn::Set(d, T(1)));
+  const V<D> w = hn::Mul(hn::Set(d, a), s1);
   const V<D> wf = hn::Mul(w, hn::Set(d, f));
   const V<D> ag1 = hn::Set(d, a * g1);
-  hn::Store(hn::Add(hn::Load(d, value), hn::Mul(w, n.v)), d, value);
+  hn::Store(hn::Add(hn::Load(d, value), hn::Mul(hn::Mul(n.v, hn::Set(d, a)), s1)), d, value);
   V<D> dw[3];  // ∇w
   for (int k = 0; k < kDims; ++k) {
     dw[k] = hn::Mul(hn::Load(d, blk->blend_grad[k] + i), ag1);
