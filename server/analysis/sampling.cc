@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "glm/glm.hpp"
+#include "server/field/fbm_kernels.h"
 #include "server/field/field.h"
 #include "server/field/jet.h"
 #include "server/field/noise.h"
@@ -97,9 +98,50 @@ absl::Status SampleWith(const Sampler& noise, const SampleSet& where, double* va
   });
 }
 
+// 2D and 3D noise by the SIMD kernel (fbm_kernels.h), block by block:
+// Perlin noise is one band of frequency and amplitude 1, whose value and
+// gradient are Noise2/Noise3's (fbm.h's expression is a_0 N(x * 1 + 0)).
+template <int D>
+absl::Status SampleNoiseByKernel(const FbmParams& fbm, uint64_t seed, const SampleSet& where,
+                                 double* values, double* gradients,
+                                 const std::function<bool()>& should_cancel) {
+  const FbmBands<double> bands(fbm);
+  const Permutation perm(seed);
+  const Permutation* const perms[1] = {&perm};
+  constexpr int64_t kBlock = FbmBlock<double>::kSize;
+  FbmBlock<double> block;
+  return ForEachChunk(where.count, should_cancel, [&](int64_t begin, int64_t end) {
+    for (int64_t b = begin; b < end; b += kBlock) {
+      const int n = static_cast<int>(std::min(kBlock, end - b));
+      double xs[D][kBlock];
+      double x[D];
+      for (int j = 0; j < n; ++j) {
+        where.Position(b + j, x);
+        for (int k = 0; k < D; ++k) xs[k][j] = x[k];
+      }
+      block.SetPoints(n, xs[0], xs[1], D == 3 ? xs[D - 1] : nullptr);
+      FbmGradientBlock(bands, perms, 1, D, /*has_time=*/false, 0.0, &block);
+      for (int j = 0; j < n; ++j) {
+        values[b + j] = block.value[0][j];
+        if (gradients == nullptr) continue;
+        for (int k = 0; k < D; ++k) gradients[(b + j) * D + k] = block.gradient[0][k][j];
+      }
+    }
+  });
+}
+
 template <int D>
 absl::Status SampleNoiseD(const NoiseParams& params, const SampleSet& where, double* values,
                           double* gradients, const std::function<bool()>& should_cancel) {
+  if constexpr (D == 2 || D == 3) {
+    FbmParams fbm = params.fbm;
+    if (params.kind == NoiseKind::kPerlin) {
+      fbm = FbmParams();
+      fbm.octaves = 1;
+      fbm.frequency = 1;
+    }
+    return SampleNoiseByKernel<D>(fbm, params.seed, where, values, gradients, should_cancel);
+  }
   switch (params.kind) {
     case NoiseKind::kPerlin:
       return SampleWith(PerlinSampler<D>(params.seed), where, values, gradients, should_cancel);

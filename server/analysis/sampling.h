@@ -78,8 +78,9 @@ struct NoiseParams {
 absl::Status ValidateNoiseParams(const NoiseParams& params, const std::string& prefix = "");
 
 // Noise values (and, if `gradients` is not null, analytic gradients) at
-// every sample. Gradients of fBm are exact (forward-mode jets over the same
-// arithmetic as the values). CANCELLED if should_cancel (may be null)
+// every sample. Values are fbm.h's expression bit for bit (up to the sign
+// of a zero); gradients are its exact derivatives, to rounding: 2D and 3D
+// run the SIMD kernels of fbm_kernels.h, 4D forward-mode jets. CANCELLED if should_cancel (may be null)
 // returns true; it is polled every kSamplesPerPoll samples.
 // REQUIRES: ValidateNoiseParams(params).ok(), where.dimension ==
 // params.dimension, `values` holds where.count values and `gradients`

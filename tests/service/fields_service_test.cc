@@ -178,9 +178,11 @@ TEST(SampleNoise, Perlin2And4MatchCoreWithGradients) {
       glm::dvec2 g;
       const double v = Noise2(
           perm, glm::dvec2(request.points().coords(2 * i), request.points().coords(2 * i + 1)), &g);
+      // Values bit for bit; gradients are the SIMD kernel's, which
+      // associates the product rule differently: equal to rounding.
       EXPECT_EQ(response.values(i), v);
-      EXPECT_EQ(response.gradients(2 * i), g.x);
-      EXPECT_EQ(response.gradients(2 * i + 1), g.y);
+      EXPECT_NEAR(response.gradients(2 * i), g.x, 1e-14);
+      EXPECT_NEAR(response.gradients(2 * i + 1), g.y, 1e-14);
     }
   }
   {
@@ -224,8 +226,8 @@ TEST(SampleNoise, FbmMatchesFbmNoiseIn2DAnd3D) {
         using J = Jet1<double, 2>;
         const J v = FbmNoise<2>(
             bands, perm, std::array<J, 2>{J::Variable(x[0], 0), J::Variable(x[1], 1)}, false, 0.0);
-        EXPECT_EQ(response.values(i), v.v);
-        for (int k = 0; k < 2; ++k) EXPECT_EQ(response.gradients(2 * i + k), v.d[k]);
+        EXPECT_EQ(response.values(i), v.v);  // values bit for bit, gradients to rounding
+        for (int k = 0; k < 2; ++k) EXPECT_NEAR(response.gradients(2 * i + k), v.d[k], 1e-12);
       } else {
         using J = Jet1<double, 3>;
         const J v = FbmNoise<3>(
@@ -233,7 +235,7 @@ TEST(SampleNoise, FbmMatchesFbmNoiseIn2DAnd3D) {
             std::array<J, 3>{J::Variable(x[0], 0), J::Variable(x[1], 1), J::Variable(x[2], 2)},
             false, 0.0);
         EXPECT_EQ(response.values(i), v.v);
-        for (int k = 0; k < 3; ++k) EXPECT_EQ(response.gradients(3 * i + k), v.d[k]);
+        for (int k = 0; k < 3; ++k) EXPECT_NEAR(response.gradients(3 * i + k), v.d[k], 1e-12);
       }
     }
   }
