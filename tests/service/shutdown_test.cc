@@ -17,6 +17,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "eddy/v1/fields.grpc.pb.h"
+#include "eddy/v1/studies.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
 #include "tests/support/eddyd_process.h"
@@ -107,16 +108,22 @@ TEST(EddydShutdown, CallsRunningAtTheDeadlineAreCancelledPromptly) {
   constexpr double kGrace = 0.5;
   Eddyd eddyd(kGrace);
   auto channel = eddyd.Connect();
-  auto stub = v1::Fields::NewStub(channel);
-  // Three calls of seconds each (12 octaves, 80^3 points with Jacobians):
-  // still running when the grace period ends.
+  auto stub = v1::Studies::NewStub(channel);
+  // Three calls of seconds each (backward Euler, 2 10^6 Newton steps through
+  // 12-octave curl noise, and their fine RK4 reference): still running when
+  // the grace period ends.
+  v1::RunConvergenceRequest study;
+  study.set_problem(v1::STUDY_PROBLEM_FIELD);
+  study.add_integrators(v1::INTEGRATOR_BACKWARD_EULER);
+  study.add_steps(2'000'000);
+  study.mutable_field()->mutable_fbm()->set_octaves(12);
   std::vector<grpc::Status> results(3);
   std::vector<std::thread> calls;
   for (grpc::Status& result : results) {
     calls.emplace_back([&] {
       grpc::ClientContext context;
-      v1::SampleVelocityResponse response;
-      result = stub->SampleVelocity(&context, GridRequest(80, 12, true), &response);
+      v1::RunConvergenceResponse response;
+      result = stub->RunConvergence(&context, study, &response);
     });
   }
   // Wait until the handlers are at work: eddyd has used CPU for them.
