@@ -169,7 +169,13 @@ class ParticleSystem {
     EDDY_DCHECK_LE(end, size());
     StepStats s;
     if (inertial()) {
-      for (size_t i = begin; i < end; ++i) StepInertial(field, i, &s);
+      if (GetIntegratorInfo(params_.integrator).stepping == Stepping::kImplicit) {
+        for (size_t i = begin; i < end; ++i) StepInertial(field, i, &s);
+      } else {
+        for (size_t b = begin; b < end; b += Block::kBlock) {
+          StepInertialBlock(field, b, std::min(end, b + Block::kBlock), &s);
+        }
+      }
     } else {
       switch (GetIntegratorInfo(params_.integrator).stepping) {
         case Stepping::kImplicit:
@@ -277,6 +283,102 @@ class ParticleSystem {
     SetPosition(i, x1);
     s->force_evaluations += report.function_evaluations;
     if (!report.converged) ++s->newton_failures;
+  }
+
+  // Inertial particles by an explicit method on a block of them, one
+  // VelocityBatch per evaluation of the drag a = (u(x, t) - v) / τ + g. Per
+  // particle the operations are StepInertial's (StepSecondOrder's), so the
+  // results are the same bits, whatever the blocks.
+  // REQUIRES: the integrator is explicit.
+  void StepInertialBlock(const Field& field, size_t begin, size_t end, StepStats* s) {
+    using Phase = particles_internal::PointBlock<T, 2 * D>;  // (x, v)
+    const T inv_tau = static_cast<T>(1 / params_.response_time);
+    T g[D];
+    for (int k = 0; k < D; ++k) g[k] = static_cast<T>(params_.gravity[k]);
+    const int n = static_cast<int>(end - begin);
+    // a at positions xb and velocities vb.
+    auto accel = [&](const Block& xb, const T* const* vb, T t) {
+      Block u;
+      u.n = xb.n;
+      ConstSoaView<T, D> in;
+      SoaView<T, D> res;
+      in.size = res.size = static_cast<size_t>(xb.n);
+      for (int k = 0; k < D; ++k) {
+        in.axis[k] = xb.x[k].data();
+        res.axis[k] = u.x[k].data();
+      }
+      field.VelocityBatch(in, t, res);
+      for (int k = 0; k < D; ++k) {
+        for (int i = 0; i < u.n; ++i) {
+          u.x[k][i] = (u.x[k][i] - vb[k][i]) * inv_tau + g[k];
+        }
+      }
+      return u;
+    };
+    const T t = static_cast<T>(time_), h = static_cast<T>(params_.dt);
+    int evaluations = 0;
+    switch (params_.integrator) {
+      case Integrator::kSymplecticEuler: {
+        Block x, v;
+        x.n = v.n = n;
+        for (int k = 0; k < D; ++k) {
+          std::memcpy(x.x[k].data(), &pos_[k][begin], n * sizeof(T));
+          std::memcpy(v.x[k].data(), &vel_[k][begin], n * sizeof(T));
+        }
+        auto a = [&](const Block& xx, const Block& vv, T tt) {
+          const T* vb[D];
+          for (int k = 0; k < D; ++k) vb[k] = vv.x[k].data();
+          return accel(xx, vb, tt);
+        };
+        StepSymplecticEuler(a, t, &x, &v, h);
+        for (int k = 0; k < D; ++k) {
+          std::memcpy(&pos_[k][begin], x.x[k].data(), n * sizeof(T));
+          std::memcpy(&vel_[k][begin], v.x[k].data(), n * sizeof(T));
+        }
+        evaluations = 1;
+        break;
+      }
+      case Integrator::kForwardEuler:
+      case Integrator::kMidpoint:
+      case Integrator::kRk4: {
+        // The first-order system y = (x, v), y' = (v, a(x, v, t)).
+        Phase y;
+        y.n = n;
+        for (int k = 0; k < D; ++k) {
+          std::memcpy(y.x[k].data(), &pos_[k][begin], n * sizeof(T));
+          std::memcpy(y.x[D + k].data(), &vel_[k][begin], n * sizeof(T));
+        }
+        auto f = [&](T tt, const Phase& yy) {
+          Block xb;
+          xb.n = yy.n;
+          const T* vb[D];
+          for (int k = 0; k < D; ++k) {
+            xb.x[k] = yy.x[k];
+            vb[k] = yy.x[D + k].data();
+          }
+          const Block a = accel(xb, vb, tt);
+          Phase dy;
+          dy.n = yy.n;
+          for (int k = 0; k < D; ++k) {
+            dy.x[k] = yy.x[D + k];
+            dy.x[D + k] = a.x[k];
+          }
+          return dy;
+        };
+        const Phase y1 = StepExplicit(params_.integrator, f, t, y, h);
+        for (int k = 0; k < D; ++k) {
+          std::memcpy(&pos_[k][begin], y1.x[k].data(), n * sizeof(T));
+          std::memcpy(&vel_[k][begin], y1.x[D + k].data(), n * sizeof(T));
+        }
+        evaluations = ForceEvaluationsPerStep(params_.integrator);
+        break;
+      }
+      case Integrator::kBackwardEuler:  // implicit: StepInertial
+      case Integrator::kLeapfrog:       // refused: the drag depends on v
+        EDDY_DCHECK(false);
+        break;
+    }
+    s->force_evaluations += static_cast<int64_t>(n) * evaluations;
   }
 
   void StepInertial(const Field& field, size_t i, StepStats* s) {

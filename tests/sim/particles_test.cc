@@ -174,6 +174,70 @@ TEST(ParticleSystem, EveryFirstOrderMethodAdvectsAsItsOwnStepper) {
   EXPECT_EQ(first_x.size(), 4u);
 }
 
+// Inertial particles with an explicit method are stepped block by block
+// (one VelocityBatch per evaluation); each particle still gets exactly the
+// operations of StepSecondOrder on its own, in float and double.
+template <typename T>
+void ExpectInertialBlocksStepAsStepSecondOrder() {
+  FieldParams params = DefaultFieldParams();
+  const auto field = MakeField<T, 3>(params);
+  using V = VecN<T, 3>;
+  const T inv_tau = static_cast<T>(1 / 0.3);
+  const T g[3] = {T(0), T(-1), T(0.5)};
+  auto a = [&](const V& x, const V& v, T t) {
+    const glm::vec<3, T> u = field->Velocity(glm::vec<3, T>(x[0], x[1], x[2]), t);
+    V out;
+    for (int k = 0; k < 3; ++k) out[k] = (u[k] - v[k]) * inv_tau + g[k];
+    return out;
+  };
+  auto da = [](const V&, const V&, T, MatN<T, 3>*, MatN<T, 3>*) {};  // explicit: unused
+  // (Leapfrog is refused for inertial particles: the drag depends on v.)
+  for (Integrator integrator : {Integrator::kForwardEuler, Integrator::kMidpoint, Integrator::kRk4,
+                                Integrator::kSymplecticEuler}) {
+    ParticleParams p;
+    p.count = 300;  // more than two blocks
+    p.dynamics = Dynamics::kInertial;
+    p.response_time = 0.3;
+    p.gravity = {0, -1, 0.5};
+    p.integrator = integrator;
+    p.dt = 0.02;
+    p.domain = DomainPolicy::kNone;
+    ASSERT_TRUE(ValidateParticleParams(p, 3).ok()) << IntegratorName(integrator);
+    ParticleSystem<T, 3> sys(p, *field);
+    std::vector<V> x(sys.size()), v(sys.size());
+    for (size_t i = 0; i < sys.size(); ++i) {
+      for (int k = 0; k < 3; ++k) {
+        x[i][k] = sys.positions(k)[i];
+        v[i][k] = sys.velocities(k)[i];
+      }
+    }
+    StepStats stats;
+    for (int step = 0; step < 5; ++step) {
+      sys.StepRange(*field, 0, 77, &stats);  // ranges that split blocks
+      sys.StepRange(*field, 77, sys.size(), &stats);
+      for (size_t i = 0; i < sys.size(); ++i) {
+        StepSecondOrder<T, 3>(integrator, a, da, static_cast<T>(sys.time()), &x[i], &v[i],
+                              static_cast<T>(p.dt), p.newton, nullptr);
+      }
+      sys.FinishStep();
+    }
+    for (size_t i = 0; i < sys.size(); ++i) {
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_EQ(sys.positions(k)[i], x[i][k]) << IntegratorName(integrator) << " " << i;
+        ASSERT_EQ(sys.velocities(k)[i], v[i][k]) << IntegratorName(integrator) << " " << i;
+      }
+    }
+    const int per_step =
+        integrator == Integrator::kLeapfrog ? 2 : ForceEvaluationsPerStep(integrator);
+    EXPECT_EQ(stats.force_evaluations, 5 * 300 * per_step) << IntegratorName(integrator);
+  }
+}
+
+TEST(ParticleSystem, InertialBlocksStepAsStepSecondOrderFloatAndDouble) {
+  ExpectInertialBlocksStepAsStepSecondOrder<float>();
+  ExpectInertialBlocksStepAsStepSecondOrder<double>();
+}
+
 TEST(ParticleSystem, InertialParticleRelaxesToUniformFlowWithTimeConstantTau) {
   FieldParams field;
   field.dimension = 3;
