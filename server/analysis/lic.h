@@ -26,6 +26,8 @@
 // 4 (RK4) stages; with LicFieldSampling::kPixelCentres (the default) each
 // stage interpolates width·height samples of the field taken once, with
 // kExact each stage evaluates the field. Pure computation: no I/O, no threads; reentrant.
+// LicRenderer splits a render into phases over rows, for callers that run
+// the rows on threads of their own (the service does).
 //
 // Example:
 //   LicParams p;
@@ -41,6 +43,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -64,7 +67,8 @@ enum class LicFieldSampling {
   // features span several pixels (lic_test).
   kPixelCentres,
   // The field itself at every stage (Cabral & Leedom literally): the cost
-  // below, in field evaluations.
+  // below, in field evaluations (one batch per stage over a row's
+  // streamlines).
   kExact,
 };
 
@@ -151,6 +155,58 @@ absl::Status ValidateLicSlice(const LicSlice& slice, const std::string& prefix =
 absl::StatusOr<LicImage> RenderLicSlice(const VelocityField<double, 3>& field,
                                         const LicSlice& slice, const LicParams& params,
                                         const std::function<bool()>& should_cancel = nullptr);
+
+// LicRenderer: RenderLic in three phases over rows of pixels, so that a
+// caller can split the work across threads:
+//
+//   absl::StatusOr<LicRenderer> r = LicRenderer::Create(field, params);
+//   r->SampleRows(0, r->height());             // 1: the field at pixel centres
+//   r->TraceRows(0, r->height());              // 2: streamlines, convolution
+//   LicImage image = std::move(*r).Finish();   // 3: contrast over all pixels
+//
+// Thread-safety: calls of one phase on disjoint row ranges may run at once
+// (the field's const methods must be thread-safe, as eddy's fields are). A
+// phase starts once every row of the one before is done: the caller joins
+// its threads between phases (a streamline reads other rows' samples).
+// Each pixel's arithmetic does not depend on the split, so the image is
+// bit-identical for any bands and thread count, and equal to RenderLic's.
+class LicRenderer {
+ public:
+  // Validates `params` (INVALID_ARGUMENT) and draws the noise texture.
+  // Borrows `field`, which must outlive the renderer.
+  static absl::StatusOr<LicRenderer> Create(const VelocityField<double, 2>& field,
+                                            const LicParams& params);
+  // The projected field on `slice` (see RenderLicSlice); validates the
+  // slice, then `params`. Borrows `field`, which must outlive the renderer.
+  static absl::StatusOr<LicRenderer> CreateSlice(const VelocityField<double, 3>& field,
+                                                 const LicSlice& slice, const LicParams& params);
+
+  LicRenderer(LicRenderer&&) noexcept;
+  LicRenderer& operator=(LicRenderer&&) noexcept;
+  ~LicRenderer();
+
+  int height() const;
+  // True where phase 1 has work (LicFieldSampling::kPixelCentres); with
+  // kExact, SampleRows does nothing and the caller may skip it.
+  bool samples_field() const;
+
+  // Phase 1: samples the field at the pixel centres of rows [row_begin,
+  // row_end) (the speed image too). REQUIRES: 0 <= row_begin <= row_end <=
+  // height(); each row sampled once.
+  void SampleRows(int row_begin, int row_end);
+  // Phase 2: traces the streamlines of the pixels of rows [row_begin,
+  // row_end) and convolves the noise along them. REQUIRES: every row
+  // sampled (when samples_field()); the range as above; each row traced once.
+  void TraceRows(int row_begin, int row_end);
+  // Phase 3: the contrast stretch (global over all pixels) and the image.
+  // REQUIRES: every row traced.
+  LicImage Finish() &&;
+
+ private:
+  struct State;
+  explicit LicRenderer(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
 
 // Intensity quantised to 8 bits, round(255 · clamp(I, 0, 1)), same layout.
 std::vector<uint8_t> LicToGray8(const LicImage& image);

@@ -1,6 +1,10 @@
 #include "server/analysis/lic.h"
 
 #include <cmath>
+#include <cstring>
+#include <functional>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "gtest/gtest.h"
@@ -273,6 +277,81 @@ TEST(Lic, RejectsBadParams) {
   p = LicParams();
   p.time = INFINITY;
   EXPECT_EQ(message(p), "lic.time = inf must be finite");
+}
+
+// ---------------------------------------------------------------------------
+// LicRenderer: the phases over rows that callers split across threads.
+
+// Renders with the rows split into the bands [cuts[b], cuts[b + 1]), each
+// band of a phase on a thread of its own (started last band first).
+LicImage RenderInBands(LicRenderer renderer, const std::vector<int>& cuts) {
+  auto run = [&cuts](const std::function<void(int, int)>& phase) {
+    std::vector<std::thread> threads;
+    for (size_t b = cuts.size() - 1; b-- > 0;) {
+      threads.emplace_back([&phase, &cuts, b] { phase(cuts[b], cuts[b + 1]); });
+    }
+    for (std::thread& t : threads) t.join();
+  };
+  run([&renderer](int begin, int end) { renderer.SampleRows(begin, end); });
+  run([&renderer](int begin, int end) { renderer.TraceRows(begin, end); });
+  return std::move(renderer).Finish();
+}
+
+bool SameBits(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+// Uneven bands (single rows among them) on concurrent threads give the
+// image of one band (RenderLic) bit for bit: 2D fields and 3D slices, the
+// sampled field and the exact one.
+TEST(LicRenderer, BandsOnThreadsGiveTheBitsOfOneBand) {
+  CurlNoiseParams curl;
+  curl.fbm.frequency = 0.5;
+  const CurlNoise2<double> field2(curl);
+  const CurlNoise3<double> field3(curl);
+  LicSlice slice;
+  slice.origin = {0.1, -0.2, 0.3};
+  slice.v_axis = {0, 1, 1};
+  LicParams p;
+  p.width = 96;
+  p.height = 61;
+  const std::vector<int> cuts = {0, 1, 17, 18, 40, 61};
+  for (LicFieldSampling sampling : {LicFieldSampling::kPixelCentres, LicFieldSampling::kExact}) {
+    SCOPED_TRACE(static_cast<int>(sampling));
+    p.field_sampling = sampling;
+    const LicImage one2 = MustRender(field2, p);
+    absl::StatusOr<LicRenderer> r2 = LicRenderer::Create(field2, p);
+    ASSERT_TRUE(r2.ok()) << r2.status();
+    EXPECT_EQ(r2->samples_field(), sampling == LicFieldSampling::kPixelCentres);
+    const LicImage bands2 = RenderInBands(*std::move(r2), cuts);
+    EXPECT_TRUE(SameBits(bands2.intensity, one2.intensity));
+    EXPECT_TRUE(SameBits(bands2.speed, one2.speed));
+
+    const absl::StatusOr<LicImage> one3 = RenderLicSlice(field3, slice, p);
+    absl::StatusOr<LicRenderer> r3 = LicRenderer::CreateSlice(field3, slice, p);
+    ASSERT_TRUE(one3.ok() && r3.ok()) << one3.status() << r3.status();
+    const LicImage bands3 = RenderInBands(*std::move(r3), cuts);
+    EXPECT_TRUE(SameBits(bands3.intensity, one3->intensity));
+    EXPECT_TRUE(SameBits(bands3.speed, one3->speed));
+    EXPECT_FALSE(SameBits(bands3.intensity, bands2.intensity));  // a different picture
+  }
+}
+
+TEST(LicRenderer, CreateValidatesLikeRenderLic) {
+  const UniformField<double, 2> field2(glm::dvec2(1, 0));
+  const UniformField<double, 3> field3(glm::dvec3(1, 0, 0));
+  LicParams p;
+  p.step = 0;
+  absl::Status s = LicRenderer::Create(field2, p).status();
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(s.message(), "lic.step = 0 is out of range (0, 100]");
+  s = LicRenderer::CreateSlice(field3, LicSlice(), p).status();
+  EXPECT_EQ(s.message(), "lic.step = 0 is out of range (0, 100]");
+  LicSlice slice;
+  slice.u_axis = {0, 0, 0};
+  s = LicRenderer::CreateSlice(field3, slice, LicParams()).status();
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(s.message(), "slice.u_axis has length 0; it must be > 1e-12");
 }
 
 // ---------------------------------------------------------------------------
