@@ -6,7 +6,9 @@
 // The handlers block while they compute, so they belong on the sync
 // server's thread pool (never on a callback reactor). Long work polls the
 // call every few thousand samples (every row for LIC) and stops with
-// DEADLINE_EXCEEDED or CANCELLED.
+// DEADLINE_EXCEEDED or CANCELLED. RenderLic splits its rows over one thread
+// per hardware thread (its own, joined before it returns); the picture is
+// bit-identical to the core's single-threaded eddy::RenderLic.
 //
 // Sampling semantics (fields.proto has the contract):
 //   - Grid sample i has, with i = i_0 + counts[0] (i_1 + counts[1] (i_2 + ...))

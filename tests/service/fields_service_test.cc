@@ -18,11 +18,14 @@
 #include "glm/glm.hpp"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
+#include "server/analysis/lic.h"
 #include "server/field/curl.h"
 #include "server/field/fbm.h"
+#include "server/field/field_params.h"
 #include "server/field/jet.h"
 #include "server/field/noise.h"
 #include "server/field/permutation.h"
+#include "server/service/convert_fields.h"
 #include "server/service/limits.h"
 #include "tests/service/service_test_server.h"
 
@@ -461,6 +464,39 @@ TEST(RenderLic, SliceOfA3DFieldByDefaultIsTheZPlane) {
   EXPECT_EQ(plane.gray(), explicit_plane.gray());
 }
 
+// The service splits a LIC's rows over threads; the picture is the core's
+// single-threaded one (eddy::RenderLic, RenderLicSlice) bit for bit.
+TEST(RenderLic, RowsOnThreadsGiveTheCoresPictureBitForBit) {
+  FieldsServer server;
+  for (int dimension : {2, 3}) {
+    SCOPED_TRACE(dimension);
+    v1::RenderLicRequest request;
+    request.mutable_field()->set_dimension(dimension);
+    SetCurlTerm(request.mutable_field()->add_terms());
+    request.set_width(72);
+    request.set_height(53);
+    request.set_contrast(true);
+    if (dimension == 3) request.mutable_slice_v()->set_z(1);  // the xz plane
+    v1::RenderLicResponse response;
+    grpc::ClientContext context;
+    ASSERT_TRUE(server.stub().RenderLic(&context, request, &response).ok());
+
+    const absl::StatusOr<LicQuery> query = LicQueryFromProto(request, ServerLimits());
+    ASSERT_TRUE(query.ok()) << query.status();
+    const absl::StatusOr<LicImage> core =
+        dimension == 2
+            ? eddy::RenderLic(*MakeField<double, 2>(query->field), query->params)
+            : RenderLicSlice(*MakeField<double, 3>(query->field), query->slice, query->params);
+    ASSERT_TRUE(core.ok()) << core.status();
+    v1::RenderLicResponse expected;
+    LicToProto(*core, &expected);
+    EXPECT_EQ(response.gray(), expected.gray());
+    EXPECT_EQ(response.speed(), expected.speed());
+    EXPECT_EQ(response.max_speed(), expected.max_speed());
+    EXPECT_GT(Variance(response.gray()), 400);
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Validation at the edge.
 
@@ -650,13 +686,21 @@ TEST(FieldsLimits, OverMaxMessageBytesIsResourceExhausted) {
 
 constexpr double kPromptSeconds = 3;
 
-TEST(FieldsDeadline, HugeLicStopsAtTheDeadline) {
-  ServerLimits limits;
-  limits.max_lic_steps = 1 << 26;
-  FieldsServer server(limits);
-  v1::RenderLicRequest request;  // 1024² pixels of 3D curl noise: 21 M steps, ~16 CPU-s
+// 1024² pixels of 3D curl noise with streaks of 100 px each way: 210 M
+// steps, about 15 CPU-seconds (within max_lic_steps = 2^28).
+v1::RenderLicRequest HugeLicRequest() {
+  v1::RenderLicRequest request;
   request.set_width(1024);
   request.set_height(1024);
+  request.set_length(100);
+  return request;
+}
+
+TEST(FieldsDeadline, HugeLicStopsAtTheDeadline) {
+  ServerLimits limits;
+  limits.max_lic_steps = 1 << 28;
+  FieldsServer server(limits);
+  v1::RenderLicRequest request = HugeLicRequest();
   v1::RenderLicResponse response;
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(20));
@@ -664,6 +708,19 @@ TEST(FieldsDeadline, HugeLicStopsAtTheDeadline) {
   const grpc::Status status = server.stub().RenderLic(&context, request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
   EXPECT_LT(Seconds(start), kPromptSeconds);
+  EXPECT_LT(server.Shutdown(), kPromptSeconds);
+}
+
+TEST(FieldsDeadline, CancelledLicStopsEveryThread) {
+  ServerLimits limits;
+  limits.max_lic_steps = 1 << 28;
+  FieldsServer server(limits);
+  v1::RenderLicResponse response;
+  grpc::ClientContext context;
+  std::thread canceller = CancelOnceTheHandlerWorks(&context);
+  const grpc::Status status = server.stub().RenderLic(&context, HugeLicRequest(), &response);
+  canceller.join();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << status.error_message();
   EXPECT_LT(server.Shutdown(), kPromptSeconds);
 }
 
