@@ -38,9 +38,12 @@ eddy_add_library(eddy_analysis NUMERICS
     analysis/diagnostics.cc
     analysis/field_study.cc
     analysis/lic.cc
+    analysis/lic_kernels.cc
     analysis/sampling.cc
   PUBLIC_LIBS eddy_field eddy_integrate absl::status absl::statusor absl::strings
-  PRIVATE_LIBS eddy_util glm::glm absl::str_format absl::time)
+  PRIVATE_LIBS eddy_util glm::glm absl::str_format absl::time PkgConfig::HWY)
+# The LIC kernels are compiled for the field kernels' targets (simd.h).
+target_compile_definitions(eddy_analysis PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3)
 
 # The service layer: the only code that knows protobuf and gRPC.
 eddy_add_library(eddy_service

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "server/analysis/lic_kernels.h"
 #include "server/util/check.h"
 #include "server/util/rng.h"
 #include "server/util/status.h"
@@ -77,31 +78,8 @@ class SliceField final : public VelocityField<double, 2> {
   Vec3 origin_, u_, v_;
 };
 
-// The four pixel centres around pixel-space point p and the weights between
-// them, for bilinear sampling of a width x height grid of centre values
-// (clamped at the border half-pixel).
-struct BilinearCell {
-  BilinearCell(const Vec2& p, int width, int height) {
-    const double x = std::clamp(p.x - 0.5, 0.0, static_cast<double>(width - 1));
-    const double y = std::clamp(p.y - 0.5, 0.0, static_cast<double>(height - 1));
-    i0 = static_cast<int>(x);
-    j0 = static_cast<int>(y);
-    i1 = std::min(i0 + 1, width - 1);
-    j1 = std::min(j0 + 1, height - 1);
-    fx = x - i0;
-    fy = y - j0;
-  }
-  // Bilinear of the four values at (i0, j0), (i1, j0), (i0, j1), (i1, j1).
-  double Lerp(double a00, double a10, double a01, double a11) const {
-    const double top = a00 + fx * (a10 - a00);
-    const double bottom = a01 + fx * (a11 - a01);
-    return top + fy * (bottom - top);
-  }
-  int i0, j0, i1, j1;
-  double fx, fy;
-};
-
-// White noise in [0, 1), sampled bilinearly between pixel centres.
+// White noise in [0, 1) at pixel centres (LicAdvance samples it bilinearly
+// between them).
 class NoiseTexture {
  public:
   NoiseTexture(int width, int height, uint64_t seed)
@@ -110,13 +88,12 @@ class NoiseTexture {
     for (float& t : texel_) t = static_cast<float>(rng.NextDouble());
   }
 
-  double Sample(const Vec2& p) const {
-    const BilinearCell c(p, width_, height_);
-    return c.Lerp(At(c.i0, c.j0), At(c.i1, c.j0), At(c.i0, c.j1), At(c.i1, c.j1));
-  }
+  // The value at pixel centre (i, j): the bilinear sample there (the cell
+  // weights are 0, so the lerps return the texel exactly).
+  double At(int i, int j) const { return texel_[static_cast<size_t>(j) * width_ + i]; }
+  LicGrid grid() const { return LicGrid{texel_.data(), width_, height_}; }
 
  private:
-  double At(int i, int j) const { return texel_[static_cast<size_t>(j) * width_ + i]; }
   int width_, height_;
   std::vector<float> texel_;
 };
@@ -153,14 +130,6 @@ struct PixelGrid {
   double min_x, max_y, sx, sy;
 };
 
-// q / |q| for a pixel-space velocity q; false where q is zero or not finite.
-bool UnitPixelDirection(const Vec2& q, Vec2* d) {
-  const double n = std::sqrt(q.x * q.x + q.y * q.y);
-  if (!(n > 0) || !std::isfinite(n)) return false;
-  *d = q / n;
-  return true;
-}
-
 // The world velocities v of a batch of n world points x (the field's batch
 // kernel: the same bits as Velocity per point).
 void FieldBatch(const VelocityField<double, 2>& field, double t, const double* xs, const double* ys,
@@ -174,11 +143,11 @@ void FieldBatch(const VelocityField<double, 2>& field, double t, const double* x
 }
 
 // The field sampled once at every pixel centre (one batch per row) and
-// interpolated bilinearly between centres in pixel space (clamped at the
-// border half-pixel). It stores the pixel-space velocity (v.x / sx,
-// -v.y / sy) as interleaved floats, so a stage reads two cache lines and
-// needs no conversion: streamlines cost a few operations per stage instead
-// of a field evaluation. The speed image keeps the exact |v| at centres.
+// interpolated bilinearly between centres in pixel space (LicSampledStage).
+// It stores the pixel-space velocity (v.x / sx, -v.y / sy) as interleaved
+// floats, so a stage reads two cache lines and needs no conversion:
+// streamlines cost a few operations per stage instead of a field
+// evaluation. The speed image keeps the exact |v| at centres.
 class PixelSampledVelocity {
  public:
   PixelSampledVelocity(int width, int height)
@@ -212,29 +181,21 @@ class PixelSampledVelocity {
     const size_t k = 2 * (static_cast<size_t>(j) * width_ + i);
     return Vec2(q_[k], q_[k + 1]);
   }
-
-  // Bilinear between pixel centres at pixel-space point p.
-  Vec2 At(const Vec2& p) const {
-    const BilinearCell c(p, width_, height_);
-    const float* a00 = &q_[2 * (static_cast<size_t>(c.j0) * width_ + c.i0)];
-    const float* a10 = &q_[2 * (static_cast<size_t>(c.j0) * width_ + c.i1)];
-    const float* a01 = &q_[2 * (static_cast<size_t>(c.j1) * width_ + c.i0)];
-    const float* a11 = &q_[2 * (static_cast<size_t>(c.j1) * width_ + c.i1)];
-    return Vec2(c.Lerp(a00[0], a10[0], a01[0], a11[0]), c.Lerp(a00[1], a10[1], a01[1], a11[1]));
-  }
+  LicGrid grid() const { return LicGrid{q_.data(), width_, height_}; }
 
  private:
   int width_, height_;
   std::vector<float> q_;  // pixel-space velocity, (x, y) per pixel
 };
 
-// Traces the streamlines of one row of pixels at a time, in lockstep stage
-// by stage: each Runge–Kutta stage runs over every live pixel of the row
-// before the next stage starts, so the loop iterations are independent
-// (they pipeline, and the exact field gets one batch per stage). Per pixel
-// the operations and their order are those of tracing it alone: the
-// forward streak summed onto the centre, then the backward one. Holds the
-// scratch of a row: one tracer per thread.
+// Traces the streamlines of a row of pixels at once, step by step and
+// stage by stage (the kernels of lic_kernels.h run each stage over every
+// live streamline of the row; with kExact each stage is one field batch).
+// Per pixel the operations and their order are those of tracing it alone:
+// the forward streak summed onto the centre, then the backward one; a
+// streamline whose stage has no direction, or that leaves the image, stops
+// before that step's sample. Holds the scratch of one row: one tracer per
+// thread at a time.
 class LicTracer {
  public:
   // `sampled` (null for LicFieldSampling::kExact) replaces the field
@@ -248,24 +209,25 @@ class LicTracer {
         sampled_(sampled),
         noise_(noise),
         weights_(weights),
-        width_(params.width),
-        d0_(width_),
-        p_(width_),
-        k1_(width_),
-        k2_(width_),
-        k3_(width_),
-        k4_(width_),
-        moving_(width_),
-        sum_(width_),
-        weight_(width_),
-        alive_(width_),
-        points_(width_),
-        dirs_(width_),
-        found_(width_),
-        xs_(width_),
-        ys_(width_),
-        vx_(width_),
-        vy_(width_) {}
+        width_(params.width) {
+    const size_t n = RoundUpToLicBlock(width_);
+    for (std::vector<double>* a : {&d0x_, &d0y_, &moving_, &pixel_sum_, &pixel_weight_, &px_, &py_,
+                                   &sum_, &weight_, &live_, &xs_, &ys_, &vx_, &vy_}) {
+      a->assign(n, 0.0);
+    }
+    pixel_.assign(n, 0);
+    lanes_.px = px_.data();
+    lanes_.py = py_.data();
+    for (int s = 0; s < 4; ++s) {
+      kx_[s].assign(n, 0.0);
+      ky_[s].assign(n, 0.0);
+      lanes_.kx[s] = kx_[s].data();
+      lanes_.ky[s] = ky_[s].data();
+    }
+    lanes_.sum = sum_.data();
+    lanes_.weight = weight_.data();
+    lanes_.live = live_.data();
+  }
 
   // Row j: the convolution of its pixels into raw[0, width); for kExact
   // also |v| at their centres into speed[0, width) (kPixelCentres wrote it
@@ -273,53 +235,35 @@ class LicTracer {
   void TraceRow(int j, float* speed, double* raw) {
     StartAtCentres(j, speed);
     const double h = params_.step;
+    const bool rk4 = params_.stepper == LicStepper::kRk4;
     const int steps = static_cast<int>(weights_.size()) - 1;
     for (double sign : {1.0, -1.0}) {
-      int n = 0;  // live pixels, alive_[0, n)
-      for (int i = 0; i < width_; ++i) {
-        if (!moving_[i]) continue;
-        p_[i] = Vec2(i + 0.5, j + 0.5);
-        k1_[i] = sign * d0_[i];
-        alive_[n++] = i;
-      }
-      for (int k = 1; k <= steps && n > 0; ++k) {
-        // One step of arc length h along the signed direction; a pixel
-        // whose stage has no direction stops there, unmoved.
-        if (k > 1) n = Stage(n, nullptr, 0, sign, k1_.data());
-        n = Stage(n, k1_.data(), 0.5 * h, sign, k2_.data());
-        if (params_.stepper == LicStepper::kRk2) {
-          for (int t = 0; t < n; ++t) p_[alive_[t]] += h * k2_[alive_[t]];
-        } else {
-          n = Stage(n, k2_.data(), 0.5 * h, sign, k3_.data());
-          n = Stage(n, k3_.data(), h, sign, k4_.data());
-          for (int t = 0; t < n; ++t) {
-            const int i = alive_[t];
-            p_[i] += (h / 6) * (k1_[i] + 2.0 * k2_[i] + 2.0 * k3_[i] + k4_[i]);
-          }
+      StartStreamlines(j, sign);
+      for (int k = 1; k <= steps && lanes_.n > 0; ++k) {
+        std::fill(live_.begin(), live_.begin() + lanes_.n, 1.0);
+        if (k > 1) Stage(0, 0, sign);  // k1 at p (the first step's is the centre's)
+        Stage(1, 0.5 * h, sign);
+        if (rk4) {
+          Stage(2, 0.5 * h, sign);
+          Stage(3, h, sign);
         }
-        // Those still inside the image add their noise sample.
-        int live = 0;
-        for (int t = 0; t < n; ++t) {
-          const int i = alive_[t];
-          const Vec2& q = p_[i];
-          if (!(q.x >= 0 && q.x <= width_ && q.y >= 0 && q.y <= params_.height)) continue;
-          sum_[i] += weights_[k] * noise_.Sample(q);
-          weight_[i] += weights_[k];
-          alive_[live++] = i;
-        }
-        n = live;
+        LicAdvance(noise_.grid(), rk4, h, weights_[k], &lanes_);
+        DropStopped();
       }
+      for (size_t t = 0; t < lanes_.n; ++t) Keep(t);
     }
-    for (int i = 0; i < width_; ++i) raw[i] = sum_[i] / weight_[i];
+    for (int i = 0; i < width_; ++i) raw[i] = pixel_sum_[i] / pixel_weight_[i];
   }
 
  private:
-  // The direction at each centre of row j (d0_, moving_) and the centre's
-  // term of the convolution (sum_, weight_).
+  // The unit direction at each centre of row j (d0, moving) and the
+  // centre's term of the convolution (pixel_sum_, pixel_weight_).
   void StartAtCentres(int j, float* speed) {
     if (sampled_ != nullptr) {
       for (int i = 0; i < width_; ++i) {
-        moving_[i] = UnitPixelDirection(sampled_->AtCentre(i, j), &d0_[i]);
+        const Vec2 q = sampled_->AtCentre(i, j);
+        xs_[i] = q.x;
+        ys_[i] = q.y;
       }
     } else {
       for (int i = 0; i < width_; ++i) {
@@ -330,52 +274,89 @@ class LicTracer {
       FieldBatch(field_, params_.time, xs_.data(), ys_.data(), width_, vx_.data(), vy_.data());
       for (int i = 0; i < width_; ++i) {
         speed[i] = static_cast<float>(std::sqrt(vx_[i] * vx_[i] + vy_[i] * vy_[i]));
-        moving_[i] = UnitPixelDirection(grid_.PixelVelocity(Vec2(vx_[i], vy_[i])), &d0_[i]);
+        const Vec2 q = grid_.PixelVelocity(Vec2(vx_[i], vy_[i]));
+        xs_[i] = q.x;
+        ys_[i] = q.y;
       }
     }
+    LicLanes centres;
+    centres.n = width_;
+    centres.kx[0] = d0x_.data();
+    centres.ky[0] = d0y_.data();
+    centres.live = moving_.data();
+    std::fill(moving_.begin(), moving_.end(), 1.0);
+    LicDirections(xs_.data(), ys_.data(), 0, 1.0, &centres);
     for (int i = 0; i < width_; ++i) {
-      sum_[i] = weights_[0] * noise_.Sample(Vec2(i + 0.5, j + 0.5));
-      weight_[i] = weights_[0];
+      pixel_sum_[i] = weights_[0] * noise_.At(i, j);
+      pixel_weight_[i] = weights_[0];
     }
   }
 
-  // One stage for the live pixels alive_[0, n): out[i] = sign · the
-  // direction at p_[i] + c · k[i] (at p_[i] itself when k is null). Pixels
-  // with no direction there leave alive_ (which keeps its order); returns
-  // how many remain.
-  int Stage(int n, const Vec2* k, double c, double sign, Vec2* out) {
-    for (int t = 0; t < n; ++t) {
-      const int i = alive_[t];
-      points_[t] = k == nullptr ? p_[i] : p_[i] + c * k[i];
+  // One streamline per moving pixel of row j, from its centre along
+  // sign · its direction, carrying its sums so far.
+  void StartStreamlines(int j, double sign) {
+    size_t n = 0;
+    for (int i = 0; i < width_; ++i) {
+      if (moving_[i] == 0) continue;
+      px_[n] = i + 0.5;
+      py_[n] = j + 0.5;
+      kx_[0][n] = sign * d0x_[i];
+      ky_[0][n] = sign * d0y_[i];
+      sum_[n] = pixel_sum_[i];
+      weight_[n] = pixel_weight_[i];
+      pixel_[n] = i;
+      ++n;
     }
-    Directions(n);
-    int live = 0;
-    for (int t = 0; t < n; ++t) {
-      const int i = alive_[t];
-      out[i] = dirs_[t] * sign;
-      alive_[live] = i;
-      live += found_[t];
-    }
-    return live;
+    lanes_.n = n;
   }
 
-  // The unit directions at points_[0, n) in pixel space into dirs_, and
-  // whether there is one (found_).
-  void Directions(int n) {
+  // k[stage] of every live streamline at p + c · k[stage − 1] (at p for
+  // stage 0).
+  void Stage(int stage, double c, double sign) {
     if (sampled_ != nullptr) {
-      for (int t = 0; t < n; ++t)
-        found_[t] = UnitPixelDirection(sampled_->At(points_[t]), &dirs_[t]);
+      LicSampledStage(sampled_->grid(), stage, c, sign, &lanes_);
       return;
     }
-    for (int t = 0; t < n; ++t) {
-      const Vec2 x = grid_.World(points_[t]);
+    const size_t n = lanes_.n;
+    for (size_t t = 0; t < n; ++t) {
+      Vec2 a(px_[t], py_[t]);
+      if (stage > 0) a += c * Vec2(kx_[stage - 1][t], ky_[stage - 1][t]);
+      const Vec2 x = grid_.World(a);
       xs_[t] = x.x;
       ys_[t] = x.y;
     }
     FieldBatch(field_, params_.time, xs_.data(), ys_.data(), n, vx_.data(), vy_.data());
-    for (int t = 0; t < n; ++t) {
-      found_[t] = UnitPixelDirection(grid_.PixelVelocity(Vec2(vx_[t], vy_[t])), &dirs_[t]);
+    for (size_t t = 0; t < n; ++t) {
+      const Vec2 q = grid_.PixelVelocity(Vec2(vx_[t], vy_[t]));
+      xs_[t] = q.x;
+      ys_[t] = q.y;
     }
+    LicDirections(xs_.data(), ys_.data(), stage, sign, &lanes_);
+  }
+
+  // The sums of streamline t back to its pixel.
+  void Keep(size_t t) {
+    pixel_sum_[pixel_[t]] = sum_[t];
+    pixel_weight_[pixel_[t]] = weight_[t];
+  }
+
+  // Streamlines that stopped in this step leave the lanes (their sums go
+  // back to their pixels); the others keep their order.
+  void DropStopped() {
+    size_t live = 0;
+    for (size_t t = 0; t < lanes_.n; ++t) {
+      if (live_[t] == 0) {
+        Keep(t);
+        continue;
+      }
+      px_[live] = px_[t];
+      py_[live] = py_[t];
+      sum_[live] = sum_[t];
+      weight_[live] = weight_[t];
+      pixel_[live] = pixel_[t];
+      ++live;
+    }
+    lanes_.n = live;
   }
 
   const VelocityField<double, 2>& field_;
@@ -385,17 +366,15 @@ class LicTracer {
   const NoiseTexture& noise_;
   const std::vector<double>& weights_;  // k(k · step), k = 0..steps each way
   const int width_;
-  // Per pixel of the row: the centre's direction, the position and the
-  // stages' directions, whether it moves at all, the convolution sums.
-  std::vector<Vec2> d0_, p_, k1_, k2_, k3_, k4_;
-  std::vector<char> moving_;
-  std::vector<double> sum_, weight_;
-  // Per live pixel, in alive_ order: its index, a stage's point and
-  // direction, whether it has one; world points and velocities (kExact).
-  std::vector<int> alive_;
-  std::vector<Vec2> points_, dirs_;
-  std::vector<char> found_;
+  // Per pixel of the row: the centre's unit direction, whether it moves
+  // (1 or 0), the convolution's sums.
+  std::vector<double> d0x_, d0y_, moving_, pixel_sum_, pixel_weight_;
+  // Per live streamline (the arrays of lanes_) and the pixel it belongs to.
+  std::vector<double> px_, py_, kx_[4], ky_[4], sum_, weight_, live_;
+  std::vector<int> pixel_;
+  // Points and velocities of a batch: world or pixel space.
   std::vector<double> xs_, ys_, vx_, vy_;
+  LicLanes lanes_;
 };
 
 // The Hann or box kernel's weights k(k · step) for k = 0..StepsEachWay,

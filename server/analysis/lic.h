@@ -27,7 +27,8 @@
 // stage interpolates width·height samples of the field taken once, with
 // kExact each stage evaluates the field. Pure computation: no I/O, no threads; reentrant.
 // LicRenderer splits a render into phases over rows, for callers that run
-// the rows on threads of their own (the service does).
+// the rows on threads of their own (the service does). The streamlines'
+// stages run on SIMD kernels (lic_kernels.h), the same bits on every target.
 //
 // Example:
 //   LicParams p;
