@@ -41,7 +41,8 @@ eddy_add_library(eddy_analysis NUMERICS
     analysis/lic_kernels.cc
     analysis/sampling.cc
   PUBLIC_LIBS eddy_field eddy_integrate absl::status absl::statusor absl::strings
-  PRIVATE_LIBS eddy_util glm::glm absl::str_format absl::time PkgConfig::HWY)
+  PRIVATE_LIBS eddy_util glm::glm absl::str_format absl::synchronization absl::time
+    PkgConfig::HWY)
 # The LIC kernels are compiled for the field kernels' targets (simd.h).
 target_compile_definitions(eddy_analysis PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3)
 

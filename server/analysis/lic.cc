@@ -9,7 +9,9 @@
 #include <utility>
 #include <vector>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
 #include "server/analysis/lic_kernels.h"
 #include "server/util/check.h"
 #include "server/util/rng.h"
@@ -409,6 +411,7 @@ absl::StatusOr<LicImage> RenderRows(LicRenderer renderer,
   }
   return std::move(renderer).Finish();
 }
+
 }  // namespace
 
 int StepsEachWay(const LicParams& params) {
@@ -480,6 +483,10 @@ struct LicRenderer::State {
   std::unique_ptr<PixelSampledVelocity> sampled;  // kPixelCentres only
   std::vector<double> raw;                        // the convolution, before the stretch
   LicImage image;                                 // intensity filled by Finish
+  // Tracers between TraceRows calls (each call borrows one: its scratch
+  // serves any row), so rows traced one call at a time allocate nothing.
+  absl::Mutex idle_mu;
+  std::vector<std::unique_ptr<LicTracer>> idle_tracers ABSL_GUARDED_BY(idle_mu);
 };
 
 LicRenderer::LicRenderer(std::unique_ptr<State> state) : state_(std::move(state)) {}
@@ -525,11 +532,24 @@ void LicRenderer::TraceRows(int row_begin, int row_end) {
   EDDY_DCHECK_LE(row_begin, row_end);
   EDDY_DCHECK_LE(row_end, height());
   State& s = *state_;
-  LicTracer tracer(s.field, s.params, s.grid, s.sampled.get(), s.noise, s.weights);
+  std::unique_ptr<LicTracer> tracer;
+  {
+    absl::MutexLock lock(&s.idle_mu);
+    if (!s.idle_tracers.empty()) {
+      tracer = std::move(s.idle_tracers.back());
+      s.idle_tracers.pop_back();
+    }
+  }
+  if (tracer == nullptr) {
+    tracer =
+        std::make_unique<LicTracer>(s.field, s.params, s.grid, s.sampled.get(), s.noise, s.weights);
+  }
   const size_t w = static_cast<size_t>(s.params.width);
   for (int j = row_begin; j < row_end; ++j) {
-    tracer.TraceRow(j, &s.image.speed[j * w], &s.raw[j * w]);
+    tracer->TraceRow(j, &s.image.speed[j * w], &s.raw[j * w]);
   }
+  absl::MutexLock lock(&s.idle_mu);
+  s.idle_tracers.push_back(std::move(tracer));
 }
 
 LicImage LicRenderer::Finish() && {
