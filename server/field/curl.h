@@ -66,6 +66,18 @@ struct CurlNoiseParams {
 absl::Status ValidateCurlNoiseParams(const CurlNoiseParams& params, int dimension,
                                      const std::string& prefix = "");
 
+namespace curl_internal {
+
+// Calls f(b, n) for consecutive blocks [b, b + n) of at most FbmBlock's
+// kSize of `size` points: the batch entry points' loop.
+template <typename T, typename F>
+void ForEachBlock(size_t size, F&& f) {
+  constexpr size_t kBlock = FbmBlock<T>::kSize;
+  for (size_t b = 0; b < size; b += kBlock) f(b, static_cast<int>(std::min(kBlock, size - b)));
+}
+
+}  // namespace curl_internal
+
 // 3D curl noise. Thread-safe for concurrent evaluation.
 template <typename T>
 class CurlNoise3 final : public VelocityField<T, 3> {
@@ -102,24 +114,20 @@ class CurlNoise3 final : public VelocityField<T, 3> {
   void VelocityJacobianBatch(const ConstSoaView<T, 3>& x, T t, const SoaView<T, 3>& v,
                              Mat* jacobian) const override {
     EDDY_DCHECK_EQ(v.size, x.size);
-    constexpr size_t kBlock = FbmBlock2<T>::kSize;
     FbmBlock2<T> block;
-    for (size_t b = 0; b < x.size; b += kBlock) {
-      const int n = static_cast<int>(std::min(kBlock, x.size - b));
+    curl_internal::ForEachBlock<T>(x.size, [&](size_t b, int n) {
       JacobianBlock(n, x.axis[0] + b, x.axis[1] + b, x.axis[2] + b, t, v.axis[0] + b, v.axis[1] + b,
                     v.axis[2] + b, jacobian + b, &block);
-    }
+    });
   }
 
   void VelocityBatch(const ConstSoaView<T, 3>& x, T t, const SoaView<T, 3>& v) const override {
     EDDY_DCHECK_EQ(v.size, x.size);
-    constexpr size_t kBlock = FbmBlock<T>::kSize;
     FbmBlock<T> block;
-    for (size_t b = 0; b < x.size; b += kBlock) {
-      const int n = static_cast<int>(std::min(kBlock, x.size - b));
+    curl_internal::ForEachBlock<T>(x.size, [&](size_t b, int n) {
       VelocityBlock(n, x.axis[0] + b, x.axis[1] + b, x.axis[2] + b, t, v.axis[0] + b, v.axis[1] + b,
                     v.axis[2] + b, &block);
-    }
+    });
   }
 
   bool TimeDependent() const override { return inv_time_scale_ > T(0); }
@@ -255,23 +263,19 @@ class CurlNoise2 final : public VelocityField<T, 2> {
   void VelocityJacobianBatch(const ConstSoaView<T, 2>& x, T t, const SoaView<T, 2>& v,
                              Mat* jacobian) const override {
     EDDY_DCHECK_EQ(v.size, x.size);
-    constexpr size_t kBlock = FbmBlock2<T>::kSize;
     FbmBlock2<T> block;
-    for (size_t b = 0; b < x.size; b += kBlock) {
-      const int n = static_cast<int>(std::min(kBlock, x.size - b));
+    curl_internal::ForEachBlock<T>(x.size, [&](size_t b, int n) {
       JacobianBlock(n, x.axis[0] + b, x.axis[1] + b, t, v.axis[0] + b, v.axis[1] + b, jacobian + b,
                     &block);
-    }
+    });
   }
 
   void VelocityBatch(const ConstSoaView<T, 2>& x, T t, const SoaView<T, 2>& v) const override {
     EDDY_DCHECK_EQ(v.size, x.size);
-    constexpr size_t kBlock = FbmBlock<T>::kSize;
     FbmBlock<T> block;
-    for (size_t b = 0; b < x.size; b += kBlock) {
-      const int n = static_cast<int>(std::min(kBlock, x.size - b));
+    curl_internal::ForEachBlock<T>(x.size, [&](size_t b, int n) {
       VelocityBlock(n, x.axis[0] + b, x.axis[1] + b, t, v.axis[0] + b, v.axis[1] + b, &block);
-    }
+    });
   }
 
   bool TimeDependent() const override { return inv_time_scale_ > T(0); }
