@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #ifndef EDDY_SERVER_FIELD_FBM_KERNELS_ARGS_
 #define EDDY_SERVER_FIELD_FBM_KERNELS_ARGS_
@@ -730,52 +731,66 @@ Args<T> Prepare(const FbmBands<T>& bands, const Permutation* const* perms, int c
 
 }  // namespace
 
-void FbmGradientBlock(const FbmBands<float>& bands, const Permutation* const* perms, int channels,
-                      int dims, bool has_time, float time_coord, FbmBlock<float>* block) {
-  const int32_t* pairs[3];
-  HWY_DYNAMIC_DISPATCH(GradientBlockF32)
-  (Prepare<float>(bands, perms, channels, dims, has_time, time_coord, block, nullptr, pairs));
+namespace {
+
+// The dispatched kernel of order 1 (gradients) or 2 (Hessians too) for T.
+template <int kOrder, typename T>
+void Run(const Args<T>& args) {
+  if constexpr (std::is_same_v<T, float>) {
+    kOrder == 1 ? HWY_DYNAMIC_DISPATCH(GradientBlockF32)(args)
+                : HWY_DYNAMIC_DISPATCH(HessianBlockF32)(args);
+  } else {
+    kOrder == 1 ? HWY_DYNAMIC_DISPATCH(GradientBlockF64)(args)
+                : HWY_DYNAMIC_DISPATCH(HessianBlockF64)(args);
+  }
 }
 
+template <typename T>
+void GradientBlock(const FbmBands<T>& bands, const Permutation* const* perms, int channels,
+                   int dims, bool has_time, T time_coord, FbmBlock<T>* block, bool skip_own_axis) {
+  const int32_t* pairs[3];
+  Args<T> args =
+      Prepare<T>(bands, perms, channels, dims, has_time, time_coord, block, nullptr, pairs);
+  args.skip_own_axis = skip_own_axis;
+  Run<1>(args);
+}
+
+template <typename T>
+void HessianBlock(const FbmBands<T>& bands, const Permutation* const* perms, int channels, int dims,
+                  bool has_time, T time_coord, FbmBlock2<T>* block) {
+  const int32_t* pairs[3];
+  Run<2>(Prepare<T>(bands, perms, channels, dims, has_time, time_coord, block, block, pairs));
+}
+
+}  // namespace
+
+void FbmGradientBlock(const FbmBands<float>& bands, const Permutation* const* perms, int channels,
+                      int dims, bool has_time, float time_coord, FbmBlock<float>* block) {
+  GradientBlock(bands, perms, channels, dims, has_time, time_coord, block, false);
+}
 void FbmGradientBlock(const FbmBands<double>& bands, const Permutation* const* perms, int channels,
                       int dims, bool has_time, double time_coord, FbmBlock<double>* block) {
-  const int32_t* pairs[3];
-  HWY_DYNAMIC_DISPATCH(GradientBlockF64)
-  (Prepare<double>(bands, perms, channels, dims, has_time, time_coord, block, nullptr, pairs));
+  GradientBlock(bands, perms, channels, dims, has_time, time_coord, block, false);
 }
 
 void CurlPotentialBlock(const FbmBands<float>& bands, const Permutation* const* perms,
                         bool has_time, float time_coord, FbmBlock<float>* block) {
-  const int32_t* pairs[3];
-  Args<float> args =
-      Prepare<float>(bands, perms, 3, 3, has_time, time_coord, block, nullptr, pairs);
-  args.skip_own_axis = true;
-  HWY_DYNAMIC_DISPATCH(GradientBlockF32)(args);
+  GradientBlock(bands, perms, 3, 3, has_time, time_coord, block, true);
 }
-
 void CurlPotentialBlock(const FbmBands<double>& bands, const Permutation* const* perms,
                         bool has_time, double time_coord, FbmBlock<double>* block) {
-  const int32_t* pairs[3];
-  Args<double> args =
-      Prepare<double>(bands, perms, 3, 3, has_time, time_coord, block, nullptr, pairs);
-  args.skip_own_axis = true;
-  HWY_DYNAMIC_DISPATCH(GradientBlockF64)(args);
+  GradientBlock(bands, perms, 3, 3, has_time, time_coord, block, true);
 }
 
 void FbmGradientHessianBlock(const FbmBands<float>& bands, const Permutation* const* perms,
                              int channels, int dims, bool has_time, float time_coord,
                              FbmBlock2<float>* block) {
-  const int32_t* pairs[3];
-  HWY_DYNAMIC_DISPATCH(HessianBlockF32)
-  (Prepare<float>(bands, perms, channels, dims, has_time, time_coord, block, block, pairs));
+  HessianBlock(bands, perms, channels, dims, has_time, time_coord, block);
 }
-
 void FbmGradientHessianBlock(const FbmBands<double>& bands, const Permutation* const* perms,
                              int channels, int dims, bool has_time, double time_coord,
                              FbmBlock2<double>* block) {
-  const int32_t* pairs[3];
-  HWY_DYNAMIC_DISPATCH(HessianBlockF64)
-  (Prepare<double>(bands, perms, channels, dims, has_time, time_coord, block, block, pairs));
+  HessianBlock(bands, perms, channels, dims, has_time, time_coord, block);
 }
 
 }  // namespace eddy
