@@ -82,6 +82,13 @@ FbmParams ParamsOf(const Case& c) {
   return p;
 }
 
+// The permutations of the three channels of seed 5, as curl noise uses them.
+struct ChannelPerms {
+  const Permutation p[3] = {Permutation(5), Permutation(Permutation::ChannelSeed(5, 1)),
+                            Permutation(Permutation::ChannelSeed(5, 2))};
+  const Permutation* const ptr[3] = {&p[0], &p[1], &p[2]};
+};
+
 // Points: random ones in a few cells, far ones, and every pair of edge
 // coordinates (signed zeros, cell borders, the ends of the float range).
 template <typename T>
@@ -129,8 +136,8 @@ template <typename T>
 Outputs<T> Evaluate(const Case& c, const std::vector<std::array<T, 3>>& pts, T time,
                     bool hessians = false) {
   const FbmBands<T> bands(ParamsOf(c));
-  const Permutation p0(5), p1(Permutation::ChannelSeed(5, 1)), p2(Permutation::ChannelSeed(5, 2));
-  const Permutation* const perms[3] = {&p0, &p1, &p2};
+  const ChannelPerms channel_perms;
+  const auto& perms = channel_perms.ptr;
   Outputs<T> out;
   const int sizes[] = {1, 5, 64, 17, 3, 64, 33};
   FbmBlock2<T> block;
@@ -242,9 +249,8 @@ void ExpectSteady3DEqualsPointKernel() {
       c.region = region;
       c.name = region ? "region" : "plain";
       const FbmBands<T> bands(ParamsOf(c));
-      const Permutation p0(5), p1(Permutation::ChannelSeed(5, 1)),
-          p2(Permutation::ChannelSeed(5, 2));
-      const Permutation* const perms[3] = {&p0, &p1, &p2};
+      const ChannelPerms channel_perms;
+      const auto& perms = channel_perms.ptr;
       for (SimdTarget t : SupportedSimdTargets()) {
         SCOPED_TRACE(SimdTargetName(t));
         ASSERT_TRUE(UseSimdTarget(t).ok());
@@ -287,9 +293,8 @@ void ExpectCurlPotentialIsTheGradientKernelLessItsOwnAxes() {
       c.has_time = time;
       c.region = region;
       const FbmBands<T> bands(ParamsOf(c));
-      const Permutation p0(5), p1(Permutation::ChannelSeed(5, 1)),
-          p2(Permutation::ChannelSeed(5, 2));
-      const Permutation* const perms[3] = {&p0, &p1, &p2};
+      const ChannelPerms channel_perms;
+      const auto& perms = channel_perms.ptr;
       for (SimdTarget t : SupportedSimdTargets()) {
         SCOPED_TRACE(SimdTargetName(t));
         ASSERT_TRUE(UseSimdTarget(t).ok());
