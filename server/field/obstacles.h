@@ -126,11 +126,14 @@ class Obstacles {
     return Distance(xv) * (T(1) / influence_) < T(1);
   }
 
-  // Distance only (plain scalar), e.g. for respawning particles.
+  // Distance only (plain scalar), e.g. for respawning particles: the value
+  // of Distance(x, &d, &n) bit for bit, without the normal (no divisions).
   T Distance(const std::array<T, D>& x) const {
     T d = 0;
-    std::array<T, D> n{};
-    Distance(x, &d, &n);
+    for (size_t i = 0; i < prims_.size(); ++i) {
+      const T di = PrimDistanceValue(prims_[i], x);
+      if (i == 0 || di < d) d = di;
+    }
     return d;
   }
 
@@ -140,6 +143,43 @@ class Obstacles {
     T center[D], half[D], normal[D];
     T radius, offset;
   };
+
+  // PrimDistance's distance alone, with the same value arithmetic.
+  static T PrimDistanceValue(const Prim& p, const std::array<T, D>& x) {
+    switch (p.kind) {
+      case ShapeKind::kSphere: {
+        T r2(0);
+        for (int k = 0; k < D; ++k) {
+          const T r = x[k] - p.center[k];
+          r2 += r * r;
+        }
+        return r2 <= T(0) ? -p.radius : std::sqrt(r2) - p.radius;
+      }
+      case ShapeKind::kPlane: {
+        T s = -p.offset;
+        for (int k = 0; k < D; ++k) s += x[k] * p.normal[k];
+        return s;
+      }
+      case ShapeKind::kBox: {
+        T q[D];
+        bool outside = false;
+        int nearest = 0;
+        for (int k = 0; k < D; ++k) {
+          const T r = x[k] - p.center[k];
+          q[k] = r * (r < T(0) ? T(-1) : T(1)) - p.half[k];
+          if (q[k] > T(0)) outside = true;
+          if (q[k] > q[nearest]) nearest = k;
+        }
+        if (!outside) return q[nearest];
+        T m2(0);
+        for (int k = 0; k < D; ++k) {
+          if (q[k] > T(0)) m2 += q[k] * q[k];
+        }
+        return std::sqrt(m2);
+      }
+    }
+    return T(0);
+  }
 
   template <typename S>
   static void PrimDistance(const Prim& p, const std::array<S, D>& x, S* d, std::array<S, D>* n) {

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "gtest/gtest.h"
@@ -87,6 +88,37 @@ TEST(Obstacles, UnionTakesTheNearestShape) {
   EXPECT_DOUBLE_EQ(both.Distance({1.5, 0, 0}), 0.5);  // the sphere
   EXPECT_DOUBLE_EQ(both.Distance({3.5, 0, 0}), 0.5);  // the box
   EXPECT_DOUBLE_EQ(both.Distance({5, 0, 0}), -1.0);   // inside the box
+}
+
+// The plain Distance (no normal) is the value of the full one, bit for bit,
+// for unions of every shape, in float and double, inside and out.
+template <typename T>
+void ExpectPlainDistanceIsTheFullOnesValue() {
+  const Obstacles<T, 3> shapes(Params(
+      {Sphere({0.5, 0, 0}, 0.7), Box({-1, 0.5, 0}, {0.4, 0.3, 0.5}), Plane({0.2, 1, -0.3}, -1.5)}));
+  SplitMix64 rng(77);
+  for (int i = 0; i < 3000; ++i) {
+    const glm::dvec3 q = RandomPoint(rng, 2);
+    const std::array<T, 3> x = {T(q.x), T(q.y), T(q.z)};
+    T d = 0;
+    std::array<T, 3> n{};
+    shapes.Distance(x, &d, &n);
+    const T plain = shapes.Distance(x);
+    ASSERT_EQ(std::memcmp(&plain, &d, sizeof d), 0) << i << ": " << plain << " vs " << d;
+  }
+  // The sphere's centre and a box's centre (zero radius vectors, ties).
+  for (const std::array<T, 3>& x :
+       {std::array<T, 3>{T(0.5), T(0), T(0)}, std::array<T, 3>{T(-1), T(0.5), T(0)}}) {
+    T d = 0;
+    std::array<T, 3> n{};
+    shapes.Distance(x, &d, &n);
+    EXPECT_EQ(shapes.Distance(x), d);
+  }
+}
+
+TEST(Obstacles, PlainDistanceIsTheFullOnesValueBitForBit) {
+  ExpectPlainDistanceIsTheFullOnesValue<float>();
+  ExpectPlainDistanceIsTheFullOnesValue<double>();
 }
 
 TEST(Obstacles, NormalIsTheUnitGradientOfTheDistance) {
