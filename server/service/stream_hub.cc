@@ -69,6 +69,7 @@ WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
     if (alarm_armed_) return Action::kNone;
     alarm_armed_ = true;
     alarm_time_ = std::max(now, allowed);
+    alarm_ = std::make_unique<grpc::Alarm>();  // never Set() an alarm twice
     return Action::kArm;
   }
   const EncodingKey key = EncodingKey::For(options_, pending_->total_particles);
@@ -106,12 +107,16 @@ void WatchReactor::Perform(Action action) {
       return;
     }
     case Action::kArm: {
+      // Until it fires no one else replaces or cancels-and-frees this alarm:
+      // re-arming needs alarm_armed_ false, which only its callback sets.
       absl::Time when;
+      grpc::Alarm* alarm;
       {
         absl::MutexLock lock(&mu_);
         when = alarm_time_;
+        alarm = alarm_.get();
       }
-      alarm_.Set(absl::ToChronoTime(when), [this](bool /*fired*/) { OnAlarm(); });
+      alarm->Set(absl::ToChronoTime(when), [this](bool /*fired*/) { OnAlarm(); });
       return;
     }
   }
@@ -164,6 +169,7 @@ void WatchReactor::OnCancel() {
 void WatchReactor::OnDone() {
   hub_->Remove(this);
   bool armed;
+  grpc::Alarm* alarm;
   {
     absl::MutexLock lock(&mu_);
     done_ = true;
@@ -171,12 +177,13 @@ void WatchReactor::OnDone() {
              skipped_total_);
     armed = alarm_armed_;
     cancelling_alarm_ = armed;
+    alarm = alarm_.get();  // with done_ set, its callback arms no other
   }
   if (!armed) {
     delete this;
     return;
   }
-  alarm_.Cancel();  // its callback runs (now or soon) with fired = false
+  alarm->Cancel();  // its callback runs (now or soon) with fired = false
   bool alarm_finished;
   {
     absl::MutexLock lock(&mu_);

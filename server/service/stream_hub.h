@@ -84,7 +84,13 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   bool alarm_armed_ ABSL_GUARDED_BY(mu_) = false;
   absl::Time alarm_time_ ABSL_GUARDED_BY(mu_);
   bool cancelling_alarm_ ABSL_GUARDED_BY(mu_) = false;  // OnDone is inside Cancel()
-  grpc::Alarm alarm_;
+  // A fresh alarm for every arming: gRPC's callback alarm stores the
+  // callback it is running, so Set() on it again (from the callback, or
+  // from the publisher while the callback returns) would replace that
+  // callback mid-call. The previous alarm is destroyed when the next is
+  // made, which gRPC allows once its callback has started (its state is
+  // reference-counted until the callback returns).
+  std::unique_ptr<grpc::Alarm> alarm_ ABSL_GUARDED_BY(mu_);
   uint64_t last_sequence_ ABSL_GUARDED_BY(mu_) = 0;
   uint64_t skipped_total_ ABSL_GUARDED_BY(mu_) = 0;
   uint64_t sent_ ABSL_GUARDED_BY(mu_) = 0;
