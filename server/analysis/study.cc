@@ -28,8 +28,10 @@ constexpr int kMaxStepsPerRow = 10'000'000;
 constexpr int kMaxStepEntries = 64;
 // The kField reference uses this many times the finest row's step count.
 constexpr int64_t kReferenceRefinement = 16;
-// Poll should_cancel every this many steps inside a run.
-constexpr int64_t kCancelPollMask = (int64_t{1} << 16) - 1;
+// Poll should_cancel every this many steps inside a run: 4096 steps of a
+// 12-octave implicit step through curl noise take ~10 ms (1 s under ASan at
+// 2^16), and a poll costs ~0.1 us.
+constexpr int64_t kCancelPollMask = (int64_t{1} << 12) - 1;
 
 template <int M>
 using State = VecN<double, M>;
