@@ -17,6 +17,11 @@ option(EDDY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EDDY_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(EDDY_BUILD_VIEWER "Build eddy-view (needs SDL2, OpenGL and EGL)" ON)
 option(EDDY_WERROR "Treat warnings in eddy's own code as errors (on in CI)" OFF)
+# Sanitizers for every target this project compiles (its own code and the
+# generated protobuf code; the Debian libraries are prebuilt, so third-party
+# code is never instrumented): "address;undefined" or "thread". UBSan aborts
+# on the first report. tests/sanitizers/ holds the suppressions and says why.
+set(EDDY_SANITIZE "" CACHE STRING "Sanitizers: empty, address;undefined, or thread")
 # Checked contracts (server/util/check.h): on in Debug builds and in the test
 # suite's build (scripts/test.sh); off in plain Release builds, so benchmarks
 # measure the code that ships.
@@ -30,6 +35,18 @@ if(EDDY_DCHECK)
   add_compile_definitions(EDDY_DCHECK_IS_ON=1)
 else()
   add_compile_definitions(EDDY_DCHECK_IS_ON=0)
+endif()
+
+if(EDDY_SANITIZE)
+  if(NOT EDDY_SANITIZE STREQUAL "address;undefined" AND NOT EDDY_SANITIZE STREQUAL "thread")
+    message(FATAL_ERROR "EDDY_SANITIZE must be empty, address;undefined or thread, not ${EDDY_SANITIZE}")
+  endif()
+  string(REPLACE ";" "," eddy_sanitizers "${EDDY_SANITIZE}")
+  # GCC 12's maybe-uninitialized analysis reports false positives inside
+  # libstdc++ (std::regex, std::function) once code is instrumented.
+  add_compile_options(-fsanitize=${eddy_sanitizers} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all -Wno-maybe-uninitialized)
+  add_link_options(-fsanitize=${eddy_sanitizers})
 endif()
 
 find_package(absl REQUIRED)
