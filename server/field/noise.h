@@ -9,9 +9,9 @@
 //   NoiseN(perm, glm::vecN x, &gradient)   value and analytic gradient on a
 //       GLM vector, the convenient form (quintic fade); Noise<N>(perm, x,
 //       &gradient) is the same with the dimension as a template argument.
-//   Noise3Gradient(perm, Noise3Cell, &gradient)    the hand-written 3D
-//       value+gradient kernel of the hot paths; Noise3GradientBlock the same
-//       over a block of points, bit for bit (noise_kernels.h).
+//   Noise3Gradient(perm, Noise3Cell, &gradient)    the hand-written scalar 3D
+//       value+gradient kernel (noise_kernels.h); the SIMD kernels of the hot
+//       paths (fbm_kernels.h) equal it bit for bit on every target.
 // The fades are in fade.h, the permutations in permutation.h.
 //
 // Seed 0 uses Perlin's reference permutation, so Noise3(Permutation(0), ...)
