@@ -32,6 +32,16 @@ class Simd : public ::testing::Test {
   void TearDown() override { ASSERT_TRUE(UseSimdTarget(SimdTarget::kAuto).ok()); }
 };
 
+// Runs body() once on every target this machine runs, named in failures.
+template <typename Body>
+void ForEachTarget(Body&& body) {
+  for (SimdTarget t : SupportedSimdTargets()) {
+    SCOPED_TRACE(SimdTargetName(t));
+    ASSERT_TRUE(UseSimdTarget(t).ok());
+    body();
+  }
+}
+
 // One kernel configuration.
 struct Case {
   std::string name;
@@ -251,9 +261,7 @@ void ExpectSteady3DEqualsPointKernel() {
       const FbmBands<T> bands(ParamsOf(c));
       const ChannelPerms channel_perms;
       const auto& perms = channel_perms.ptr;
-      for (SimdTarget t : SupportedSimdTargets()) {
-        SCOPED_TRACE(SimdTargetName(t));
-        ASSERT_TRUE(UseSimdTarget(t).ok());
+      ForEachTarget([&] {
         const Outputs<T> out = Evaluate<T>(c, pts, T(0));
         for (size_t i = 0; i < pts.size(); ++i) {
           T value[3];
@@ -270,7 +278,7 @@ void ExpectSteady3DEqualsPointKernel() {
             }
           }
         }
-      }
+      });
     }
   }
 }
@@ -295,9 +303,7 @@ void ExpectCurlPotentialIsTheGradientKernelLessItsOwnAxes() {
       const FbmBands<T> bands(ParamsOf(c));
       const ChannelPerms channel_perms;
       const auto& perms = channel_perms.ptr;
-      for (SimdTarget t : SupportedSimdTargets()) {
-        SCOPED_TRACE(SimdTargetName(t));
-        ASSERT_TRUE(UseSimdTarget(t).ok());
+      ForEachTarget([&] {
         FbmBlock<T> full, curl;
         for (size_t start = 0; start < pts.size(); start += FbmBlock<T>::kSize) {
           const int n = static_cast<int>(std::min<size_t>(FbmBlock<T>::kSize, pts.size() - start));
@@ -319,7 +325,7 @@ void ExpectCurlPotentialIsTheGradientKernelLessItsOwnAxes() {
             }
           }
         }
-      }
+      });
     }
   }
 }
