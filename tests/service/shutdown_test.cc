@@ -128,7 +128,10 @@ TEST(EddydShutdown, CallsRunningAtTheDeadlineAreCancelledPromptly) {
   }
   // Wait until the handlers are at work: eddyd has used CPU for them.
   const double cpu = eddyd.CpuSeconds();
-  ASSERT_TRUE(testing::WaitFor([&] { return eddyd.CpuSeconds() > cpu + 0.2; }));
+  // EXPECT, not ASSERT: returning now would destroy the joinable call
+  // threads (std::terminate) and leave eddyd running.
+  EXPECT_TRUE(testing::WaitFor([&] { return eddyd.CpuSeconds() > cpu + 0.2; }))
+      << "the calls never started working";
   const auto [elapsed, code] = eddyd.Terminate();
   for (std::thread& t : calls) t.join();
   EXPECT_EQ(code, 0) << eddyd.log();
