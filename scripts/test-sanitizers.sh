@@ -15,4 +15,12 @@ cmake --build build-asan -j"$(nproc)"
 export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_init_order=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-ctest --test-dir build-asan --output-on-failure -j"$(nproc)" --timeout 900 -LE no_sanitizer
+ctest --test-dir build-asan --output-on-failure -j"$(nproc)" --timeout 900 -LE no_sanitizer \
+  -E '^EddyView(Offscreen|Window)\.'
+# eddy-view's real-binary tests load Mesa's OpenGL drivers, which it
+# dlopens and unloads at exit: LSan then finds their allocations with no
+# module left to name (so no suppression can match them). Those tests run
+# with ASan and UBSan checks but without leak detection.
+ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=0" \
+  ctest --test-dir build-asan --output-on-failure -j"$(nproc)" --timeout 900 -LE no_sanitizer \
+  -R '^EddyView(Offscreen|Window)\.'
