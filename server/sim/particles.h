@@ -239,29 +239,43 @@ class ParticleSystem {
     return x;
   }
 
+  // Copies D arrays of n values from `from` at `begin` into rows[0..D-1] of
+  // a block, and back.
+  static void LoadRows(const std::array<std::vector<T>, D>& from, size_t begin, int n,
+                       std::array<T, Block::kBlock>* rows) {
+    for (int k = 0; k < D; ++k) std::memcpy(rows[k].data(), &from[k][begin], n * sizeof(T));
+  }
+  static void StoreRows(const std::array<T, Block::kBlock>* rows, size_t begin, int n,
+                        std::array<std::vector<T>, D>* to) {
+    for (int k = 0; k < D; ++k) std::memcpy(&(*to)[k][begin], rows[k].data(), n * sizeof(T));
+  }
+
+  // The field's velocity at a block's points: one VelocityBatch.
+  static Block BlockVelocity(const Field& field, const Block& b, T t) {
+    Block out;
+    out.n = b.n;
+    ConstSoaView<T, D> in;
+    SoaView<T, D> res;
+    in.size = res.size = static_cast<size_t>(b.n);
+    for (int k = 0; k < D; ++k) {
+      in.axis[k] = b.x[k].data();
+      res.axis[k] = out.x[k].data();
+    }
+    field.VelocityBatch(in, t, res);
+    return out;
+  }
+
   // Explicit first-order methods on a block of tracers, one VelocityBatch
   // per stage. REQUIRES (by ValidateParticleParams, checked in
   // StepExplicit): IsExplicitFirstOrder(integrator).
   void StepExplicitBlock(const Field& field, size_t begin, size_t end, StepStats* s) {
     Block y;
     y.n = static_cast<int>(end - begin);
-    for (int k = 0; k < D; ++k) std::memcpy(y.x[k].data(), &pos_[k][begin], y.n * sizeof(T));
-    auto f = [&field](T t, const Block& b) {
-      Block out;
-      out.n = b.n;
-      ConstSoaView<T, D> in;
-      SoaView<T, D> res;
-      in.size = res.size = static_cast<size_t>(b.n);
-      for (int k = 0; k < D; ++k) {
-        in.axis[k] = b.x[k].data();
-        res.axis[k] = out.x[k].data();
-      }
-      field.VelocityBatch(in, t, res);
-      return out;
-    };
+    LoadRows(pos_, begin, y.n, y.x.data());
+    auto f = [&field](T t, const Block& b) { return BlockVelocity(field, b, t); };
     const Block y1 =
         StepExplicit(params_.integrator, f, static_cast<T>(time_), y, static_cast<T>(params_.dt));
-    for (int k = 0; k < D; ++k) std::memcpy(&pos_[k][begin], y1.x[k].data(), y.n * sizeof(T));
+    StoreRows(y1.x.data(), begin, y.n, &pos_);
     s->force_evaluations += static_cast<int64_t>(y.n) * ForceEvaluationsPerStep(params_.integrator);
   }
 
@@ -298,16 +312,7 @@ class ParticleSystem {
     const int n = static_cast<int>(end - begin);
     // a at positions xb and velocities vb.
     auto accel = [&](const Block& xb, const T* const* vb, T t) {
-      Block u;
-      u.n = xb.n;
-      ConstSoaView<T, D> in;
-      SoaView<T, D> res;
-      in.size = res.size = static_cast<size_t>(xb.n);
-      for (int k = 0; k < D; ++k) {
-        in.axis[k] = xb.x[k].data();
-        res.axis[k] = u.x[k].data();
-      }
-      field.VelocityBatch(in, t, res);
+      Block u = BlockVelocity(field, xb, t);
       for (int k = 0; k < D; ++k) {
         for (int i = 0; i < u.n; ++i) {
           u.x[k][i] = (u.x[k][i] - vb[k][i]) * inv_tau + g[k];
@@ -321,20 +326,16 @@ class ParticleSystem {
       case Integrator::kSymplecticEuler: {
         Block x, v;
         x.n = v.n = n;
-        for (int k = 0; k < D; ++k) {
-          std::memcpy(x.x[k].data(), &pos_[k][begin], n * sizeof(T));
-          std::memcpy(v.x[k].data(), &vel_[k][begin], n * sizeof(T));
-        }
+        LoadRows(pos_, begin, n, x.x.data());
+        LoadRows(vel_, begin, n, v.x.data());
         auto a = [&](const Block& xx, const Block& vv, T tt) {
           const T* vb[D];
           for (int k = 0; k < D; ++k) vb[k] = vv.x[k].data();
           return accel(xx, vb, tt);
         };
         StepSymplecticEuler(a, t, &x, &v, h);
-        for (int k = 0; k < D; ++k) {
-          std::memcpy(&pos_[k][begin], x.x[k].data(), n * sizeof(T));
-          std::memcpy(&vel_[k][begin], v.x[k].data(), n * sizeof(T));
-        }
+        StoreRows(x.x.data(), begin, n, &pos_);
+        StoreRows(v.x.data(), begin, n, &vel_);
         evaluations = 1;
         break;
       }
@@ -344,10 +345,8 @@ class ParticleSystem {
         // The first-order system y = (x, v), y' = (v, a(x, v, t)).
         Phase y;
         y.n = n;
-        for (int k = 0; k < D; ++k) {
-          std::memcpy(y.x[k].data(), &pos_[k][begin], n * sizeof(T));
-          std::memcpy(y.x[D + k].data(), &vel_[k][begin], n * sizeof(T));
-        }
+        LoadRows(pos_, begin, n, y.x.data());
+        LoadRows(vel_, begin, n, y.x.data() + D);
         auto f = [&](T tt, const Phase& yy) {
           Block xb;
           xb.n = yy.n;
@@ -366,10 +365,8 @@ class ParticleSystem {
           return dy;
         };
         const Phase y1 = StepExplicit(params_.integrator, f, t, y, h);
-        for (int k = 0; k < D; ++k) {
-          std::memcpy(&pos_[k][begin], y1.x[k].data(), n * sizeof(T));
-          std::memcpy(&vel_[k][begin], y1.x[D + k].data(), n * sizeof(T));
-        }
+        StoreRows(y1.x.data(), begin, n, &pos_);
+        StoreRows(y1.x.data() + D, begin, n, &vel_);
         evaluations = ForceEvaluationsPerStep(params_.integrator);
         break;
       }
