@@ -31,19 +31,17 @@ absl::Status ForEachChunk(int64_t count, const std::function<bool()>& should_can
   return absl::OkStatus();
 }
 
-// A noise function of D coordinates: returns the value at x and, when
-// gradient is not null, writes its analytic gradient (D values).
-template <int D>
-class PerlinSampler {
+// 4D noise functions (2D and 3D run the SIMD kernels): return the value at
+// x and, when gradient is not null, write its analytic gradient (4 values).
+class Perlin4Sampler {
  public:
-  explicit PerlinSampler(uint64_t seed) : perm_(seed) {}
+  explicit Perlin4Sampler(uint64_t seed) : perm_(seed) {}
   double operator()(const double* x, double* gradient) const {
-    glm::vec<D, double> p, g;
-    for (int k = 0; k < D; ++k) p[k] = x[k];
-    glm::vec<D, double>* out = gradient != nullptr ? &g : nullptr;
-    const double value = Noise<D>(perm_, p, out);
+    glm::dvec4 g;
+    const double value =
+        Noise4(perm_, glm::dvec4(x[0], x[1], x[2], x[3]), gradient != nullptr ? &g : nullptr);
     if (gradient != nullptr) {
-      for (int k = 0; k < D; ++k) gradient[k] = g[k];
+      for (int k = 0; k < 4; ++k) gradient[k] = g[k];
     }
     return value;
   }
@@ -52,31 +50,20 @@ class PerlinSampler {
   Permutation perm_;
 };
 
-template <int D, typename S>
-S FbmValue(const FbmBands<double>& bands, const Permutation& p, const std::array<S, D>& x) {
-  if constexpr (D == 4) {
-    return FbmNoise4(bands, p, x);
-  } else {
-    return FbmNoise<D>(bands, p, x, /*has_time=*/false, 0.0);
-  }
-}
-
-// Values on plain doubles; gradients from Jet1 (the same value arithmetic).
-template <int D>
-class FbmSampler {
+// FbmNoise4: values on plain doubles; gradients from Jet1 (the same value
+// arithmetic).
+class Fbm4Sampler {
  public:
-  FbmSampler(const FbmParams& params, uint64_t seed) : bands_(params), perm_(seed) {}
+  Fbm4Sampler(const FbmParams& params, uint64_t seed) : bands_(params), perm_(seed) {}
   double operator()(const double* x, double* gradient) const {
     if (gradient == nullptr) {
-      std::array<double, D> q;
-      for (int k = 0; k < D; ++k) q[k] = x[k];
-      return FbmValue<D>(bands_, perm_, q);
+      return FbmNoise4(bands_, perm_, std::array<double, 4>{x[0], x[1], x[2], x[3]});
     }
-    using J = Jet1<double, D>;
-    std::array<J, D> q;
-    for (int k = 0; k < D; ++k) q[k] = J::Variable(x[k], k);
-    const J value = FbmValue<D>(bands_, perm_, q);
-    for (int k = 0; k < D; ++k) gradient[k] = value.d[k];
+    using J = Jet1<double, 4>;
+    std::array<J, 4> q;
+    for (int k = 0; k < 4; ++k) q[k] = J::Variable(x[k], k);
+    const J value = FbmNoise4(bands_, perm_, q);
+    for (int k = 0; k < 4; ++k) gradient[k] = value.d[k];
     return value.v;
   }
 
@@ -133,7 +120,16 @@ absl::Status SampleNoiseByKernel(const FbmParams& fbm, uint64_t seed, const Samp
 template <int D>
 absl::Status SampleNoiseD(const NoiseParams& params, const SampleSet& where, double* values,
                           double* gradients, const std::function<bool()>& should_cancel) {
-  if constexpr (D == 2 || D == 3) {
+  if constexpr (D == 4) {
+    switch (params.kind) {
+      case NoiseKind::kPerlin:
+        return SampleWith(Perlin4Sampler(params.seed), where, values, gradients, should_cancel);
+      case NoiseKind::kFbm:
+        return SampleWith(Fbm4Sampler(params.fbm, params.seed), where, values, gradients,
+                          should_cancel);
+    }
+    return absl::InternalError("SampleNoise: unknown noise kind");
+  } else {
     FbmParams fbm = params.fbm;
     if (params.kind == NoiseKind::kPerlin) {
       fbm = FbmParams();
@@ -142,14 +138,6 @@ absl::Status SampleNoiseD(const NoiseParams& params, const SampleSet& where, dou
     }
     return SampleNoiseByKernel<D>(fbm, params.seed, where, values, gradients, should_cancel);
   }
-  switch (params.kind) {
-    case NoiseKind::kPerlin:
-      return SampleWith(PerlinSampler<D>(params.seed), where, values, gradients, should_cancel);
-    case NoiseKind::kFbm:
-      return SampleWith(FbmSampler<D>(params.fbm, params.seed), where, values, gradients,
-                        should_cancel);
-  }
-  return absl::InternalError("SampleNoise: unknown noise kind");
 }
 
 // Positions and velocities of one chunk in structure-of-arrays form, for
