@@ -52,7 +52,7 @@ class VelocityField {
 
   // Velocity of many points at one time: v.axis[k][i] = Velocity(x_i, t)[k].
   // The default loops over Velocity(); fields override it with kernels that
-  // amortise set-up across points (the unit SIMD code accelerates). Results
+  // amortise set-up across points (curl noise: the SIMD kernels). Results
   // equal Velocity() per point exactly.
   // REQUIRES: v.size == x.size; the arrays of v do not alias those of x.
   virtual void VelocityBatch(const ConstSoaView<T, D>& x, T t, const SoaView<T, D>& v) const {
