@@ -29,7 +29,8 @@
 ABSL_FLAG(std::string, listen, "0.0.0.0:50051", "Address to listen on (host:port; port 0 = any).");
 ABSL_FLAG(int, threads, 0, "Simulation worker threads; 0 = all cores.");
 ABSL_FLAG(std::string, simd, "auto",
-          "SIMD target of the field kernels: auto (the best this CPU supports), avx512, avx2, "
+          "SIMD target of the field kernels: auto (the best this CPU supports), avx512vbmi, "
+          "avx512, avx2, "
           "sse4 or scalar. Every target gives the same bits; only the speed differs.");
 ABSL_FLAG(std::string, advertise, "",
           "Address clients should use for this replica's sessions (reported as Session.owner); "

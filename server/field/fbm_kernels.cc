@@ -8,7 +8,12 @@
 //   - the operations of the scalar kernels (noise_kernels.h, fbm.h), in their
 //     order: lerps along x, then y, z and w; the product rule as there;
 //   - exact integer work (floors, cells, hashes, gradient vectors), so
-//     gathers and lane selections are not a source of difference.
+//     gathers, byte permutes and lane selections are not a source of
+//     difference.
+//
+// The permutation is looked up by gathers of Permutation::pairs(), except on
+// AVX3_DL (AVX-512 with VBMI: Ice Lake and later), whose float kernels look
+// it up by byte permutes of Permutation::bytes() (ByteLookup below).
 
 #include "server/field/fbm_kernels.h"
 
@@ -27,6 +32,7 @@ template <typename T>
 struct Args {
   const FbmBands<T>* bands;
   const int32_t* const* pairs;  // Permutation::pairs() of each channel
+  const uint8_t* const* bytes;  // Permutation::bytes() of each channel
   int channels, dims;
   bool has_time;
   T time_coord;
@@ -75,6 +81,7 @@ HWY_BEFORE_NAMESPACE();
 namespace eddy {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
+using fbm_kernels_internal::Args;
 
 template <class D>
 using V = hn::VFromD<D>;
@@ -239,6 +246,86 @@ HWY_INLINE void ZeroHessian(D d, ValueGrad<D>* c) {
   }
 }
 
+#undef EDDY_BYTE_HASH  // defined once per target
+#if HWY_TARGET == HWY_AVX3_DL
+#define EDDY_BYTE_HASH 1
+#else
+#define EDDY_BYTE_HASH 0
+#endif
+
+// Whether D's lattice hashes come from byte permutes (AVX3_DL float vectors
+// of 16 lanes) instead of gathers.
+//
+// Byte permutes work on hashes packed four to a 32-bit lane: byte m of lane
+// j is the m-th hash of point j. vpermi2b looks 64 bytes up at once in
+// 128-byte tables, so one lookup of p[0..255] (two permutes and a blend)
+// does four hashes of 16 points, where a gather does one (or a pair). A 3D
+// cell takes 4 such lookups instead of 7 gathers, a 4D cell 8 instead of 15.
+template <class D>
+constexpr bool kByteHash =
+    EDDY_BYTE_HASH && sizeof(hn::TFromD<D>) == 4 && hn::MaxLanes(D()) == 16;
+
+// p[idx] for every byte of idx: bits 0-6 pick an entry of a 128-byte half,
+// bit 7 the half. REQUIRES: kByteHash<D>; p holds the 256 entries.
+template <class D>
+HWY_INLINE VI<D> ByteLookup(D, const uint8_t* p, VI<D> idx) {
+#if EDDY_BYTE_HASH
+  if constexpr (kByteHash<D>) {
+    const __m512i lo = _mm512_permutex2var_epi8(_mm512_loadu_si512(p), idx.raw,
+                                                _mm512_loadu_si512(p + 64));
+    const __m512i hi = _mm512_permutex2var_epi8(_mm512_loadu_si512(p + 128), idx.raw,
+                                                _mm512_loadu_si512(p + 192));
+    return VI<D>{_mm512_mask_blend_epi8(_mm512_movepi8_mask(idx.raw), lo, hi)};
+  }
+#endif
+  (void)p;
+  return idx;
+}
+
+// Byte-wise sum (mod 256 in every byte). REQUIRES: kByteHash<D>.
+template <class D>
+HWY_INLINE VI<D> AddBytes(D, VI<D> a, VI<D> b) {
+#if EDDY_BYTE_HASH
+  if constexpr (kByteHash<D>) return VI<D>{_mm512_add_epi8(a.raw, b.raw)};
+#endif
+  (void)b;
+  return a;
+}
+
+// The cells of a band's axes for byte lookups, each cell byte in all four
+// bytes of its lane, plus the offsets every level adds:
+//   x01 = [X, X+1, X, X+1], y0011 = [Y, Y, Y+1, Y+1], z = [Z]*4, w = [W]*4.
+template <class D>
+struct ByteCells {
+  VI<D> x01, y0011, z, w;
+};
+
+template <int kAxes, class D>
+HWY_INLINE ByteCells<D> MakeByteCells(D d, const Axis<D>* axes) {
+  ByteCells<D> c{};
+#if EDDY_BYTE_HASH
+  if constexpr (kByteHash<D>) {
+    const __m512i spread = _mm512_set4_epi32(0x0C0C0C0C, 0x08080808, 0x04040404, 0);
+    auto cell = [&](int k) { return VI<D>{_mm512_shuffle_epi8(axes[k].cell.raw, spread)}; };
+    const IndexTag<D> di;
+    c.x01 = AddBytes(d, cell(0), hn::Set(di, 0x01000100));
+    c.y0011 = AddBytes(d, cell(1), hn::Set(di, 0x01010000));
+    if constexpr (kAxes >= 3) c.z = cell(2);
+    if constexpr (kAxes >= 4) c.w = cell(3);
+  }
+#endif
+  (void)d;
+  (void)axes;
+  return c;
+}
+
+// Hash m (0..3) of a lane of packed hashes, in the low bits (the gradient
+// rules mask what they use).
+template <class D>
+HWY_INLINE VI<D> PackedHash(VI<D> packed, int m) {
+  return hn::ShiftRightSame(packed, 8 * m);
+}
+
 // Gather of pairs()[index]: p[index] in the low byte, p[index + 1] above.
 template <class D>
 HWY_INLINE VI<D> Pair(D, const int32_t* pairs, VI<D> index) {
@@ -366,25 +453,49 @@ HWY_INLINE ValueGrad<D> Corner3(D d, VI<D> h, int k, const Axis<D>& ax, const Ax
   return c;
 }
 
-// The hashes of a 3D cell, as the pairs (p[AA], p[AA + 1]), (p[BA], ..),
-// (p[AB], ..), (p[BB], ..): gathered for every channel before any
-// arithmetic, so that the channels' dependent gathers overlap.
+// The hashes of a 3D cell, computed for every channel before any
+// arithmetic, so that the channels' dependent lookups overlap. Gathered:
+// the pairs v = (p[AA], p[AA + 1]), (p[BA], ..), (p[AB], ..), (p[BB], ..).
+// By bytes: corner k = i + 2j + 4l's hash in byte k & 3 of v[k >> 2].
 template <class D>
 struct Hashes3 {
-  VI<D> aa, ba, ab, bb;
+  VI<D> v[4];
 };
 
 template <class D>
-HWY_INLINE Hashes3<D> Hash3(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay,
-                            const Axis<D>& az) {
-  const VI<D> pX = Pair(d, pairs, ax.cell);
-  const VI<D> pA = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
-  const VI<D> pB = Pair(d, pairs, hn::Add(High(d, pX), ay.cell));
+HWY_INLINE VI<D> CornerHash(D d, const Hashes3<D>& h, int k) {
+  if constexpr (kByteHash<D>) {
+    (void)d;
+    return PackedHash<D>(h.v[k >> 2], k & 3);
+  } else {
+    return (k & 4) ? High(d, h.v[k & 3]) : Low(d, h.v[k & 3]);
+  }
+}
+
+template <class D>
+HWY_INLINE Hashes3<D> Hash3(D d, const Args<hn::TFromD<D>>& args, int c, const Axis<D>& ax,
+                            const Axis<D>& ay, const Axis<D>& az, const ByteCells<D>& cells) {
   Hashes3<D> h;
-  h.aa = Pair(d, pairs, hn::Add(Low(d, pA), az.cell));
-  h.ab = Pair(d, pairs, hn::Add(High(d, pA), az.cell));
-  h.ba = Pair(d, pairs, hn::Add(Low(d, pB), az.cell));
-  h.bb = Pair(d, pairs, hn::Add(High(d, pB), az.cell));
+  if constexpr (kByteHash<D>) {
+    // [p[X], p[X+1], ..] + [Y, Y, Y+1, Y+1] = [A, B, A+1, B+1]; their
+    // entries plus Z index AA, BA, AB, BB; plus one more, the corners 4-7.
+    const uint8_t* p = args.bytes[c];
+    const VI<D> r1 = ByteLookup(d, p, cells.x01);
+    const VI<D> r2 = ByteLookup(d, p, AddBytes(d, r1, cells.y0011));
+    const VI<D> i3 = AddBytes(d, r2, cells.z);
+    h.v[0] = ByteLookup(d, p, i3);
+    h.v[1] = ByteLookup(d, p, AddBytes(d, i3, hn::Set(IndexTag<D>(), 0x01010101)));
+  } else {
+    (void)cells;
+    const int32_t* pairs = args.pairs[c];
+    const VI<D> pX = Pair(d, pairs, ax.cell);
+    const VI<D> pA = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
+    const VI<D> pB = Pair(d, pairs, hn::Add(High(d, pX), ay.cell));
+    h.v[0] = Pair(d, pairs, hn::Add(Low(d, pA), az.cell));   // AA
+    h.v[1] = Pair(d, pairs, hn::Add(Low(d, pB), az.cell));   // BA
+    h.v[2] = Pair(d, pairs, hn::Add(High(d, pA), az.cell));  // AB
+    h.v[3] = Pair(d, pairs, hn::Add(High(d, pB), az.cell));  // BB
+  }
   return h;
 }
 
@@ -396,28 +507,42 @@ HWY_INLINE ValueGrad<D> Noise3(D d, const Hashes3<D>& h, const Axis<D>& ax, cons
                                const Axis<D>& az) {
   // Corners (0, 1), (2, 3), (4, 5), (6, 7): hashes p[AA] p[BA], p[AB] p[BB],
   // p[AA + 1] p[BA + 1], p[AB + 1] p[BB + 1].
-  auto along_x = [&](VI<D> h0, VI<D> h1, int k) {
-    return Lerp<0, 3, kOrder, kSkip>(Corner3<kOrder>(d, h0, k, ax, ay, az),
-                                     Corner3<kOrder>(d, h1, k + 1, ax, ay, az), ax.fade, ax.dfade,
-                                     ax.ddfade);
+  auto along_x = [&](int k) {
+    return Lerp<0, 3, kOrder, kSkip>(Corner3<kOrder>(d, CornerHash(d, h, k), k, ax, ay, az),
+                                     Corner3<kOrder>(d, CornerHash(d, h, k + 1), k + 1, ax, ay, az),
+                                     ax.fade, ax.dfade, ax.ddfade);
   };
-  const ValueGrad<D> x0 = along_x(Low(d, h.aa), Low(d, h.ba), 0);
-  const ValueGrad<D> x1 = along_x(Low(d, h.ab), Low(d, h.bb), 2);
+  const ValueGrad<D> x0 = along_x(0);
+  const ValueGrad<D> x1 = along_x(2);
   const ValueGrad<D> y0 = Lerp<1, 3, kOrder, kSkip>(x0, x1, ay.fade, ay.dfade, ay.ddfade);
-  const ValueGrad<D> x2 = along_x(High(d, h.aa), High(d, h.ba), 4);
-  const ValueGrad<D> x3 = along_x(High(d, h.ab), High(d, h.bb), 6);
+  const ValueGrad<D> x2 = along_x(4);
+  const ValueGrad<D> x3 = along_x(6);
   const ValueGrad<D> y1 = Lerp<1, 3, kOrder, kSkip>(x2, x3, ay.fade, ay.dfade, ay.ddfade);
   return Lerp<(kGrads == 3 ? 2 : -1), kGrads, kOrder, kSkip>(y0, y1, az.fade, az.dfade, az.ddfade);
 }
 
 // Noise2 with gradient (x, y).
 template <int kOrder, class D>
-HWY_INLINE ValueGrad<D> Noise2(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay) {
-  const VI<D> pX = Pair(d, pairs, ax.cell);
-  const VI<D> pA = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
-  const VI<D> pB = Pair(d, pairs, hn::Add(High(d, pX), ay.cell));
+HWY_INLINE ValueGrad<D> Noise2(D d, const Args<hn::TFromD<D>>& args, int channel,
+                               const Axis<D>& ax, const Axis<D>& ay, const ByteCells<D>& cells) {
   // Corner k = i + 2j: hashes p[A], p[B], p[A + 1], p[B + 1].
-  const VI<D> hash[4] = {Low(d, pA), Low(d, pB), High(d, pA), High(d, pB)};
+  VI<D> hash[4];
+  if constexpr (kByteHash<D>) {
+    // [p[X], p[X+1], ..] + [Y, Y, Y+1, Y+1] = [A, B, A+1, B+1].
+    const uint8_t* p = args.bytes[channel];
+    const VI<D> r = ByteLookup(d, p, AddBytes(d, ByteLookup(d, p, cells.x01), cells.y0011));
+    for (int k = 0; k < 4; ++k) hash[k] = PackedHash<D>(r, k);
+  } else {
+    (void)cells;
+    const int32_t* pairs = args.pairs[channel];
+    const VI<D> pX = Pair(d, pairs, ax.cell);
+    const VI<D> pA = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
+    const VI<D> pB = Pair(d, pairs, hn::Add(High(d, pX), ay.cell));
+    hash[0] = Low(d, pA);
+    hash[1] = Low(d, pB);
+    hash[2] = High(d, pA);
+    hash[3] = High(d, pB);
+  }
   ValueGrad<D> c[4];
   for (int k = 0; k < 4; ++k) {
     Grad2(d, hash[k], &c[k].g[0], &c[k].g[1]);
@@ -432,16 +557,47 @@ HWY_INLINE ValueGrad<D> Noise2(D d, const int32_t* pairs, const Axis<D>& ax, con
   return Lerp<1, 2, kOrder>(x0, x1, ay.fade, ay.dfade, ay.ddfade);
 }
 
-// The hashes of a 4D cell, as pairs: corner ijk + 8l has hash byte l of
-// hash[ijk].
+// The hashes of a 4D cell. Gathered, as pairs: corner ijk + 8l has hash
+// byte l of hash[ijk]. By bytes: corner k's hash is byte k & 3 of
+// hash[k >> 2].
 template <class D>
 struct Hashes4 {
   VI<D> hash[8];
 };
 
 template <class D>
-HWY_INLINE Hashes4<D> Hash4(D d, const int32_t* pairs, const Axis<D>& ax, const Axis<D>& ay,
-                            const Axis<D>& az, const Axis<D>& aw) {
+HWY_INLINE VI<D> CornerHash(D d, const Hashes4<D>& h, int k) {
+  if constexpr (kByteHash<D>) {
+    (void)d;
+    return PackedHash<D>(h.hash[k >> 2], k & 3);
+  } else {
+    return (k & 8) ? High(d, h.hash[k & 7]) : Low(d, h.hash[k & 7]);
+  }
+}
+
+template <class D>
+HWY_INLINE Hashes4<D> Hash4(D d, const Args<hn::TFromD<D>>& args, int channel, const Axis<D>& ax,
+                            const Axis<D>& ay, const Axis<D>& az, const Axis<D>& aw,
+                            const ByteCells<D>& cells) {
+  Hashes4<D> h;
+  if constexpr (kByteHash<D>) {
+    // As Hash3, a level more: byte i + 2j of r2 is p[p[X + i] + Y + j]; byte
+    // ij of r3[k] is p[that + Z + k]; byte ij of hash[k + 2l] is
+    // p[r3[k] + W + l], corner ij + 4k + 8l.
+    const uint8_t* p = args.bytes[channel];
+    const VI<D> one = hn::Set(IndexTag<D>(), 0x01010101);
+    const VI<D> r1 = ByteLookup(d, p, cells.x01);
+    const VI<D> i2 = AddBytes(d, ByteLookup(d, p, AddBytes(d, r1, cells.y0011)), cells.z);
+    const VI<D> r3[2] = {ByteLookup(d, p, i2), ByteLookup(d, p, AddBytes(d, i2, one))};
+    for (int k = 0; k < 2; ++k) {
+      const VI<D> i4 = AddBytes(d, r3[k], cells.w);
+      h.hash[k] = ByteLookup(d, p, i4);
+      h.hash[k + 2] = ByteLookup(d, p, AddBytes(d, i4, one));
+    }
+    return h;
+  }
+  (void)cells;
+  const int32_t* pairs = args.pairs[channel];
   // Level by level: p[X + i] + Y, then p[. + j] + Z, then p[. + k] + W, then
   // the hashes p[. + l]; index (i, j, k, l) packed as i + 2j + 4k + 8l.
   const VI<D> pX = Pair(d, pairs, ax.cell);
@@ -458,7 +614,6 @@ HWY_INLINE Hashes4<D> Hash4(D d, const int32_t* pairs, const Axis<D>& ax, const 
     c[ij] = hn::Add(Low(d, p), aw.cell);       // k = 0
     c[ij + 4] = hn::Add(High(d, p), aw.cell);  // k = 1
   }
-  Hashes4<D> h;
   for (int ijk = 0; ijk < 8; ++ijk) h.hash[ijk] = Pair(d, pairs, c[ijk]);
   return h;
 }
@@ -468,11 +623,9 @@ HWY_INLINE Hashes4<D> Hash4(D d, const int32_t* pairs, const Axis<D>& ax, const 
 template <int kOrder, int kSkip = -1, class D>
 HWY_INLINE ValueGrad<D> Noise4(D d, const Hashes4<D>& hashes, const Axis<D>& ax, const Axis<D>& ay,
                                const Axis<D>& az, const Axis<D>& aw) {
-  const VI<D>(&hash)[8] = hashes.hash;
   auto corner = [&](int k) {
-    const VI<D> h = (k & 8) ? High(d, hash[k & 7]) : Low(d, hash[k & 7]);
     V<D> g[4];
-    Grad4(d, h, g);
+    Grad4(d, CornerHash(d, hashes, k), g);
     const V<D> rx = (k & 1) ? ax.frac1 : ax.frac;
     const V<D> ry = (k & 2) ? ay.frac1 : ay.frac;
     const V<D> rz = (k & 4) ? az.frac1 : az.frac;
@@ -501,8 +654,6 @@ HWY_INLINE ValueGrad<D> Noise4(D d, const Hashes4<D>& hashes, const Axis<D>& ax,
   }
   return Lerp<-1, 3, kOrder, kSkip>(z[0], z[1], aw.fade, aw.dfade, aw.ddfade);
 }
-
-using fbm_kernels_internal::Args;
 
 // Adds band weight times noise to channel c's sums at lanes [i, i + N):
 // value += w n, gradient += ∇n (w f) (+ ∇w n with a region), as FbmGradient3;
@@ -599,18 +750,19 @@ HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
       const T q = args.time_coord + shift * T(kFbmOctaveShift[kDims]);
       axes[kDims] = SetAxis<kOrder>(d, hn::Set(d, q), nonic);
     }
+    const ByteCells<D> cells = MakeByteCells<kDims + (kTime ? 1 : 0)>(d, axes);
     if constexpr (kDims == 3 && kTime) {
       // Channel by channel: with 15 gathers each, the channels' hashes
       // gathered up front only add spills.
       for (int c = 0; c < channels; ++c) {
-        const Hashes4<D> h = Hash4(d, args.pairs[c], axes[0], axes[1], axes[2], axes[3]);
+        const Hashes4<D> h = Hash4(d, args, c, axes[0], axes[1], axes[2], axes[3], cells);
         Accumulate<3, kOrder>(d, args, b, Noise4<kOrder>(d, h, axes[0], axes[1], axes[2], axes[3]),
                               c, i);
       }
     } else if constexpr (kDims == 3 || kTime) {
       // 3D noise: steady 3D, or 2D with the time axis.
       Hashes3<D> h[3];
-      for (int c = 0; c < channels; ++c) h[c] = Hash3(d, args.pairs[c], axes[0], axes[1], axes[2]);
+      for (int c = 0; c < channels; ++c) h[c] = Hash3(d, args, c, axes[0], axes[1], axes[2], cells);
       if constexpr (kDims == 3 && kOrder == 1) {
         if (args.skip_own_axis) {
           Accumulate<3, 1, 0>(d, args, b, Noise3<3, 1, 0>(d, h[0], axes[0], axes[1], axes[2]), 0,
@@ -628,7 +780,8 @@ HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
       }
     } else {
       for (int c = 0; c < channels; ++c) {
-        Accumulate<2, kOrder>(d, args, b, Noise2<kOrder>(d, args.pairs[c], axes[0], axes[1]), c, i);
+        Accumulate<2, kOrder>(d, args, b, Noise2<kOrder>(d, args, c, axes[0], axes[1], cells), c,
+                              i);
       }
     }
   }
@@ -708,11 +861,14 @@ void RegionBlend(const FbmBands<T>& bands, FbmBlock<T>* blk, T (*hessian)[FbmBlo
 template <typename T>
 Args<T> Prepare(const FbmBands<T>& bands, const Permutation* const* perms, int channels, int dims,
                 bool has_time, T time_coord, FbmBlock<T>* block, FbmBlock2<T>* block2,
-                const int32_t* (&pairs)[3]) {
+                const int32_t* (&pairs)[3], const uint8_t* (&bytes)[3]) {
   EDDY_DCHECK_GE(channels, 1);
   EDDY_DCHECK_LE(channels, 3);
   EDDY_DCHECK(dims == 2 || dims == 3);
-  for (int c = 0; c < channels; ++c) pairs[c] = perms[c]->pairs();
+  for (int c = 0; c < channels; ++c) {
+    pairs[c] = perms[c]->pairs();
+    bytes[c] = perms[c]->bytes();
+  }
   if (bands.region_enabled) {
     if (block2 != nullptr) {
       if (dims == 3) {
@@ -726,7 +882,7 @@ Args<T> Prepare(const FbmBands<T>& bands, const Permutation* const* perms, int c
       RegionBlend<T, 2, Jet1<T, 2>>(bands, block, nullptr);
     }
   }
-  return Args<T>{&bands, pairs, channels, dims, has_time, time_coord, block, block2, false};
+  return Args<T>{&bands, pairs, bytes, channels, dims, has_time, time_coord, block, block2, false};
 }
 
 }  // namespace
@@ -749,8 +905,9 @@ template <typename T>
 void GradientBlock(const FbmBands<T>& bands, const Permutation* const* perms, int channels,
                    int dims, bool has_time, T time_coord, FbmBlock<T>* block, bool skip_own_axis) {
   const int32_t* pairs[3];
+  const uint8_t* bytes[3];
   Args<T> args =
-      Prepare<T>(bands, perms, channels, dims, has_time, time_coord, block, nullptr, pairs);
+      Prepare<T>(bands, perms, channels, dims, has_time, time_coord, block, nullptr, pairs, bytes);
   args.skip_own_axis = skip_own_axis;
   Run<1>(args);
 }
@@ -759,7 +916,9 @@ template <typename T>
 void HessianBlock(const FbmBands<T>& bands, const Permutation* const* perms, int channels, int dims,
                   bool has_time, T time_coord, FbmBlock2<T>* block) {
   const int32_t* pairs[3];
-  Run<2>(Prepare<T>(bands, perms, channels, dims, has_time, time_coord, block, block, pairs));
+  const uint8_t* bytes[3];
+  Run<2>(
+      Prepare<T>(bands, perms, channels, dims, has_time, time_coord, block, block, pairs, bytes));
 }
 
 }  // namespace

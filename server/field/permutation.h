@@ -37,6 +37,10 @@ class Permutation {
   // axis. REQUIRES: 0 <= i < 512.
   const int32_t* pairs() const { return pairs_.data(); }
 
+  // The table as bytes, p[0..511] (the second half repeats the first): for
+  // kernels that look the table up by byte permutes.
+  const uint8_t* bytes() const { return p_.data(); }
+
   // ChannelSeed: the seed of noise channel `channel` derived from `seed`,
   // for fields that need several decorrelated noises from one seed:
   //   ChannelSeed(seed, 0) = seed

@@ -17,16 +17,17 @@ struct TargetBits {
   int64_t bits;
 };
 constexpr TargetBits kTargets[] = {
+    {SimdTarget::kAvx512Vbmi, HWY_AVX3_DL},
     {SimdTarget::kAvx512, HWY_AVX3},
     {SimdTarget::kAvx2, HWY_AVX2},
     {SimdTarget::kSse4, HWY_SSE4},
     {SimdTarget::kScalar, HWY_SCALAR},
 };
-static_assert((HWY_TARGETS & ~(HWY_AVX3 | HWY_AVX2 | HWY_SSE4 | HWY_SCALAR)) == 0,
+static_assert((HWY_TARGETS & ~(HWY_AVX3_DL | HWY_AVX3 | HWY_AVX2 | HWY_SSE4 | HWY_SCALAR)) == 0,
               "a compiled Highway target has no SimdTarget");
 
-constexpr SimdTarget kNamed[] = {SimdTarget::kAuto, SimdTarget::kAvx512, SimdTarget::kAvx2,
-                                 SimdTarget::kSse4, SimdTarget::kScalar};
+constexpr SimdTarget kNamed[] = {SimdTarget::kAuto,  SimdTarget::kAvx512Vbmi, SimdTarget::kAvx512,
+                                 SimdTarget::kAvx2,  SimdTarget::kSse4,       SimdTarget::kScalar};
 
 int64_t BitsOf(SimdTarget target) {
   for (const TargetBits& t : kTargets) {
@@ -54,6 +55,8 @@ std::string SimdTargetName(SimdTarget target) {
   switch (target) {
     case SimdTarget::kAuto:
       return "auto";
+    case SimdTarget::kAvx512Vbmi:
+      return "avx512vbmi";
     case SimdTarget::kAvx512:
       return "avx512";
     case SimdTarget::kAvx2:

@@ -27,10 +27,13 @@
 namespace eddy {
 
 // kAuto is the best target the CPU supports; the others name one target.
-// kScalar is Highway's portable fallback (HWY_SCALAR: one lane, plain C++).
-enum class SimdTarget { kAuto, kAvx512, kAvx2, kSse4, kScalar };
+// kAvx512Vbmi is AVX-512 with Ice Lake's additions (Highway's AVX3_DL: VBMI,
+// VBMI2, VNNI, ...), whose byte permutes look the noise permutation up;
+// kAvx512 is AVX-512 F/BW/DQ/VL (Skylake-SP). kScalar is Highway's portable
+// fallback (HWY_SCALAR: one lane, plain C++).
+enum class SimdTarget { kAuto, kAvx512Vbmi, kAvx512, kAvx2, kSse4, kScalar };
 
-// "auto", "avx512", "avx2", "sse4", "scalar".
+// "auto", "avx512vbmi", "avx512", "avx2", "sse4", "scalar".
 std::string SimdTargetName(SimdTarget target);
 
 // The target of a name above, or INVALID_ARGUMENT listing the names.

@@ -460,8 +460,8 @@ TEST_F(Simd, CurlNoisePointAndBatchAgreeOnEveryTarget) {
 }
 
 TEST_F(Simd, TargetNamesRoundTripAndUnknownNamesAreRejected) {
-  for (SimdTarget t : {SimdTarget::kAuto, SimdTarget::kAvx512, SimdTarget::kAvx2, SimdTarget::kSse4,
-                       SimdTarget::kScalar}) {
+  for (SimdTarget t : {SimdTarget::kAuto, SimdTarget::kAvx512Vbmi, SimdTarget::kAvx512,
+                       SimdTarget::kAvx2, SimdTarget::kSse4, SimdTarget::kScalar}) {
     const absl::StatusOr<SimdTarget> parsed = ParseSimdTarget(SimdTargetName(t));
     ASSERT_TRUE(parsed.ok()) << SimdTargetName(t);
     EXPECT_EQ(*parsed, t);
@@ -470,7 +470,7 @@ TEST_F(Simd, TargetNamesRoundTripAndUnknownNamesAreRejected) {
   ASSERT_FALSE(bad.ok());
   EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(bad.status().message().find("'avx3'"), std::string::npos) << bad.status();
-  EXPECT_NE(bad.status().message().find("auto, avx512, avx2, sse4, scalar"), std::string::npos)
+  EXPECT_NE(bad.status().message().find("auto, avx512vbmi, avx512, avx2, sse4, scalar"), std::string::npos)
       << bad.status();
 }
 
@@ -486,7 +486,8 @@ TEST_F(Simd, UseSimdTargetSelectsEachSupportedTargetAndAutoTheBest) {
   ASSERT_TRUE(UseSimdTarget(SimdTarget::kAuto).ok());
   EXPECT_EQ(CurrentSimdTarget(), targets.front());
   // A target the CPU lacks (if any) is refused and changes nothing.
-  for (SimdTarget t : {SimdTarget::kAvx512, SimdTarget::kAvx2, SimdTarget::kSse4}) {
+  for (SimdTarget t :
+       {SimdTarget::kAvx512Vbmi, SimdTarget::kAvx512, SimdTarget::kAvx2, SimdTarget::kSse4}) {
     if (std::find(targets.begin(), targets.end(), t) != targets.end()) continue;
     const absl::Status s = UseSimdTarget(t);
     EXPECT_EQ(s.code(), absl::StatusCode::kFailedPrecondition) << s;

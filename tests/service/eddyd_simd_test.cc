@@ -176,14 +176,15 @@ TEST(EddydSimd, UnknownTargetIsAStartupErrorNamingTheChoices) {
   EXPECT_EQ(code, 2) << err;
   EXPECT_NE(err.find("--simd"), std::string::npos) << err;
   EXPECT_NE(err.find("'bogus'"), std::string::npos) << err;
-  EXPECT_NE(err.find("auto, avx512, avx2, sse4, scalar"), std::string::npos) << err;
+  EXPECT_NE(err.find("auto, avx512vbmi, avx512, avx2, sse4, scalar"), std::string::npos) << err;
   EXPECT_EQ(err.find("listening"), std::string::npos) << err;
 }
 
 TEST(EddydSimd, TargetThisCpuCannotRunIsAStartupErrorNamingItsTargets) {
   const std::vector<SimdTarget> supported = SupportedSimdTargets();
   std::vector<SimdTarget> unsupported;
-  for (SimdTarget t : {SimdTarget::kAvx512, SimdTarget::kAvx2, SimdTarget::kSse4}) {
+  for (SimdTarget t :
+       {SimdTarget::kAvx512Vbmi, SimdTarget::kAvx512, SimdTarget::kAvx2, SimdTarget::kSse4}) {
     if (std::find(supported.begin(), supported.end(), t) == supported.end()) {
       unsupported.push_back(t);
     }
