@@ -393,10 +393,21 @@ HWY_INLINE void Grad3(D d, VI<D> h, V<D>* gx, V<D>* gy, V<D>* gz) {
 }
 
 // Grad2 (noise.h) of hashes h & 7: (±1, ±1) for h < 4, (±1, 0) for 4 and
-// 5, (0, ±1) for 6 and 7.
+// 5, (0, ±1) for 6 and 7. Float vectors of 8 or 16 lanes look it up in a
+// table (twice over for 16: the index is h & 15); others compute it.
 template <class D>
 HWY_INLINE void Grad2(D d, VI<D> h, V<D>* gx, V<D>* gy) {
+  using T = hn::TFromD<D>;
   const IndexTag<D> di;
+  constexpr size_t kLanes = hn::MaxLanes(D());
+  if constexpr (sizeof(T) == 4 && (kLanes == 8 || kLanes == 16)) {
+    static constexpr T kX[16] = {1, -1, 1, -1, 1, -1, 0, 0, 1, -1, 1, -1, 1, -1, 0, 0};
+    static constexpr T kY[16] = {1, 1, -1, -1, 0, 0, 1, -1, 1, 1, -1, -1, 0, 0, 1, -1};
+    const auto idx = hn::IndicesFromVec(d, hn::And(h, hn::Set(di, int32_t{kLanes - 1})));
+    *gx = hn::TableLookupLanes(hn::LoadU(d, kX), idx);
+    *gy = hn::TableLookupLanes(hn::LoadU(d, kY), idx);
+    return;
+  }
   h = hn::And(h, hn::Set(di, 7));
   const VI<D> one = hn::Set(di, 1);
   const VI<D> s0 = hn::Sub(one, hn::ShiftLeft<1>(hn::And(h, one)));
@@ -409,7 +420,8 @@ HWY_INLINE void Grad2(D d, VI<D> h, V<D>* gx, V<D>* gy) {
 
 // Grad4 (noise.h) of hashes h & 31: component h >> 3 is zero, the others
 // are ±1 by the bits 0, 1, 2 of h in axis order. AVX-512 floats look the
-// table up (two permutes and a blend per component); others compute it.
+// table up (one two-table permute per component, vpermi2ps); others compute
+// it.
 template <class D>
 HWY_INLINE void Grad4(D d, VI<D> h, V<D> (&g)[4]) {
   using T = hn::TFromD<D>;
@@ -417,6 +429,13 @@ HWY_INLINE void Grad4(D d, VI<D> h, V<D> (&g)[4]) {
   h = hn::And(h, hn::Set(di, 31));
   if constexpr (sizeof(T) == 4 && hn::MaxLanes(D()) == 16) {
     const auto& table = fbm_kernels_internal::kGrad4<T>;
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+    for (int k = 0; k < 4; ++k) {
+      g[k] = V<D>{_mm512_permutex2var_ps(hn::LoadU(d, table.g[k]).raw, h.raw,
+                                         hn::LoadU(d, table.g[k] + 16).raw)};
+    }
+    return;
+#endif
     const auto idx = hn::IndicesFromVec(d, hn::And(h, hn::Set(di, 15)));
     const auto upper = hn::RebindMask(d, hn::Gt(h, hn::Set(di, 15)));
     for (int k = 0; k < 4; ++k) {
