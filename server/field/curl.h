@@ -97,8 +97,10 @@ class CurlNoise3 final : public VelocityField<T, 3> {
   // One point and batches run the same kernel: the results are identical.
   Vec Velocity(const Vec& x, T t) const override {
     FbmBlock<T> block;
+    Banded banded;
     Vec v;
-    VelocityBlock(1, &x.x, &x.y, &x.z, t, &v.x, &v.y, &v.z, &block);
+    VelocityBlock(1, &x.x, &x.y, &x.z, t, &v.x, &v.y, &v.z, &block, &banded);
+    FlushBanded(t, &banded);
     return v;
   }
 
@@ -124,10 +126,12 @@ class CurlNoise3 final : public VelocityField<T, 3> {
   void VelocityBatch(const ConstSoaView<T, 3>& x, T t, const SoaView<T, 3>& v) const override {
     EDDY_DCHECK_EQ(v.size, x.size);
     FbmBlock<T> block;
+    Banded banded;
     curl_internal::ForEachBlock<T>(x.size, [&](size_t b, int n) {
       VelocityBlock(n, x.axis[0] + b, x.axis[1] + b, x.axis[2] + b, t, v.axis[0] + b, v.axis[1] + b,
-                    v.axis[2] + b, &block);
+                    v.axis[2] + b, &block, &banded);
     });
+    FlushBanded(t, &banded);
   }
 
   bool TimeDependent() const override { return inv_time_scale_ > T(0); }
@@ -148,29 +152,64 @@ class CurlNoise3 final : public VelocityField<T, 3> {
     return Vec(psi[2].d[1] - psi[1].d[2], psi[0].d[2] - psi[2].d[0], psi[1].d[0] - psi[0].d[1]);
   }
 
+  // Points in an obstacle's influence band, queued for one kernel call per
+  // kSize of them: there the modulation needs every derivative of every
+  // channel, elsewhere (the identity) the curl needs only the curl
+  // potential kernel's. A point's velocity does not depend on its block.
+  struct Banded {
+    static constexpr int kSize = FbmBlock<T>::kSize;
+    int n = 0;
+    T x[3][kSize];
+    T* v[3][kSize];  // where point i's velocity goes
+    FbmBlock<T> block;
+  };
+
   // Velocity at n points (x[i], y[i], z[i]) and time t: the SIMD kernel
-  // for the potential and its gradient, then the obstacle modulation (jets,
-  // point by point) and the curl.
+  // for the curl potential's derivatives and the curl; points in an
+  // obstacle's band go to `banded` (flushed when full; the caller flushes
+  // the rest).
   // REQUIRES: 0 <= n <= FbmBlock<T>::kSize.
   void VelocityBlock(int n, const T* x, const T* y, const T* z, T t, T* vx, T* vy, T* vz,
-                     FbmBlock<T>* b) const {
-    using J1 = Jet1<T, 3>;
+                     FbmBlock<T>* b, Banded* banded) const {
     const Permutation* const perms[3] = {&perms_[0], &perms_[1], &perms_[2]};
     b->SetPoints(n, x, y, z);
-    if (obstacles_.empty()) {
-      CurlPotentialBlock(bands_, perms, TimeDependent(), t * inv_time_scale_, b);
-      // v = ∇×ψ = (∂2ψ3 − ∂3ψ2, ∂3ψ1 − ∂1ψ3, ∂1ψ2 − ∂2ψ1).
-      const auto& g = b->gradient;
-      for (int i = 0; i < n; ++i) {
-        vx[i] = g[2][1][i] - g[1][2][i];
-        vy[i] = g[0][2][i] - g[2][0][i];
-        vz[i] = g[1][0][i] - g[0][1][i];
-      }
-      return;
-    }
-    // The modulation needs the whole gradient of every channel.
-    FbmGradientBlock(bands_, perms, 3, 3, TimeDependent(), t * inv_time_scale_, b);
+    CurlPotentialBlock(bands_, perms, TimeDependent(), t * inv_time_scale_, b);
+    // v = ∇×ψ = (∂2ψ3 − ∂3ψ2, ∂3ψ1 − ∂1ψ3, ∂1ψ2 − ∂2ψ1).
+    const auto& g = b->gradient;
     for (int i = 0; i < n; ++i) {
+      vx[i] = g[2][1][i] - g[1][2][i];
+      vy[i] = g[0][2][i] - g[2][0][i];
+      vz[i] = g[1][0][i] - g[0][1][i];
+    }
+    if (obstacles_.empty()) return;
+    uint8_t may[FbmBlock<T>::kSize];
+    const T* const xs[3] = {b->x[0], b->x[1], b->x[2]};
+    obstacles_.MayInfluenceBlock(n, xs, may);
+    for (int i = 0; i < n; ++i) {
+      if (!may[i] || !obstacles_.Influences(std::array<T, 3>{xs[0][i], xs[1][i], xs[2][i]})) {
+        continue;
+      }
+      // Queued: its velocity is overwritten when the queue is flushed.
+      if (banded->n == Banded::kSize) FlushBanded(t, banded);
+      const int j = banded->n++;
+      T* out[3] = {vx + i, vy + i, vz + i};
+      for (int k = 0; k < 3; ++k) {
+        banded->x[k][j] = xs[k][i];
+        banded->v[k][j] = out[k];
+      }
+    }
+  }
+
+  // The queued points' velocities: the whole gradient of every channel,
+  // the obstacle modulation (jets, point by point) and the curl.
+  void FlushBanded(T t, Banded* banded) const {
+    using J1 = Jet1<T, 3>;
+    if (banded->n == 0) return;
+    const Permutation* const perms[3] = {&perms_[0], &perms_[1], &perms_[2]};
+    FbmBlock<T>* b = &banded->block;
+    b->SetPoints(banded->n, banded->x[0], banded->x[1], banded->x[2]);
+    FbmGradientBlock(bands_, perms, 3, 3, TimeDependent(), t * inv_time_scale_, b);
+    for (int i = 0; i < banded->n; ++i) {
       std::array<J1, 3> psi;
       for (int c = 0; c < 3; ++c) {
         psi[c].v = b->value[c][i];
@@ -180,10 +219,11 @@ class CurlNoise3 final : public VelocityField<T, 3> {
                                     J1::Variable(b->x[2][i], 2)};
       ModulatePotential3(obstacles_, xj, &psi);
       const Vec u = Curl(psi);
-      vx[i] = u.x;
-      vy[i] = u.y;
-      vz[i] = u.z;
+      *banded->v[0][i] = u.x;
+      *banded->v[1][i] = u.y;
+      *banded->v[2][i] = u.z;
     }
+    banded->n = 0;
   }
 
   // Velocity and Jacobian at n points: the kernel's potential with its

@@ -21,8 +21,10 @@
 #ifndef EDDY_SERVER_FIELD_OBSTACLES_H_
 #define EDDY_SERVER_FIELD_OBSTACLES_H_
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -124,6 +126,57 @@ class Obstacles {
     std::array<T, D> xv;
     for (int k = 0; k < D; ++k) xv[k] = ValueOf(x[k]);
     return Distance(xv) * (T(1) / influence_) < T(1);
+  }
+
+  // A filter for Influences() at n points (x[k][i]): may[i] = 0 only where
+  // Influences() is false. It has no square roots or branches, so the
+  // compiler vectorises it; per shape it tests a set the band lies in: a
+  // plane's own test, a sphere's ball of radius (radius + d0)(1 + 2^-10), a
+  // box grown by d0 (1 + 2^-10) along each axis (a box's distance is at
+  // least each axis's |x_k - c_k| - h_k). The margin covers the rounding of
+  // the exact test many times over. A NaN coordinate passes (the exact test
+  // decides: a box ignores a NaN axis when another is outside).
+  // REQUIRES: !empty().
+  void MayInfluenceBlock(int n, const T* const* x, uint8_t* may) const {
+    std::fill(may, may + n, uint8_t{0});
+    const T margin = T(1) + T(1) / T(1024);
+    for (const Prim& p : prims_) {
+      switch (p.kind) {
+        case ShapeKind::kSphere: {
+          const T lim = (p.radius + influence_) * margin;
+          const T lim2 = lim * lim;
+          for (int i = 0; i < n; ++i) {
+            T r2(0);
+            for (int k = 0; k < D; ++k) {
+              const T r = x[k][i] - p.center[k];
+              r2 += r * r;
+            }
+            may[i] |= static_cast<uint8_t>(!(r2 > lim2));
+          }
+          break;
+        }
+        case ShapeKind::kPlane: {
+          const T inv = T(1) / influence_;
+          for (int i = 0; i < n; ++i) {
+            T s = -p.offset;
+            for (int k = 0; k < D; ++k) s += x[k][i] * p.normal[k];
+            may[i] |= static_cast<uint8_t>(s * inv < T(1));
+          }
+          break;
+        }
+        case ShapeKind::kBox: {
+          const T lim = influence_ * margin;
+          for (int i = 0; i < n; ++i) {
+            uint8_t near = 1;
+            for (int k = 0; k < D; ++k) {
+              near &= static_cast<uint8_t>(!(std::abs(x[k][i] - p.center[k]) - p.half[k] > lim));
+            }
+            may[i] |= near;
+          }
+          break;
+        }
+      }
+    }
   }
 
   // Distance only (plain scalar), e.g. for respawning particles: the value

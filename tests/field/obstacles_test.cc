@@ -2,7 +2,9 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include "gtest/gtest.h"
@@ -222,6 +224,65 @@ TEST(Obstacles, InfluenceBandEndsWhereTheRampReachesOne) {
   ModulatePotential3(obstacles, at(1.4), &psi);
   EXPECT_NE(psi[1].v, psi0()[1].v);  // the tangential part is damped
   EXPECT_NE(psi[1].d[0], psi0()[1].d[0]);
+}
+
+// MayInfluenceBlock never drops a point Influences() keeps (the batch
+// velocity would lose the modulation there), and drops nearly all others.
+template <typename T>
+void ExpectMayInfluenceContainsTheBand(const ObstacleParams& params, const char* name) {
+  const Obstacles<T, 3> obstacles(params);
+  const Obstacles<double, 3> exact(params);
+  SplitMix64 rng(7);
+  constexpr int kBlock = 64;
+  int influenced = 0, kept = 0, total = 0;
+  for (int block = 0; block < 200; ++block) {
+    T x[3][kBlock];
+    for (int i = 0; i < kBlock; ++i) {
+      glm::dvec3 p = RandomPoint(rng, 2.5);
+      if (i % 4 == 0) {
+        // Points within rounding of the band's edge, d = d0 (1 + e).
+        std::array<double, 3> q = A(p), n{};
+        double d = 0;
+        exact.Distance(q, &d, &n);
+        const double e = (static_cast<int>(rng.Next() % 9) - 4) * 1e-7;
+        p += (params.influence * (1 + e) - d) * glm::dvec3(n[0], n[1], n[2]);
+      }
+      for (int k = 0; k < 3; ++k) x[k][i] = static_cast<T>(p[k]);
+    }
+    x[0][block % kBlock] = std::numeric_limits<T>::quiet_NaN();
+    x[1][(block + 1) % kBlock] = std::numeric_limits<T>::infinity();
+    uint8_t may[kBlock];
+    const T* const xs[3] = {x[0], x[1], x[2]};
+    obstacles.MayInfluenceBlock(kBlock, xs, may);
+    for (int i = 0; i < kBlock; ++i) {
+      const bool in = obstacles.Influences(std::array<T, 3>{x[0][i], x[1][i], x[2][i]});
+      ASSERT_TRUE(!in || may[i]) << name << " drops (" << x[0][i] << ", " << x[1][i] << ", "
+                                 << x[2][i] << ")";
+      influenced += in;
+      kept += may[i] != 0;
+      ++total;
+    }
+  }
+  EXPECT_GT(influenced, total / 50) << name;  // not vacuous
+  // And it filters: it keeps little beyond the band and the quarter of the
+  // points placed on the band's edge.
+  EXPECT_LT(kept, influenced + total / 4 + total / 20) << name;
+  EXPECT_LT(kept, total) << name;
+}
+
+TEST(Obstacles, MayInfluenceBlockKeepsEveryPointOfTheBand) {
+  const std::vector<std::pair<const char*, ObstacleParams>> cases = {
+      {"sphere", Params({Sphere({0.2, -0.1, 0.3}, 0.7)})},
+      {"box", Params({Box({-0.3, 0.2, 0.1}, {0.6, 0.3, 0.9})})},
+      {"plane", Params({Plane({0.3, 1, -0.2}, 0.4)})},
+      {"union", Params({Sphere({1, 1, 1}, 0.4), Box({-1, 0, 0}, {0.3, 0.5, 0.2}),
+                        Plane({0, 0, 1}, -1.8)},
+                       0.3)},
+  };
+  for (const auto& [name, params] : cases) {
+    ExpectMayInfluenceContainsTheBand<float>(params, name);
+    ExpectMayInfluenceContainsTheBand<double>(params, name);
+  }
 }
 
 TEST(Obstacles, InvalidParamsNameTheField) {
