@@ -253,8 +253,8 @@ HWY_INLINE void ZeroHessian(D d, ValueGrad<D>* c) {
 #define EDDY_BYTE_HASH 0
 #endif
 
-// Whether D's lattice hashes come from byte permutes (AVX3_DL float vectors
-// of 16 lanes) instead of gathers.
+// Whether D's lattice hashes come from byte permutes (AVX3_DL vectors of 16
+// floats or 8 doubles: 16 or 8 lanes of hashes) instead of gathers.
 //
 // Byte permutes work on hashes packed four to a 32-bit lane: byte m of lane
 // j is the m-th hash of point j. vpermi2b looks 64 bytes up at once in
@@ -262,8 +262,28 @@ HWY_INLINE void ZeroHessian(D d, ValueGrad<D>* c) {
 // does four hashes of 16 points, where a gather does one (or a pair). A 3D
 // cell takes 4 such lookups instead of 7 gathers, a 4D cell 8 instead of 15.
 template <class D>
-constexpr bool kByteHash =
-    EDDY_BYTE_HASH && sizeof(hn::TFromD<D>) == 4 && hn::MaxLanes(D()) == 16;
+constexpr bool kByteHash = EDDY_BYTE_HASH && hn::MaxLanes(D()) * sizeof(hn::TFromD<D>) == 64;
+
+#if EDDY_BYTE_HASH
+// A lane vector of hashes as a 512-bit register (8 lanes: the upper half
+// undefined, and ignored), and back.
+template <class D>
+HWY_INLINE __m512i Wide(VI<D> v) {
+  if constexpr (sizeof(v.raw) == 64) {
+    return v.raw;
+  } else {
+    return _mm512_castsi256_si512(v.raw);
+  }
+}
+template <class D>
+HWY_INLINE VI<D> Narrow(__m512i v) {
+  if constexpr (sizeof(VI<D>) == 64) {
+    return VI<D>{v};
+  } else {
+    return VI<D>{_mm512_castsi512_si256(v)};
+  }
+}
+#endif
 
 // p[idx] for every byte of idx: bits 0-6 pick an entry of a 128-byte half,
 // bit 7 the half. REQUIRES: kByteHash<D>; p holds the 256 entries.
@@ -271,11 +291,12 @@ template <class D>
 HWY_INLINE VI<D> ByteLookup(D, const uint8_t* p, VI<D> idx) {
 #if EDDY_BYTE_HASH
   if constexpr (kByteHash<D>) {
-    const __m512i lo = _mm512_permutex2var_epi8(_mm512_loadu_si512(p), idx.raw,
-                                                _mm512_loadu_si512(p + 64));
-    const __m512i hi = _mm512_permutex2var_epi8(_mm512_loadu_si512(p + 128), idx.raw,
-                                                _mm512_loadu_si512(p + 192));
-    return VI<D>{_mm512_mask_blend_epi8(_mm512_movepi8_mask(idx.raw), lo, hi)};
+    const __m512i i = Wide<D>(idx);
+    const __m512i lo =
+        _mm512_permutex2var_epi8(_mm512_loadu_si512(p), i, _mm512_loadu_si512(p + 64));
+    const __m512i hi =
+        _mm512_permutex2var_epi8(_mm512_loadu_si512(p + 128), i, _mm512_loadu_si512(p + 192));
+    return Narrow<D>(_mm512_mask_blend_epi8(_mm512_movepi8_mask(i), lo, hi));
   }
 #endif
   (void)p;
@@ -286,7 +307,7 @@ HWY_INLINE VI<D> ByteLookup(D, const uint8_t* p, VI<D> idx) {
 template <class D>
 HWY_INLINE VI<D> AddBytes(D, VI<D> a, VI<D> b) {
 #if EDDY_BYTE_HASH
-  if constexpr (kByteHash<D>) return VI<D>{_mm512_add_epi8(a.raw, b.raw)};
+  if constexpr (kByteHash<D>) return Narrow<D>(_mm512_add_epi8(Wide<D>(a), Wide<D>(b)));
 #endif
   (void)b;
   return a;
@@ -306,7 +327,7 @@ HWY_INLINE ByteCells<D> MakeByteCells(D d, const Axis<D>* axes) {
 #if EDDY_BYTE_HASH
   if constexpr (kByteHash<D>) {
     const __m512i spread = _mm512_set4_epi32(0x0C0C0C0C, 0x08080808, 0x04040404, 0);
-    auto cell = [&](int k) { return VI<D>{_mm512_shuffle_epi8(axes[k].cell.raw, spread)}; };
+    auto cell = [&](int k) { return Narrow<D>(_mm512_shuffle_epi8(Wide<D>(axes[k].cell), spread)); };
     const IndexTag<D> di;
     c.x01 = AddBytes(d, cell(0), hn::Set(di, 0x01000100));
     c.y0011 = AddBytes(d, cell(1), hn::Set(di, 0x01010000));
@@ -341,9 +362,10 @@ HWY_INLINE VI<D> High(D, VI<D> pair) {
 }
 
 // Grad3Table (noise_kernels.h) at hashes h & 15 as reals: one permute per
-// component where a vector holds the 16 entries (AVX-512 floats), two and
-// a blend where it holds 8 (AVX2 floats, AVX-512 doubles), else noise.h's
-// Grad3 rule computed on integers (the same ±1/0 values).
+// component where a vector holds the 16 entries (AVX-512 floats) or a
+// two-table permute does (AVX-512 doubles), two and a blend where a vector
+// holds 8 (AVX2 floats), else noise.h's Grad3 rule computed on integers
+// (the same ±1/0 values).
 template <class D>
 HWY_INLINE void Grad3(D d, VI<D> h, V<D>* gx, V<D>* gy, V<D>* gz) {
   using T = hn::TFromD<D>;
@@ -357,9 +379,20 @@ HWY_INLINE void Grad3(D d, VI<D> h, V<D>* gx, V<D>* gy, V<D>* gz) {
     *gy = hn::TableLookupLanes(hn::LoadU(d, G::kY), idx);
     *gz = hn::TableLookupLanes(hn::LoadU(d, G::kZ), idx);
   } else if constexpr (sizeof(T) == 8 && kLanes == 8) {
-    // AVX-512 doubles: 64-bit indices, two 8-entry halves and a blend.
+    // AVX-512 doubles: 64-bit indices, one two-table permute (vpermi2pd)
+    // per component.
     const hn::Rebind<int64_t, D> di64;
     const auto h64 = hn::PromoteTo(di64, h);
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+    auto lookup = [&](const T* table) {
+      return V<D>{_mm512_permutex2var_pd(hn::LoadU(d, table).raw, h64.raw,
+                                         hn::LoadU(d, table + 8).raw)};
+    };
+    *gx = lookup(G::kX);
+    *gy = lookup(G::kY);
+    *gz = lookup(G::kZ);
+    return;
+#endif
     const auto idx = hn::IndicesFromVec(d, hn::And(h64, hn::Set(di64, 7)));
     const auto upper = hn::RebindMask(d, hn::Gt(h64, hn::Set(di64, 7)));
     *gx = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kX + 8), idx),
