@@ -12,6 +12,10 @@ namespace {
 // The Highway target of each SimdTarget but kAuto. HWY_TARGETS here is the
 // set fbm_kernels.cc is compiled for: both files see the same
 // HWY_DISABLED_TARGETS (server/CMakeLists.txt).
+// Highway's portable fallback: HWY_SCALAR with GCC, HWY_EMU128 with clang
+// (both plain C++, one or four lanes).
+constexpr int64_t kFallback = (HWY_TARGETS & HWY_EMU128) ? HWY_EMU128 : HWY_SCALAR;
+
 struct TargetBits {
   SimdTarget target;
   int64_t bits;
@@ -21,9 +25,9 @@ constexpr TargetBits kTargets[] = {
     {SimdTarget::kAvx512, HWY_AVX3},
     {SimdTarget::kAvx2, HWY_AVX2},
     {SimdTarget::kSse4, HWY_SSE4},
-    {SimdTarget::kScalar, HWY_SCALAR},
+    {SimdTarget::kScalar, kFallback},
 };
-static_assert((HWY_TARGETS & ~(HWY_AVX3_DL | HWY_AVX3 | HWY_AVX2 | HWY_SSE4 | HWY_SCALAR)) == 0,
+static_assert((HWY_TARGETS & ~(HWY_AVX3_DL | HWY_AVX3 | HWY_AVX2 | HWY_SSE4 | kFallback)) == 0,
               "a compiled Highway target has no SimdTarget");
 
 constexpr SimdTarget kNamed[] = {SimdTarget::kAuto,  SimdTarget::kAvx512Vbmi, SimdTarget::kAvx512,
@@ -39,7 +43,7 @@ int64_t BitsOf(SimdTarget target) {
 // The CPU's targets among the compiled ones, read once, before any choice
 // (every choice goes through UseSimdTarget, which reads this first).
 int64_t CpuTargets() {
-  static const int64_t cpu = (hwy::SupportedTargets() & HWY_TARGETS) | HWY_SCALAR;
+  static const int64_t cpu = (hwy::SupportedTargets() & HWY_TARGETS) | kFallback;
   return cpu;
 }
 
@@ -104,7 +108,7 @@ absl::Status UseSimdTarget(SimdTarget target) {
 }
 
 SimdTarget CurrentSimdTarget() {
-  const int64_t active = hwy::SupportedTargets() & (HWY_TARGETS | HWY_SCALAR);
+  const int64_t active = hwy::SupportedTargets() & (HWY_TARGETS | kFallback);
   for (const TargetBits& t : kTargets) {
     if (active & t.bits) return t.target;
   }

@@ -30,7 +30,7 @@ namespace eddy {
 // kAvx512Vbmi is AVX-512 with Ice Lake's additions (Highway's AVX3_DL: VBMI,
 // VBMI2, VNNI, ...), whose byte permutes look the noise permutation up;
 // kAvx512 is AVX-512 F/BW/DQ/VL (Skylake-SP). kScalar is Highway's portable
-// fallback (HWY_SCALAR: one lane, plain C++).
+// fallback (HWY_SCALAR with GCC, HWY_EMU128 with clang: plain C++).
 enum class SimdTarget { kAuto, kAvx512Vbmi, kAvx512, kAvx2, kSse4, kScalar };
 
 // "auto", "avx512vbmi", "avx512", "avx2", "sse4", "scalar".
