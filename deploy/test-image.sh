@@ -82,16 +82,7 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 
 # ---- 1. tools
-missing=()
-for p in mmdebstrap buildah; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-  log "installing ${missing[*]}"
-  timeout 600 apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive timeout 900 \
-    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
+timeout 1500 "$root/scripts/install-packages.sh" mmdebstrap buildah >/dev/null
 command -v python3 >/dev/null || fail "python3 missing (mmdebstrap depends on it)"
 
 # The host CLI (built by scripts/test.sh into ./build).
