@@ -1,5 +1,6 @@
 #include "client/cli/recording.h"
 
+#include <algorithm>
 #include <cstring>
 #include <sstream>
 
@@ -239,6 +240,15 @@ absl::StatusOr<std::vector<RecordedSnapshot>> ReadCsv(std::istream& in, const st
   return out;
 }
 
+// The bytes left in `in` from its position (the stream must be seekable).
+uint64_t BytesLeft(std::istream& in) {
+  const std::streampos here = in.tellg();
+  in.seekg(0, std::ios::end);
+  const std::streampos end = in.tellg();
+  in.seekg(here);
+  return here < 0 || end < here ? 0 : static_cast<uint64_t>(end - here);
+}
+
 absl::StatusOr<std::vector<RecordedSnapshot>> ReadBinary(std::istream& in,
                                                          const std::string& path) {
   char header[16];
@@ -246,6 +256,7 @@ absl::StatusOr<std::vector<RecordedSnapshot>> ReadBinary(std::istream& in,
       GetLe<uint32_t>(header + 8) != kVersion) {
     return absl::DataLossError(absl::StrCat(path, ": not an EDDYREC1 version 1 recording"));
   }
+  uint64_t left = BytesLeft(in);
   std::vector<RecordedSnapshot> out;
   char length_bytes[4];
   while (in.read(length_bytes, 4)) {
@@ -253,6 +264,12 @@ absl::StatusOr<std::vector<RecordedSnapshot>> ReadBinary(std::istream& in,
     if (length < kRecordFixedBytes) {
       return absl::DataLossError(absl::StrCat(path, ": record ", out.size(), " is too short"));
     }
+    // Checked before allocating: a corrupt length must not ask for 4 GiB.
+    left -= std::min<uint64_t>(left, 4);
+    if (length > left) {
+      return absl::DataLossError(absl::StrCat(path, ": record ", out.size(), " is truncated"));
+    }
+    left -= length;
     std::string r(length, '\0');
     if (!in.read(r.data(), length)) {
       return absl::DataLossError(absl::StrCat(path, ": record ", out.size(), " is truncated"));
@@ -303,6 +320,12 @@ absl::StatusOr<std::vector<RecordedSnapshot>> ReadRecording(const std::string& p
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) return absl::NotFoundError(absl::StrCat("cannot open ", path));
+  return ReadRecording(in, format, path);
+}
+
+absl::StatusOr<std::vector<RecordedSnapshot>> ReadRecording(std::istream& in,
+                                                            RecordingFormat format,
+                                                            const std::string& path) {
   switch (format) {
     case RecordingFormat::kNdjson:
       return ReadNdjson(in, path);

@@ -31,6 +31,7 @@
 
 #include <cstdint>
 #include <fstream>
+#include <istream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -81,8 +82,13 @@ struct RecordedSnapshot {
   std::vector<float> positions;  // xyz triples
 };
 
-// Reads a recording of any of the three formats back.
+// Reads a recording of any of the three formats back. DATA_LOSS names the
+// path and the record or line that is corrupt.
 absl::StatusOr<std::vector<RecordedSnapshot>> ReadRecording(const std::string& path);
+// The same from a seekable stream in `format`; `path` names it in errors.
+absl::StatusOr<std::vector<RecordedSnapshot>> ReadRecording(std::istream& in,
+                                                            RecordingFormat format,
+                                                            const std::string& path);
 
 }  // namespace eddy::cli
 
