@@ -17,6 +17,7 @@ option(EDDY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EDDY_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(EDDY_BUILD_VIEWER "Build eddy-view (needs SDL2, OpenGL and EGL)" ON)
 option(EDDY_WERROR "Treat warnings in eddy's own code as errors (on in CI)" OFF)
+option(EDDY_BUILD_FUZZERS "Build the libFuzzer targets fuzz_* (needs clang; see tests/fuzz)" OFF)
 # Sanitizers for every target this project compiles (its own code and the
 # generated protobuf code; the Debian libraries are prebuilt, so third-party
 # code is never instrumented): "address;undefined" or "thread". UBSan aborts
@@ -45,8 +46,17 @@ if(EDDY_SANITIZE)
   # GCC 12's maybe-uninitialized analysis reports false positives inside
   # libstdc++ (std::regex, std::function) once code is instrumented.
   add_compile_options(-fsanitize=${eddy_sanitizers} -fno-omit-frame-pointer
-                      -fno-sanitize-recover=all -Wno-maybe-uninitialized)
+                      -fno-sanitize-recover=all $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   add_link_options(-fsanitize=${eddy_sanitizers})
+endif()
+
+if(EDDY_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "EDDY_BUILD_FUZZERS needs clang (libFuzzer): CXX=clang++-14, CC=clang-14")
+  endif()
+  # Coverage instrumentation for libFuzzer in every eddy target; the fuzz
+  # executables link the fuzzer itself (tests/fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(absl REQUIRED)
@@ -83,6 +93,10 @@ if(EDDY_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+
+if(EDDY_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(EDDY_BUILD_BENCH)
