@@ -531,50 +531,29 @@ HWY_INLINE VI<D> CornerHash(D d, const Hashes3<D>& h, int k) {
   return CornerHashOf<4>(d, h.v, k);
 }
 
-// The first two levels of a cell's hashes, shared by 2D and 3D cells.
-// Gathered: a and b the pairs at A = p[X] + Y and B = p[X + 1] + Y. By
-// bytes: a = [p[X], p[X+1], ..] + [Y, Y, Y+1, Y+1] looked up, that is
-// [p[A], p[B], p[A+1], p[B+1]].
-template <class D>
-struct XyHashes {
-  VI<D> a, b;
-};
-
-template <class D>
-HWY_INLINE XyHashes<D> HashXy(D d, const Args<hn::TFromD<D>>& args, int channel,
-                              const Axis<D>& ax, const Axis<D>& ay, const ByteCells<D>& cells) {
-  XyHashes<D> xy;
-  if constexpr (kByteHash<D>) {
-    const uint8_t* p = args.bytes[channel];
-    xy.a = ByteLookup(d, p, AddBytes(d, ByteLookup(d, p, cells.x01), cells.y0011));
-  } else {
-    (void)cells;
-    const int32_t* pairs = args.pairs[channel];
-    const VI<D> pX = Pair(d, pairs, ax.cell);
-    xy.a = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
-    xy.b = Pair(d, pairs, hn::Add(High(d, pX), ay.cell));
-  }
-  return xy;
-}
-
 template <class D>
 HWY_INLINE Hashes3<D> Hash3(D d, const Args<hn::TFromD<D>>& args, int c, const Axis<D>& ax,
                             const Axis<D>& ay, const Axis<D>& az, const ByteCells<D>& cells) {
-  const XyHashes<D> xy = HashXy(d, args, c, ax, ay, cells);
   Hashes3<D> h;
   if constexpr (kByteHash<D>) {
-    // [p[A], p[B], p[A+1], p[B+1]] + Z index AA, BA, AB, BB; plus one more,
-    // the corners 4-7.
+    // [p[X], p[X+1], ..] + [Y, Y, Y+1, Y+1] = [A, B, A+1, B+1]; their
+    // entries plus Z index AA, BA, AB, BB; plus one more, the corners 4-7.
     const uint8_t* p = args.bytes[c];
-    const VI<D> i3 = AddBytes(d, xy.a, cells.z);
+    const VI<D> r1 = ByteLookup(d, p, cells.x01);
+    const VI<D> r2 = ByteLookup(d, p, AddBytes(d, r1, cells.y0011));
+    const VI<D> i3 = AddBytes(d, r2, cells.z);
     h.v[0] = ByteLookup(d, p, i3);
     h.v[1] = ByteLookup(d, p, AddBytes(d, i3, hn::Set(IndexTag<D>(), 0x01010101)));
   } else {
+    (void)cells;
     const int32_t* pairs = args.pairs[c];
-    h.v[0] = Pair(d, pairs, hn::Add(Low(d, xy.a), az.cell));   // AA
-    h.v[1] = Pair(d, pairs, hn::Add(Low(d, xy.b), az.cell));   // BA
-    h.v[2] = Pair(d, pairs, hn::Add(High(d, xy.a), az.cell));  // AB
-    h.v[3] = Pair(d, pairs, hn::Add(High(d, xy.b), az.cell));  // BB
+    const VI<D> pX = Pair(d, pairs, ax.cell);
+    const VI<D> pA = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
+    const VI<D> pB = Pair(d, pairs, hn::Add(High(d, pX), ay.cell));
+    h.v[0] = Pair(d, pairs, hn::Add(Low(d, pA), az.cell));   // AA
+    h.v[1] = Pair(d, pairs, hn::Add(Low(d, pB), az.cell));   // BA
+    h.v[2] = Pair(d, pairs, hn::Add(High(d, pA), az.cell));  // AB
+    h.v[3] = Pair(d, pairs, hn::Add(High(d, pB), az.cell));  // BB
   }
   return h;
 }
@@ -606,15 +585,22 @@ template <int kOrder, class D>
 HWY_INLINE ValueGrad<D> Noise2(D d, const Args<hn::TFromD<D>>& args, int channel,
                                const Axis<D>& ax, const Axis<D>& ay, const ByteCells<D>& cells) {
   // Corner k = i + 2j: hashes p[A], p[B], p[A + 1], p[B + 1].
-  const XyHashes<D> xy = HashXy(d, args, channel, ax, ay, cells);
   VI<D> hash[4];
   if constexpr (kByteHash<D>) {
-    for (int k = 0; k < 4; ++k) hash[k] = PackedHash<D>(xy.a, k);
+    // [p[X], p[X+1], ..] + [Y, Y, Y+1, Y+1] = [A, B, A+1, B+1].
+    const uint8_t* p = args.bytes[channel];
+    const VI<D> r = ByteLookup(d, p, AddBytes(d, ByteLookup(d, p, cells.x01), cells.y0011));
+    for (int k = 0; k < 4; ++k) hash[k] = PackedHash<D>(r, k);
   } else {
-    hash[0] = Low(d, xy.a);
-    hash[1] = Low(d, xy.b);
-    hash[2] = High(d, xy.a);
-    hash[3] = High(d, xy.b);
+    (void)cells;
+    const int32_t* pairs = args.pairs[channel];
+    const VI<D> pX = Pair(d, pairs, ax.cell);
+    const VI<D> pA = Pair(d, pairs, hn::Add(Low(d, pX), ay.cell));
+    const VI<D> pB = Pair(d, pairs, hn::Add(High(d, pX), ay.cell));
+    hash[0] = Low(d, pA);
+    hash[1] = Low(d, pB);
+    hash[2] = High(d, pA);
+    hash[3] = High(d, pB);
   }
   ValueGrad<D> c[4];
   for (int k = 0; k < 4; ++k) {
