@@ -514,21 +514,14 @@ struct Hashes3 {
   VI<D> v[4];
 };
 
-// Corner k's hash from a cell's hashes v: by bytes, byte k & 3 of v[k >> 2];
-// gathered, the low or high byte (k & kPairs) of pair v[k & (kPairs - 1)].
-template <int kPairs, class D>
-HWY_INLINE VI<D> CornerHashOf(D d, const VI<D>* v, int k) {
-  if constexpr (kByteHash<D>) {
-    (void)d;
-    return PackedHash<D>(v[k >> 2], k & 3);
-  } else {
-    return (k & kPairs) ? High(d, v[k & (kPairs - 1)]) : Low(d, v[k & (kPairs - 1)]);
-  }
-}
-
 template <class D>
 HWY_INLINE VI<D> CornerHash(D d, const Hashes3<D>& h, int k) {
-  return CornerHashOf<4>(d, h.v, k);
+  if constexpr (kByteHash<D>) {
+    (void)d;
+    return PackedHash<D>(h.v[k >> 2], k & 3);
+  } else {
+    return (k & 4) ? High(d, h.v[k & 3]) : Low(d, h.v[k & 3]);
+  }
 }
 
 template <class D>
@@ -626,7 +619,12 @@ struct Hashes4 {
 
 template <class D>
 HWY_INLINE VI<D> CornerHash(D d, const Hashes4<D>& h, int k) {
-  return CornerHashOf<8>(d, h.hash, k);
+  if constexpr (kByteHash<D>) {
+    (void)d;
+    return PackedHash<D>(h.hash[k >> 2], k & 3);
+  } else {
+    return (k & 8) ? High(d, h.hash[k & 7]) : Low(d, h.hash[k & 7]);
+  }
 }
 
 template <class D>
