@@ -365,7 +365,8 @@ HWY_INLINE VI<D> High(D, VI<D> pair) {
 // component where a vector holds the 16 entries (AVX-512 floats) or a
 // two-table permute does (AVX-512 doubles), two and a blend where a vector
 // holds 8 (AVX2 floats), else noise.h's Grad3 rule computed on integers
-// (the same ±1/0 values).
+// (the same ±1/0 values). simd.cc allows x86 targets only, so 16 float or
+// 8 double lanes mean AVX-512.
 template <class D>
 HWY_INLINE void Grad3(D d, VI<D> h, V<D>* gx, V<D>* gy, V<D>* gz) {
   using T = hn::TFromD<D>;
@@ -378,12 +379,11 @@ HWY_INLINE void Grad3(D d, VI<D> h, V<D>* gx, V<D>* gy, V<D>* gz) {
     *gx = hn::TableLookupLanes(hn::LoadU(d, G::kX), idx);
     *gy = hn::TableLookupLanes(hn::LoadU(d, G::kY), idx);
     *gz = hn::TableLookupLanes(hn::LoadU(d, G::kZ), idx);
-  } else if constexpr (sizeof(T) == 8 && kLanes == 8) {
-    // AVX-512 doubles: 64-bit indices, one two-table permute (vpermi2pd)
-    // per component.
-    const hn::Rebind<int64_t, D> di64;
-    const auto h64 = hn::PromoteTo(di64, h);
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  } else if constexpr (sizeof(T) == 8 && kLanes == 8) {
+    // AVX-512 doubles (the only 8-lane doubles): 64-bit indices, one
+    // two-table permute (vpermi2pd) per component.
+    const auto h64 = hn::PromoteTo(hn::Rebind<int64_t, D>(), h);
     auto lookup = [&](const T* table) {
       return V<D>{_mm512_permutex2var_pd(hn::LoadU(d, table).raw, h64.raw,
                                          hn::LoadU(d, table + 8).raw)};
@@ -391,16 +391,7 @@ HWY_INLINE void Grad3(D d, VI<D> h, V<D>* gx, V<D>* gy, V<D>* gz) {
     *gx = lookup(G::kX);
     *gy = lookup(G::kY);
     *gz = lookup(G::kZ);
-    return;
 #endif
-    const auto idx = hn::IndicesFromVec(d, hn::And(h64, hn::Set(di64, 7)));
-    const auto upper = hn::RebindMask(d, hn::Gt(h64, hn::Set(di64, 7)));
-    *gx = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kX + 8), idx),
-                         hn::TableLookupLanes(hn::LoadU(d, G::kX), idx));
-    *gy = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kY + 8), idx),
-                         hn::TableLookupLanes(hn::LoadU(d, G::kY), idx));
-    *gz = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, G::kZ + 8), idx),
-                         hn::TableLookupLanes(hn::LoadU(d, G::kZ), idx));
   } else if constexpr (sizeof(T) == 4 && kLanes == 8) {
     const auto idx = hn::IndicesFromVec(d, hn::And(h, hn::Set(di, 7)));
     const auto upper = hn::RebindMask(d, hn::Gt(h, hn::Set(di, 7)));
@@ -457,26 +448,21 @@ HWY_INLINE void Grad2(D d, VI<D> h, V<D>* gx, V<D>* gy) {
 // it.
 template <class D>
 HWY_INLINE void Grad4(D d, VI<D> h, V<D> (&g)[4]) {
-  using T = hn::TFromD<D>;
   const IndexTag<D> di;
   h = hn::And(h, hn::Set(di, 31));
+  // 16 float lanes exist only on the AVX-512 targets (simd.cc allows x86
+  // targets only).
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  using T = hn::TFromD<D>;
   if constexpr (sizeof(T) == 4 && hn::MaxLanes(D()) == 16) {
     const auto& table = fbm_kernels_internal::kGrad4<T>;
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
     for (int k = 0; k < 4; ++k) {
       g[k] = V<D>{_mm512_permutex2var_ps(hn::LoadU(d, table.g[k]).raw, h.raw,
                                          hn::LoadU(d, table.g[k] + 16).raw)};
     }
     return;
-#endif
-    const auto idx = hn::IndicesFromVec(d, hn::And(h, hn::Set(di, 15)));
-    const auto upper = hn::RebindMask(d, hn::Gt(h, hn::Set(di, 15)));
-    for (int k = 0; k < 4; ++k) {
-      g[k] = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, table.g[k] + 16), idx),
-                            hn::TableLookupLanes(hn::LoadU(d, table.g[k]), idx));
-    }
-    return;
   }
+#endif
   const VI<D> one = hn::Set(di, 1);
   const VI<D> za = hn::ShiftRight<3>(h);
   const VI<D> s0 = hn::Sub(one, hn::ShiftLeft<1>(hn::And(h, one)));
