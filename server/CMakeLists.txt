@@ -22,7 +22,8 @@ eddy_add_library(eddy_field NUMERICS
 # AVX-512, AVX2, SSE4 and the scalar fallback. SSSE3 is left out: every
 # x86-64 CPU with SSSE3 but not SSE4 is older than 2008, and each target
 # costs a compilation of the kernels.
-target_compile_definitions(eddy_field PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3 HWY_WANT_AVX3_DL)
+set(eddy_hwy_targets HWY_DISABLED_TARGETS=HWY_SSSE3 HWY_WANT_AVX3_DL)
+target_compile_definitions(eddy_field PRIVATE ${eddy_hwy_targets})
 
 eddy_add_library(eddy_integrate NUMERICS
   PUBLIC_LIBS eddy_util absl::status absl::statusor absl::strings)
@@ -46,7 +47,7 @@ eddy_add_library(eddy_analysis NUMERICS
   PRIVATE_LIBS eddy_util glm::glm absl::str_format absl::synchronization absl::time
     PkgConfig::HWY)
 # The LIC kernels are compiled for the field kernels' targets (simd.h).
-target_compile_definitions(eddy_analysis PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3 HWY_WANT_AVX3_DL)
+target_compile_definitions(eddy_analysis PRIVATE ${eddy_hwy_targets})
 
 # The service layer: the only code that knows protobuf and gRPC.
 eddy_add_library(eddy_service
