@@ -77,6 +77,8 @@ done
 # second one is in eddy's sources or namespace is eddy's.
 shopt -s nullglob
 reports=("$logs"/report.*)
+: > build-tsan/tsan-eddy.txt
+: > build-tsan/tsan-third-party.txt
 awk -v root="$root" -v third="build-tsan/tsan-third-party.txt" -v ours="build-tsan/tsan-eddy.txt" '
   function flush() {
     if (blk == "") return
@@ -91,7 +93,7 @@ awk -v root="$root" -v third="build-tsan/tsan-third-party.txt" -v ours="build-ts
                         index($0, root "/client/") || index($0, root "/tests/"))) mine = 1
   }
   { if (/WARNING: ThreadSanitizer/ || blk != "") blk = blk $0 "\n" }
-  END { printf "", "" > ours; flush(); printf "tsan: %d reports, %d with eddy code at a racing access (build-tsan/tsan-eddy.txt), %d between third-party accesses\n", n, m, n - m > "/dev/stderr" }
+  END { flush(); printf "tsan: %d reports, %d with eddy code at a racing access (build-tsan/tsan-eddy.txt), %d between third-party accesses\n", n, m, n - m > "/dev/stderr" }
 ' /dev/null "${reports[@]}"
 if ((${#failed[@]})); then
   echo "tsan: failed: ${failed[*]}" >&2
