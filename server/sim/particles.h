@@ -152,6 +152,31 @@ class ParticleSystem {
   // Velocity axis k (inertial only; empty for advection: use the field).
   const std::vector<T>& velocities(int k) const { return vel_[k]; }
   const std::vector<uint32_t>& generations() const { return generation_; }
+  // Age of every particle (seconds since its emission; counted only with a
+  // lifetime).
+  const std::vector<T>& ages() const { return age_; }
+
+  // Replaces the whole dynamic state, as read back from positions(),
+  // velocities(), ages(), generations(), step() and time() of a system with
+  // the same params: the system then continues bit-identically.
+  // REQUIRES: every array has size() entries (velocities: inertial only,
+  // otherwise empty).
+  void Restore(int64_t step, double time, std::array<std::vector<T>, D> pos,
+               std::array<std::vector<T>, D> vel, std::vector<T> age,
+               std::vector<uint32_t> generation) {
+    for (int k = 0; k < D; ++k) {
+      EDDY_DCHECK_EQ(pos[k].size(), size());
+      EDDY_DCHECK_EQ(vel[k].size(), inertial() ? size() : 0u);
+    }
+    EDDY_DCHECK_EQ(age.size(), size());
+    EDDY_DCHECK_EQ(generation.size(), size());
+    pos_ = std::move(pos);
+    vel_ = std::move(vel);
+    age_ = std::move(age);
+    generation_ = std::move(generation);
+    step_ = step;
+    time_ = time;
+  }
 
   // Changes the step for the following steps. REQUIRES: dt in (0, 1e3].
   void set_dt(double dt) {

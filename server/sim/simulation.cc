@@ -1,5 +1,7 @@
 #include "server/sim/simulation.h"
 
+#include <cmath>
+#include <cstring>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -69,6 +71,69 @@ class SimulationImpl final : public Simulation {
   void FinishStep() override { system_.FinishStep(); }
   uint64_t StateHash() const override { return system_.StateHash(); }
 
+  void SaveState(SimState* out) const override {
+    out->step = system_.step();
+    out->time = system_.time();
+    out->dimension = D;
+    out->precision = config_.precision;
+    out->inertial = system_.inertial();
+    out->count = static_cast<int64_t>(system_.size());
+    for (int k = 0; k < 3; ++k) {
+      out->positions[k].clear();
+      out->velocities[k].clear();
+      if (k < D) {
+        CopyBytes(system_.positions(k), &out->positions[k]);
+        CopyBytes(system_.velocities(k), &out->velocities[k]);
+      }
+    }
+    CopyBytes(system_.ages(), &out->ages);
+    out->generations = system_.generations();
+  }
+
+  absl::Status RestoreState(SimState state) override {
+    const size_t n = system_.size();
+    auto mismatch = [](absl::string_view what, auto got, auto want) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("the saved state's ", what, " is ", got, "; this simulation's is ", want));
+    };
+    if (state.dimension != D) return mismatch("dimension", state.dimension, D);
+    if (state.precision != config_.precision) {
+      return mismatch("precision", PrecisionName(state.precision),
+                      PrecisionName(config_.precision));
+    }
+    if (state.inertial != system_.inertial()) {
+      return mismatch("dynamics", state.inertial ? "inertial" : "advection",
+                      system_.inertial() ? "inertial" : "advection");
+    }
+    if (state.count != static_cast<int64_t>(n)) return mismatch("particle count", state.count, n);
+    if (state.step < 0 || !std::isfinite(state.time)) {
+      return absl::InvalidArgumentError(absl::StrCat("the saved state's step ", state.step,
+                                                     " or time ", state.time, " is invalid"));
+    }
+    const size_t bytes = n * sizeof(T);
+    for (int k = 0; k < 3; ++k) {
+      const size_t pos = k < D ? bytes : 0, vel = k < D && system_.inertial() ? bytes : 0;
+      if (state.positions[k].size() != pos || state.velocities[k].size() != vel) {
+        return mismatch(absl::StrCat("axis ", k, " array size"),
+                        state.positions[k].size() + state.velocities[k].size(), pos + vel);
+      }
+    }
+    if (state.ages.size() != bytes) return mismatch("ages size", state.ages.size(), bytes);
+    if (state.generations.size() != n) {
+      return mismatch("generations size", state.generations.size(), n);
+    }
+    std::array<std::vector<T>, D> pos, vel;
+    for (int k = 0; k < D; ++k) {
+      FromBytes(state.positions[k], &pos[k]);
+      FromBytes(state.velocities[k], &vel[k]);
+    }
+    std::vector<T> age;
+    FromBytes(state.ages, &age);
+    system_.Restore(state.step, state.time, std::move(pos), std::move(vel), std::move(age),
+                    std::move(state.generations));
+    return absl::OkStatus();
+  }
+
   void CopyPositions(size_t stride, size_t max_count, std::vector<float>* xyz) const override {
     EDDY_DCHECK_GE(stride, 1u);
     Copy(stride, max_count, xyz,
@@ -107,6 +172,15 @@ class SimulationImpl final : public Simulation {
   }
 
  private:
+  static void CopyBytes(const std::vector<T>& from, std::vector<unsigned char>* to) {
+    to->resize(from.size() * sizeof(T));
+    if (!from.empty()) std::memcpy(to->data(), from.data(), to->size());
+  }
+  static void FromBytes(const std::vector<unsigned char>& from, std::vector<T>* to) {
+    to->resize(from.size() / sizeof(T));
+    if (!to->empty()) std::memcpy(to->data(), from.data(), from.size());
+  }
+
   template <typename Get>
   void Copy(size_t stride, size_t max_count, std::vector<float>* xyz, Get get) const {
     size_t taken = 0;

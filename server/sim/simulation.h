@@ -16,6 +16,7 @@
 #ifndef EDDY_SERVER_SIM_SIMULATION_H_
 #define EDDY_SERVER_SIM_SIMULATION_H_
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -46,6 +47,27 @@ absl::Status ValidateSimulationConfig(const SimulationConfig& config);
 // dt = 0.01 s, periodic domain [-2, 2]^3) in float precision.
 SimulationConfig DefaultSimulationConfig();
 
+// A simulation's dynamic state: with its config, everything that makes a
+// continuation bit-identical (checkpoints, server/store). Each array holds
+// `count` raw values of the simulation's precision (4 or 8 bytes each, the
+// bit patterns in memory order): positions and velocities per axis (axes
+// 0..dimension-1; velocities only for inertial particles) and ages;
+// generations are the respawn counters.
+struct SimState {
+  int64_t step = 0;
+  double time = 0;  // exact: the sum of the dt of every step taken
+  int dimension = 3;
+  Precision precision = Precision::kFloat;
+  bool inertial = false;
+  int64_t count = 0;
+  std::array<std::vector<unsigned char>, 3> positions;
+  std::array<std::vector<unsigned char>, 3> velocities;
+  std::vector<unsigned char> ages;
+  std::vector<uint32_t> generations;
+
+  size_t element_bytes() const { return precision == Precision::kDouble ? 8 : 4; }
+};
+
 class Simulation {
  public:
   // REQUIRES: ValidateSimulationConfig(config).ok().
@@ -70,6 +92,14 @@ class Simulation {
   }
 
   virtual uint64_t StateHash() const = 0;
+
+  // Copies the dynamic state into *out (between steps).
+  virtual void SaveState(SimState* out) const = 0;
+  // Replaces the dynamic state with one saved by a simulation of the same
+  // config (between steps). INVALID_ARGUMENT, changing nothing, if its
+  // dimension, precision, dynamics, count or array sizes do not fit, or if
+  // step < 0 or time is not finite.
+  virtual absl::Status RestoreState(SimState state) = 0;
 
   // Appends 3 floats per selected particle (z = 0 in 2D) to *xyz: particles
   // 0, stride, 2 stride, ... at most max_count of them. Velocities are the

@@ -211,5 +211,104 @@ TEST(Simulation, SnapshotCopiesOfA2DSimulationHaveZeroZ) {
   EXPECT_TRUE(moved_in_plane);
 }
 
+// A config that exercises every part of the dynamic state: inertial
+// particles (velocities), a lifetime (ages, generations) shorter than the
+// run, the respawn domain policy, and a dt changed mid-run (time is not
+// step * dt).
+SimulationConfig RichConfig(int dimension, Precision precision, bool inertial) {
+  SimulationConfig c = SmallConfig(dimension, precision);
+  c.particles.lifetime = 0.07;
+  c.particles.domain = DomainPolicy::kRespawn;
+  c.particles.domain_min = {-1.2, -1.2, -1.2};
+  c.particles.domain_max = {1.2, 1.2, 1.2};
+  if (inertial) {
+    c.particles.dynamics = Dynamics::kInertial;
+    c.particles.integrator = Integrator::kSymplecticEuler;
+    c.particles.gravity = {0, -0.5, 0};
+  }
+  return c;
+}
+
+TEST(Simulation, RestoredStateContinuesBitIdentically) {
+  for (int dimension : {2, 3}) {
+    for (Precision precision : {Precision::kFloat, Precision::kDouble}) {
+      for (bool inertial : {false, true}) {
+        SCOPED_TRACE(absl::StrCat(dimension, "D ", PrecisionName(precision),
+                                  inertial ? " inertial" : " advection"));
+        const SimulationConfig c = RichConfig(dimension, precision, inertial);
+        ASSERT_TRUE(ValidateSimulationConfig(c).ok()) << ValidateSimulationConfig(c);
+        const std::unique_ptr<Simulation> original = Simulation::Create(c);
+        for (int s = 0; s < 9; ++s) original->Step();
+        original->SetDt(0.013);
+        for (int s = 0; s < 4; ++s) original->Step();
+        SimState saved;
+        original->SaveState(&saved);
+        EXPECT_EQ(saved.step, 13);
+        EXPECT_EQ(saved.time, original->time());
+        EXPECT_EQ(saved.count, 600);
+        EXPECT_EQ(saved.ages.size(), 600 * saved.element_bytes());
+
+        // A fresh simulation of the config as it is now (dt changed).
+        SimulationConfig now = c;
+        now.particles.dt = 0.013;
+        const std::unique_ptr<Simulation> restored = Simulation::Create(now);
+        EXPECT_NE(restored->StateHash(), original->StateHash());
+        ASSERT_TRUE(restored->RestoreState(saved).ok());
+        EXPECT_EQ(restored->StateHash(), original->StateHash());
+        EXPECT_EQ(restored->step(), 13);
+        EXPECT_EQ(restored->time(), original->time());
+        // 20 more steps: particles age out and respawn (lifetime 0.07 s),
+        // which depends on ages and generations being restored too.
+        StepStats a, b;
+        for (int s = 0; s < 20; ++s) {
+          original->Step(&a);
+          restored->Step(&b);
+        }
+        EXPECT_GT(a.respawned, 600);
+        EXPECT_EQ(a.respawned, b.respawned);
+        EXPECT_EQ(restored->StateHash(), original->StateHash());
+        EXPECT_EQ(restored->time(), original->time());
+      }
+    }
+  }
+}
+
+TEST(Simulation, RestoreRefusesAStateThatDoesNotFitAndChangesNothing) {
+  const SimulationConfig c = RichConfig(3, Precision::kFloat, /*inertial=*/true);
+  const std::unique_ptr<Simulation> sim = Simulation::Create(c);
+  sim->Step();
+  SimState good;
+  sim->SaveState(&good);
+  const uint64_t hash = sim->StateHash();
+  struct Case {
+    const char* name;
+    void (*spoil)(SimState*);
+  };
+  const Case cases[] = {
+      {"dimension", [](SimState* s) { s->dimension = 2; }},
+      {"precision", [](SimState* s) { s->precision = Precision::kDouble; }},
+      {"dynamics", [](SimState* s) { s->inertial = false; }},
+      {"particle count", [](SimState* s) { s->count = 599; }},
+      {"step", [](SimState* s) { s->step = -1; }},
+      {"time", [](SimState* s) { s->time = NAN; }},
+      {"axis 1 array size", [](SimState* s) { s->positions[1].pop_back(); }},
+      {"axis 2 array size", [](SimState* s) { s->velocities[2].clear(); }},
+      {"ages size", [](SimState* s) { s->ages.resize(4); }},
+      {"generations size", [](SimState* s) { s->generations.push_back(0); }},
+  };
+  for (const Case& k : cases) {
+    SimState bad = good;
+    k.spoil(&bad);
+    sim->Step();  // the state differs from `good` from here on
+    const uint64_t before = sim->StateHash();
+    const absl::Status st = sim->RestoreState(bad);
+    EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << k.name;
+    EXPECT_EQ(sim->StateHash(), before) << k.name;
+  }
+  EXPECT_NE(sim->StateHash(), hash);
+  ASSERT_TRUE(sim->RestoreState(good).ok());
+  EXPECT_EQ(sim->StateHash(), hash);
+}
+
 }  // namespace
 }  // namespace eddy
