@@ -39,21 +39,22 @@ void Scheduler::Stop() {
     cv_.SignalAll();
   }
   for (std::thread& t : threads_) t.join();
-  // Steps cut short leave their sessions busy; release them (including ones
-  // already removed) so requests waiting between steps return.
+  // Every step has ended; run what sessions queued for the end of a step
+  // that will not come, so requests waiting between steps return.
   std::vector<std::shared_ptr<Session>> left;
   {
     absl::MutexLock lock(&mu_);
-    for (const Chunk& c : chunks_) left.push_back(c.session);
-    chunks_.clear();
-    left.insert(left.end(), sessions_.begin(), sessions_.end());
+    left = sessions_;
   }
   for (const auto& s : left) s->ReleaseAfterStop();
 }
 
 void Scheduler::WorkerLoop() {
   absl::MutexLock lock(&mu_);
-  while (!stopping_) {
+  while (true) {
+    // Stopping finishes the step under way (its chunks are queued or
+    // running) and starts no other: a session is never left half-stepped,
+    // so the state a final checkpoint saves is a whole step's.
     if (!chunks_.empty()) {
       Chunk chunk = std::move(chunks_.front());
       chunks_.pop_front();
@@ -72,6 +73,7 @@ void Scheduler::WorkerLoop() {
       }
       continue;
     }
+    if (stopping_) break;
     // Round-robin: the first session after the cursor that wants a step.
     const absl::Time now = absl::Now();
     absl::Time earliest = absl::InfiniteFuture();

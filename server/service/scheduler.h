@@ -42,8 +42,8 @@ class Scheduler {
   void Remove(const Session* session);
   // A session's wishes changed (run state, requested steps): re-check now.
   void Wake();
-  // Stops and joins the workers; steps under way finish their current
-  // chunk. Idempotent.
+  // Stops and joins the workers; a step under way is finished (all its
+  // chunks), no new one starts. Idempotent.
   void Stop();
 
  private:

@@ -78,7 +78,8 @@ class Session {
   void Close(const absl::Status& status);
 
   // After the Scheduler has stopped (no worker touches the session any
-  // more): runs requests queued for the end of a step that will not come.
+  // more): runs requests queued between steps, for a step that will not
+  // come.
   void ReleaseAfterStop();
 
  private:
