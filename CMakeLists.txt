@@ -67,6 +67,8 @@ find_package(gRPC CONFIG REQUIRED)
 # Highway (libhwy-dev) ships pkg-config files, not a CMake package.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy)
+# xxHash (XXH3): checksums of session checkpoints (server/store/).
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
 # Warnings for eddy's own code (never for third-party headers).
 add_library(eddy_warnings INTERFACE)

@@ -11,6 +11,8 @@ packages=(
   libabsl-dev libglm-dev libgtest-dev libgmock-dev libbenchmark-dev libpng-dev
   # Highway: the SIMD kernels with run-time dispatch (server/field/simd.h).
   libhwy-dev
+  # xxHash: the checksums of session checkpoints (server/store/).
+  libxxhash-dev
   # eddy-view: SDL2 window, OpenGL via Mesa (EGL surfaceless offscreen), and
   # Xvfb + xdotool for its windowed-mode test.
   libsdl2-dev libgl-dev libegl-dev libgl1-mesa-dri libegl-mesa0 libglx-mesa0 xvfb xdotool

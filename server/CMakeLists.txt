@@ -49,6 +49,14 @@ eddy_add_library(eddy_analysis NUMERICS
 # The LIC kernels are compiled for the field kernels' targets (simd.h).
 target_compile_definitions(eddy_analysis PRIVATE ${eddy_hwy_targets})
 
+# Checkpoints: the session file format and its atomic I/O (POSIX files;
+# no protobuf: a session's config is an opaque blob here).
+eddy_add_library(eddy_store
+  SOURCES
+    store/checkpoint.cc
+  PUBLIC_LIBS eddy_sim absl::status absl::statusor absl::strings
+  PRIVATE_LIBS PkgConfig::XXHASH absl::str_format)
+
 # The service layer: the only code that knows protobuf and gRPC.
 eddy_add_library(eddy_service
   SOURCES
@@ -71,7 +79,7 @@ eddy_add_library(eddy_service
     service/server.cc
     service/fields_service.cc
     service/studies_service.cc
-  PUBLIC_LIBS eddy_proto eddy_sim eddy_analysis eddy_field eddy_integrate eddy_util gRPC::grpc++
+  PUBLIC_LIBS eddy_proto eddy_store eddy_sim eddy_analysis eddy_field eddy_integrate eddy_util gRPC::grpc++
               protobuf::libprotobuf absl::core_headers absl::status absl::statusor absl::strings
               absl::str_format absl::synchronization absl::time
   PRIVATE_LIBS gRPC::grpc++_reflection glm::glm absl::int128)
