@@ -73,6 +73,7 @@ eddy_add_library(eddy_service
     service/snapshot.cc
     service/stream_hub.cc
     service/session.cc
+    service/checkpointer.cc
     service/scheduler.cc
     service/session_manager.cc
     service/sessions_service.cc

@@ -1,6 +1,6 @@
 // eddyd: the eddy simulation server.
 //
-//   eddyd [--listen=0.0.0.0:50051] [--threads=N] [--simd=auto] [--max_sessions=64] ...
+//   eddyd [--listen=0.0.0.0:50051] [--threads=N] [--simd=auto] [--state_dir=DIR] ...
 //
 // Serves eddy.v1.Sessions, Fields and Studies plus grpc.health.v1 and
 // server reflection. SIGTERM or SIGINT: health goes NOT_SERVING, snapshot
@@ -48,6 +48,11 @@ ABSL_FLAG(int64_t, max_lic_steps, 16777216,
           "4 field evaluations each).");
 ABSL_FLAG(int64_t, max_study_steps, 50000000, "Most integration steps in one convergence study.");
 ABSL_FLAG(int, max_message_bytes, 64 * 1024 * 1024, "Largest gRPC message sent or received.");
+ABSL_FLAG(std::string, state_dir, "",
+          "Directory that keeps every session durable: checkpointed there and restored at start "
+          "(bit-identical continuation). Empty = sessions live only in memory.");
+ABSL_FLAG(double, checkpoint_interval, 10.0,
+          "Seconds a changed session goes at most without a checkpoint (with --state_dir).");
 ABSL_FLAG(double, shutdown_grace, 5.0,
           "Seconds in-flight calls get to finish on SIGTERM/SIGINT before they are cancelled.");
 
@@ -91,6 +96,12 @@ int main(int argc, char** argv) {
   options.limits.max_lic_steps = absl::GetFlag(FLAGS_max_lic_steps);
   options.limits.max_study_steps = absl::GetFlag(FLAGS_max_study_steps);
   options.limits.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  options.state_dir = absl::GetFlag(FLAGS_state_dir);
+  const double interval = absl::GetFlag(FLAGS_checkpoint_interval);
+  if (!(interval >= 0.01 && interval <= 86400)) {
+    return Fail("--checkpoint_interval must be in [0.01, 86400] seconds");
+  }
+  options.checkpoint_interval = absl::Seconds(interval);
   const double grace = absl::GetFlag(FLAGS_shutdown_grace);
   if (options.workers < 0) return Fail("--threads must be >= 0");
   if (options.limits.max_sessions < 1 || options.limits.max_particles < 1 ||
@@ -109,6 +120,9 @@ int main(int argc, char** argv) {
     return Fail(absl::StrCat("--simd: ", used.message()));
   }
 
+  // A file-size limit makes a checkpoint write fail (logged, counted), not
+  // the process die.
+  signal(SIGXFSZ, SIG_IGN);
   // Block the shutdown signals in every thread; one thread waits for them
   // with sigwait, so no work happens inside a signal handler.
   sigset_t signals;

@@ -39,6 +39,14 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
   // owner string is fixed up once the port is known.
   s->manager_ =
       std::make_unique<SessionManager>(options.limits, workers, options.advertise, options.replica);
+  if (!options.state_dir.empty()) {
+    const absl::Status durable =
+        s->manager_->EnableDurability(options.state_dir, options.checkpoint_interval);
+    if (!durable.ok()) {
+      s->manager_->Shutdown();
+      return durable;
+    }
+  }
   s->sessions_service_ = std::make_unique<SessionsService>(s->manager_.get());
   s->fields_service_ = std::make_unique<FieldsService>(options.limits);
   s->studies_service_ = std::make_unique<StudiesService>(options.limits);
@@ -68,6 +76,10 @@ EddyServer::~EddyServer() { Shutdown(absl::ZeroDuration()); }
 void EddyServer::Shutdown(absl::Duration grace) {
   if (shut_down_) return;
   shut_down_ = true;
+  if (server_ == nullptr) {  // Start failed: nothing was served
+    if (manager_ != nullptr) manager_->Shutdown();
+    return;
+  }
   LogEvent("shutting down (grace %s)", absl::FormatDuration(grace));
   server_->GetHealthCheckService()->SetServingStatus(false);
   const absl::Time deadline = absl::Now() + grace;

@@ -40,9 +40,15 @@ class EddyServer {
     // This replica's name (e.g. the StatefulSet pod name); prefixes session
     // ids as "<replica>/s-...". Empty = plain "s-..." ids.
     std::string replica;
+    // Durable sessions (checkpointer.h): the state directory (empty = none)
+    // and the longest a changed session goes without a checkpoint.
+    std::string state_dir;
+    absl::Duration checkpoint_interval = absl::Seconds(10);
   };
 
-  // Builds and starts the server. UNAVAILABLE if the address cannot be bound.
+  // Builds and starts the server, after restoring the sessions of
+  // options.state_dir. UNAVAILABLE if the address cannot be bound; the
+  // state dir's error if it cannot be used (e.g. held by another eddyd).
   static absl::StatusOr<std::unique_ptr<EddyServer>> Start(const Options& options);
 
   ~EddyServer();  // Shutdown(absl::ZeroDuration()) if not done

@@ -5,13 +5,12 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "server/util/status.h"
 
 namespace eddy::service {
 
-Session::Session(std::string id, const SimulationConfig& config, const RunSettings& run,
-                 std::string owner)
+Session::Session(std::string id, const SimulationConfig& config, const RunSettings& run)
     : id_(std::move(id)),
-      owner_(std::move(owner)),
       hub_(std::make_shared<StreamHub>(id_)),
       sim_(Simulation::Create(config)),
       run_(run),
@@ -53,8 +52,59 @@ void Session::Describe(v1::Session* out) {
     out->set_viewers(hub_->size());
     out->set_respawned(respawned_);
     out->set_newton_failures(newton_failures_);
-    out->set_owner(owner_);
+    v1::CheckpointStatus* c = out->mutable_checkpoint();
+    c->set_enabled(checkpoint_.enabled);
+    c->set_last_step(checkpoint_.last_step);
+    c->set_last_time(checkpoint_.last_time);
+    c->set_last_unix_seconds(checkpoint_.last_written == absl::InfinitePast()
+                                 ? 0
+                                 : absl::ToUnixMicros(checkpoint_.last_written) * 1e-6);
+    c->set_last_bytes(checkpoint_.last_bytes);
+    c->set_last_capture_seconds(absl::ToDoubleSeconds(checkpoint_.last_capture));
+    c->set_last_write_seconds(absl::ToDoubleSeconds(checkpoint_.last_write));
+    c->set_written(checkpoint_.written);
+    c->set_failures(checkpoint_.failures);
+    c->set_last_error(checkpoint_.last_error);
   });
+}
+
+absl::Status Session::Restore(const store::SessionCheckpoint& checkpoint) {
+  absl::MutexLock lock(&mu_);
+  EDDY_RETURN_IF_ERROR(sim_->RestoreState(checkpoint.state));
+  respawned_ = checkpoint.respawned;
+  newton_failures_ = checkpoint.newton_failures;
+  published_ = checkpoint.snapshots_published;
+  step_ = sim_->step();
+  return absl::OkStatus();
+}
+
+bool Session::Capture(std::optional<uint64_t> unless_version, store::SessionCheckpoint* out,
+                      uint64_t* version) {
+  bool captured = false;
+  RunBetweenSteps([&]() ABSL_NO_THREAD_SAFETY_ANALYSIS {
+    if (unless_version.has_value() && *unless_version == version_) return;
+    out->id = id_;
+    v1::SessionConfig config;
+    ToProto(sim_->config(), run_, &config);
+    out->config = config.SerializeAsString();
+    out->respawned = respawned_;
+    out->newton_failures = newton_failures_;
+    out->snapshots_published = published_;
+    sim_->SaveState(&out->state);
+    *version = version_;
+    captured = true;
+  });
+  return captured;
+}
+
+uint64_t Session::version() const {
+  absl::MutexLock lock(&mu_);
+  return version_;
+}
+
+void Session::SetCheckpointStatus(const CheckpointStatus& status) {
+  absl::MutexLock lock(&mu_);
+  checkpoint_ = status;
 }
 
 absl::Status Session::Apply(const SessionUpdate& u) {
@@ -70,6 +120,7 @@ absl::Status Session::Apply(const SessionUpdate& u) {
                        sim_->dimension(), "; a session keeps its dimension"));
       return;
     }
+    ++version_;
     if (u.field.has_value()) sim_->SetField(*u.field);
     if (u.dt.has_value()) sim_->SetDt(*u.dt);
     if (u.target_rate.has_value()) run_.target_rate = *u.target_rate;
@@ -184,6 +235,7 @@ void Session::EndStep(const StepStats& stats) {
     // The step counter and the pending count change together, so a request
     // arriving now computes its target from a consistent pair.
     step_ = sim_->step();
+    ++version_;
     if (sync_pending_ > 0) --sync_pending_;
     idle_after = run_.run_state == v1::RUN_STATE_PAUSED && sync_pending_ == 0;
     every = run_.snapshot_every;

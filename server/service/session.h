@@ -26,6 +26,7 @@
 #include "eddy/v1/sessions.pb.h"
 #include "server/service/convert_sessions.h"
 #include "server/service/stream_hub.h"
+#include "server/store/checkpoint.h"
 #include "server/sim/simulation.h"
 
 namespace eddy::service {
@@ -40,16 +41,45 @@ struct SessionUpdate {
   std::optional<FieldParams> field;
 };
 
+// Where a session's checkpoint stands (Session.checkpoint in the proto).
+struct CheckpointStatus {
+  bool enabled = false;
+  int64_t last_step = -1;
+  double last_time = 0;
+  absl::Time last_written = absl::InfinitePast();
+  int64_t last_bytes = 0;
+  absl::Duration last_capture;
+  absl::Duration last_write;
+  int64_t written = 0;
+  int64_t failures = 0;
+  std::string last_error;
+};
+
 class Session {
  public:
-  Session(std::string id, const SimulationConfig& config, const RunSettings& run,
-          std::string owner);
+  Session(std::string id, const SimulationConfig& config, const RunSettings& run);
 
   const std::string& id() const { return id_; }
   const std::shared_ptr<StreamHub>& hub() const { return hub_; }
 
-  // Fills `out` (between steps).
+  // Fills `out` (between steps), except `owner` (the replica's).
   void Describe(v1::Session* out);
+
+  // Continues from a checkpoint of a session with this id and config:
+  // its particle state, step, time and counters. Call before the session
+  // is scheduled. INVALID_ARGUMENT (changing nothing) if the state does not
+  // fit the config.
+  absl::Status Restore(const store::SessionCheckpoint& checkpoint);
+
+  // Copies what a checkpoint holds, between steps (the copy is the only
+  // time the checkpoint holds up stepping). Returns false, copying nothing,
+  // if nothing changed since the copy that returned `unless_version`.
+  // *version identifies the state copied.
+  bool Capture(std::optional<uint64_t> unless_version, store::SessionCheckpoint* out,
+               uint64_t* version);
+  void SetCheckpointStatus(const CheckpointStatus& status);
+  // Identifies the current state (Capture's *version).
+  uint64_t version() const;
 
   // Applies a validated update between steps. FAILED_PRECONDITION if a new
   // field's dimension differs; NOT_FOUND once deleted.
@@ -99,7 +129,6 @@ class Session {
   void MaybePublish(bool force);
 
   const std::string id_;
-  const std::string owner_;
   const std::shared_ptr<StreamHub> hub_;
   std::unique_ptr<Simulation> sim_;
 
@@ -129,6 +158,10 @@ class Session {
   int64_t rate_window_steps_ ABSL_GUARDED_BY(mu_) = 0;
   double measured_rate_ ABSL_GUARDED_BY(mu_) = 0;
   std::vector<std::function<void()>> between_steps_ ABSL_GUARDED_BY(mu_);
+  // Changes with every step and every applied update (what a checkpoint
+  // needs to know to skip an unchanged session).
+  uint64_t version_ ABSL_GUARDED_BY(mu_) = 0;
+  CheckpointStatus checkpoint_ ABSL_GUARDED_BY(mu_);
 };
 
 }  // namespace eddy::service

@@ -46,6 +46,61 @@ std::string SessionManager::NewId() {
   }
 }
 
+v1::Session SessionManager::Describe(Session& s) {
+  v1::Session out;
+  s.Describe(&out);
+  absl::MutexLock lock(&mu_);
+  out.set_owner(owner_);
+  return out;
+}
+
+absl::Status SessionManager::EnableDurability(const std::string& dir, absl::Duration interval) {
+  EDDY_ASSIGN_OR_RETURN(checkpointer_, Checkpointer::Open(dir, interval));
+  const int restored = checkpointer_->RestoreEach(
+      [this](const store::SessionCheckpoint& c) { return Restore(c); });
+  LogEvent("state dir %s: %d sessions restored; checkpoints every %s", dir, restored,
+           absl::FormatDuration(interval));
+  checkpointer_->Start();
+  return absl::OkStatus();
+}
+
+absl::Status SessionManager::Restore(const store::SessionCheckpoint& c) {
+  EDDY_RETURN_IF_ERROR(CheckSessionId(c.id, "the session id"));
+  v1::SessionConfig config;
+  if (!config.ParseFromString(c.config)) {
+    return absl::DataLossError("its config is not a valid SessionConfig");
+  }
+  RunSettings run;
+  EDDY_ASSIGN_OR_RETURN(const SimulationConfig sim_config,
+                        SimulationConfigFromProto(config, limits_, &run));
+  {
+    absl::MutexLock lock(&mu_);
+    if (sessions_.count(c.id) != 0) {
+      return absl::AlreadyExistsError(absl::StrCat("session ", c.id, " is restored already"));
+    }
+    if (static_cast<int>(sessions_.size()) >= limits_.max_sessions) {
+      return LimitExceeded("sessions", static_cast<int64_t>(sessions_.size()) + 1,
+                           limits_.max_sessions, "max_sessions");
+    }
+  }
+  auto session = std::make_shared<Session>(c.id, sim_config, run);
+  EDDY_RETURN_IF_ERROR(session->Restore(c));
+  {
+    absl::MutexLock lock(&mu_);
+    sessions_[c.id] = session;
+  }
+  checkpointer_->Add(session, &c);
+  scheduler_.Add(session);
+  LogEvent("session %s restored at step %d (%s), %d particles", c.id, c.state.step,
+           v1::RunState_Name(run.run_state), c.state.count);
+  if (!replica_.empty() && c.id.rfind(replica_ + "/", 0) != 0) {
+    LogEvent("warning: restored session %s is named for another replica than %s; clients route "
+             "its calls by the id",
+             c.id, replica_);
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<v1::Session> SessionManager::Create(const v1::SessionConfig& config) {
   RunSettings run;
   EDDY_ASSIGN_OR_RETURN(const SimulationConfig sim_config,
@@ -60,10 +115,9 @@ absl::StatusOr<v1::Session> SessionManager::Create(const v1::SessionConfig& conf
     }
     // Reserve the id; the (possibly large) emission runs outside the lock.
     const std::string id = NewId();
-    const std::string owner = owner_;
     sessions_[id] = nullptr;
     mu_.Unlock();
-    session = std::make_shared<Session>(id, sim_config, run, owner);
+    session = std::make_shared<Session>(id, sim_config, run);
     mu_.Lock();
     if (draining_) {
       sessions_.erase(id);
@@ -71,9 +125,14 @@ absl::StatusOr<v1::Session> SessionManager::Create(const v1::SessionConfig& conf
     }
     sessions_[id] = session;
   }
+  if (checkpointer_ != nullptr) {
+    // On disk before the client hears of it: a created session is never
+    // lost whole.
+    checkpointer_->Add(session, nullptr);
+    checkpointer_->WriteNow(session->id());
+  }
   scheduler_.Add(session);
-  v1::Session out;
-  session->Describe(&out);
+  v1::Session out = Describe(*session);
   LogEvent("session %s created: %dD %s field, %d particles, %s, %s precision", session->id(),
            sim_config.field.dimension, FieldKindName(sim_config.field.terms[0].kind),
            sim_config.particles.count, IntegratorName(sim_config.particles.integrator),
@@ -92,9 +151,7 @@ absl::StatusOr<std::shared_ptr<Session>> SessionManager::Find(const std::string&
 
 absl::StatusOr<v1::Session> SessionManager::Get(const std::string& id) {
   EDDY_ASSIGN_OR_RETURN(std::shared_ptr<Session> s, Find(id));
-  v1::Session out;
-  s->Describe(&out);
-  return out;
+  return Describe(*s);
 }
 
 std::vector<v1::Session> SessionManager::List() {
@@ -105,8 +162,9 @@ std::vector<v1::Session> SessionManager::List() {
       if (s != nullptr) all.push_back(s);
     }
   }
-  std::vector<v1::Session> out(all.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i]->Describe(&out[i]);
+  std::vector<v1::Session> out;
+  out.reserve(all.size());
+  for (const auto& s : all) out.push_back(Describe(*s));
   return out;
 }
 
@@ -133,9 +191,10 @@ absl::StatusOr<v1::Session> SessionManager::Update(const v1::UpdateSessionReques
   EDDY_ASSIGN_OR_RETURN(std::shared_ptr<Session> s, Find(r.id()));
   EDDY_RETURN_IF_ERROR(s->Apply(u));
   scheduler_.Wake();
-  v1::Session out;
-  s->Describe(&out);
-  return out;
+  if (checkpointer_ != nullptr && u.run_state == v1::RUN_STATE_PAUSED) {
+    checkpointer_->Request(r.id());
+  }
+  return Describe(*s);
 }
 
 absl::StatusOr<v1::Session> SessionManager::Step(const std::string& id, int64_t steps,
@@ -146,9 +205,8 @@ absl::StatusOr<v1::Session> SessionManager::Step(const std::string& id, int64_t 
   EDDY_ASSIGN_OR_RETURN(const Session::StepTicket ticket, s->RequestSteps(steps));
   scheduler_.Wake();
   EDDY_RETURN_IF_ERROR(s->WaitForStep(ticket, deadline, cancelled));
-  v1::Session out;
-  s->Describe(&out);
-  return out;
+  if (checkpointer_ != nullptr) checkpointer_->RequestIfDue(id);
+  return Describe(*s);
 }
 
 absl::Status SessionManager::Delete(const std::string& id) {
@@ -164,6 +222,7 @@ absl::Status SessionManager::Delete(const std::string& id) {
   }
   scheduler_.Remove(s.get());
   s->Close(absl::NotFoundError(absl::StrCat("session ", id, " was deleted")));
+  if (checkpointer_ != nullptr) checkpointer_->Remove(id);
   LogEvent("session %s deleted", id);
   return absl::OkStatus();
 }
@@ -182,6 +241,13 @@ void SessionManager::Shutdown() {
   for (auto& s : all) s->Close(unavailable);
   scheduler_.Stop();
   for (auto& s : all) s->ReleaseAfterStop();
+  if (checkpointer_ != nullptr) {
+    // No step runs any more: these are the sessions' final states.
+    checkpointer_->Stop();
+    checkpointer_->WriteAll();
+    LogEvent("state dir %s: final checkpoints written (%d sessions)", checkpointer_->dir(),
+             static_cast<int>(all.size()));
+  }
 }
 
 }  // namespace eddy::service

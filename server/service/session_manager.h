@@ -17,6 +17,7 @@
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
 #include "eddy/v1/sessions.pb.h"
+#include "server/service/checkpointer.h"
 #include "server/service/limits.h"
 #include "server/service/scheduler.h"
 #include "server/service/session.h"
@@ -39,6 +40,13 @@ class SessionManager {
   void set_owner(const std::string& owner) ABSL_LOCKS_EXCLUDED(mu_);
   int workers() const { return scheduler_.workers(); }
 
+  // Keeps every session in `dir` (checkpointer.h), checkpointed at least
+  // every `interval` while it changes: restores the sessions found there
+  // (their ids, configs, run states and states; bad files are quarantined)
+  // and starts checkpointing. Call once, before serving. The error names the
+  // directory and why (FAILED_PRECONDITION: another eddyd holds it).
+  absl::Status EnableDurability(const std::string& dir, absl::Duration interval);
+
   absl::StatusOr<v1::Session> Create(const v1::SessionConfig& config);
   absl::StatusOr<v1::Session> Get(const std::string& id);
   std::vector<v1::Session> List();
@@ -52,11 +60,15 @@ class SessionManager {
   absl::StatusOr<std::shared_ptr<Session>> Find(const std::string& id);
 
   // Drains: new requests get UNAVAILABLE, streams end with UNAVAILABLE, the
-  // workers stop. Idempotent.
+  // workers stop (a step under way finishes), and with durability every
+  // changed session is checkpointed. Idempotent.
   void Shutdown();
 
  private:
   std::string NewId() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // The session as Get returns it (with this replica as the owner).
+  v1::Session Describe(Session& s) ABSL_LOCKS_EXCLUDED(mu_);
+  absl::Status Restore(const store::SessionCheckpoint& checkpoint) ABSL_LOCKS_EXCLUDED(mu_);
 
   const ServerLimits limits_;
   const std::string replica_;
@@ -67,6 +79,8 @@ class SessionManager {
   bool draining_ ABSL_GUARDED_BY(mu_) = false;
   std::map<std::string, std::shared_ptr<Session>> sessions_ ABSL_GUARDED_BY(mu_);
   uint64_t id_state_ ABSL_GUARDED_BY(mu_);
+  // Set by EnableDurability before serving; null without a state dir.
+  std::unique_ptr<Checkpointer> checkpointer_;
 };
 
 }  // namespace eddy::service
