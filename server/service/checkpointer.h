@@ -47,8 +47,9 @@ class Checkpointer {
   // Reads the checkpoints in the directory one by one and calls `restore`
   // with each. A file that cannot be read, or that `restore` refuses, is
   // logged with its name and reason and moved to quarantine/ — except for
-  // RESOURCE_EXHAUSTED (e.g. over --max_sessions): such a file stays in
-  // place for a later start. Returns how many were restored.
+  // RESOURCE_EXHAUSTED (over --max_sessions or --max_particles): such a
+  // sound file stays in place for a later start. Returns how many were
+  // restored.
   int RestoreEach(const std::function<absl::Status(const store::SessionCheckpoint&)>& restore);
 
   // Starts the periodic thread.

@@ -24,3 +24,9 @@ eddy_add_test(server_test SOURCES server_test.cc LIBS eddy_service)
 
 # Durable sessions: in-process servers sharing a state directory.
 eddy_add_test(durability_test SOURCES durability_test.cc LIBS eddy_service eddy_test_support)
+# Durable sessions with the real eddyd: SIGTERM, kill -9, damaged files,
+# a full disk, a second process on the same directory.
+eddy_add_test(durability_process_test SOURCES durability_process_test.cc
+              LIBS eddy_service eddy_store eddy_test_support)
+add_dependencies(durability_process_test eddyd)
+target_compile_definitions(durability_process_test PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")

@@ -21,16 +21,20 @@ int ExitCode(int wait_status) {
 namespace {
 
 std::vector<std::string> EddydArgv(const std::string& binary,
-                                   const std::vector<std::string>& extra_args) {
-  std::vector<std::string> argv = {binary, "--listen=127.0.0.1:0"};
+                                   const std::vector<std::string>& extra_args,
+                                   const std::vector<std::string>& wrapper) {
+  std::vector<std::string> argv = wrapper;
+  argv.push_back(binary);
+  argv.push_back("--listen=127.0.0.1:0");
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   return argv;
 }
 
 }  // namespace
 
-EddydProcess::EddydProcess(const std::string& binary, const std::vector<std::string>& extra_args)
-    : child_(EddydArgv(binary, extra_args)) {
+EddydProcess::EddydProcess(const std::string& binary, const std::vector<std::string>& extra_args,
+                           const std::vector<std::string>& wrapper)
+    : child_(EddydArgv(binary, extra_args, wrapper)) {
   const std::regex port_pattern("\\(port ([0-9]+)\\)");
   std::smatch match;
   std::string text;
@@ -49,6 +53,11 @@ std::pair<std::chrono::steady_clock::duration, int> EddydProcess::Terminate() {
   child_.Signal(SIGTERM);
   const int status = child_.Wait(std::chrono::seconds(60));
   return {std::chrono::steady_clock::now() - start, ExitCode(status)};
+}
+
+void EddydProcess::Kill() {
+  child_.Signal(SIGKILL);
+  EXPECT_NE(child_.Wait(std::chrono::seconds(60)), -1);
 }
 
 }  // namespace eddy::testing

@@ -21,7 +21,10 @@ class EddydProcess {
  public:
   // Starts `binary --listen=127.0.0.1:0 extra_args...` and waits (up to
   // 30 s) for its "listening ... (port N)" log line.
-  EddydProcess(const std::string& binary, const std::vector<std::string>& extra_args);
+  // `wrapper` runs first with the eddyd command line as its arguments
+  // (e.g. {"prlimit", "--fsize=100000"}).
+  EddydProcess(const std::string& binary, const std::vector<std::string>& extra_args,
+               const std::vector<std::string>& wrapper = {});
 
   // "127.0.0.1:N"; empty if eddyd did not start.
   const std::string& address() const { return address_; }
@@ -30,6 +33,8 @@ class EddydProcess {
 
   // Sends SIGTERM; how long the process took to exit and its ExitCode.
   std::pair<std::chrono::steady_clock::duration, int> Terminate();
+  // SIGKILL, and waits for the process to be gone.
+  void Kill();
 
  private:
   Child child_;
