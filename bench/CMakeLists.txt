@@ -25,3 +25,10 @@ target_link_libraries(eddy_bench PRIVATE
 add_executable(eddy_service_bench service_bench.cc)
 target_link_libraries(eddy_service_bench PRIVATE
   eddy_service benchmark::benchmark eddy_warnings)
+
+# eddy_checkpoint_bench: the checkpoint of a 2M-particle session (capture
+# under the step lock, then write + fsync off the simulation's threads; read).
+#   ./build/bench/eddy_checkpoint_bench
+add_executable(eddy_checkpoint_bench checkpoint_bench.cc)
+target_link_libraries(eddy_checkpoint_bench PRIVATE
+  eddy_service benchmark::benchmark eddy_warnings)
