@@ -38,7 +38,11 @@ RUN apt-get update \
 COPY --from=build /out/eddyd /out/eddy /usr/local/bin/
 # Fail the build, not the first start, if a runtime library is missing.
 RUN ! ldd /usr/local/bin/eddyd /usr/local/bin/eddy | grep "not found" \
- && eddyd --version >/dev/null
+ && eddyd --version >/dev/null \
+ && install -d -o 10001 -g 10001 -m 0750 /var/lib/eddy
+# The state directory for durable sessions (eddyd --state_dir=/var/lib/eddy):
+# mount a volume here (compose: a named volume; Kubernetes: the
+# StatefulSet's volumeClaimTemplate), or sessions live only in memory.
 USER 10001:10001
 EXPOSE 50051
 STOPSIGNAL SIGTERM

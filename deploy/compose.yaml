@@ -8,7 +8,9 @@ services:
     build:
       context: ..
       dockerfile: deploy/Dockerfile
-    command: ["--listen=0.0.0.0:50051", "--shutdown_grace=10"]
+    command: ["--listen=0.0.0.0:50051", "--shutdown_grace=10", "--state_dir=/var/lib/eddy"]
+    volumes:
+      - eddy-state:/var/lib/eddy  # sessions survive `compose down`/`up` and restarts
     ports:
       - "127.0.0.1:50051:50051"
     init: false                 # eddyd is PID 1 and handles SIGTERM itself
@@ -43,3 +45,6 @@ services:
     read_only: true
     cap_drop: [ALL]
     restart: "no"
+
+volumes:
+  eddy-state: {}

@@ -13,7 +13,10 @@
 #      with the host-built CLI: `eddy health` is SERVING, a session is created
 #      (its id names the replica), a few frames are watched; the image's own
 #      CLI (the HEALTHCHECK command) answers too; then SIGTERM with a stream
-#      open: eddyd must exit 0 within --shutdown_grace (plus slack).
+#      open: eddyd must exit 0 within --shutdown_grace (plus slack);
+#   5. the state volume: eddyd runs with --state_dir on a host directory
+#      mounted at /var/lib/eddy; a second container run on the same volume
+#      restores the session at the step of its final checkpoint.
 #   Everything it creates (containers, images, tags) is removed on exit; only
 #   the cached base tarball stays. Every wait is bounded.
 #
@@ -170,31 +173,64 @@ EOF
 port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 server=127.0.0.1:$port
 run_ctr=$(buildah from --pull-never --name "eddy-test-$tag" "$image")
-timeout $((grace + 300)) buildah run --isolation chroot --network host "$run_ctr" -- \
-  eddyd --listen="$server" --replica="$replica" --shutdown_grace="$grace" --threads=2 \
-  </dev/null >"$work/eddyd.log" 2>&1 &
-run_pid=$!
-
-for _ in $(seq 150); do      # <= 30 s
-  server_pid=$(pgrep -f -- "^[^ ]*eddyd --listen=$server --replica=$replica" | head -n1 || true)
-  [ -n "$server_pid" ] && break
-  kill -0 "$run_pid" 2>/dev/null || { cat "$work/eddyd.log" >&2; fail "eddyd exited at start"; }
-  sleep 0.2
-done
-[ -n "$server_pid" ] || fail "no eddyd process after 30 s"
-log "eddyd pid $server_pid (user $(ps -o user= -p "$server_pid")), listening on $server"
-[ "$(ps -o uid= -p "$server_pid" | tr -d ' ')" != 0 ] || fail "eddyd runs as root"
+# The state volume, as a Kubernetes PersistentVolume or a compose volume:
+# a host directory owned by the image's user, mounted at /var/lib/eddy.
+state=$work/state
+install -d -o 10001 -g 10001 -m 0750 "$state"
 
 eddy() { timeout 60 "$cli" --server="$server" "$@"; }
-ok=0
-for _ in $(seq 60); do       # <= ~60 s
-  if out=$(eddy --timeout=2 health 2>&1); then ok=1; break; fi
-  kill -0 "$run_pid" 2>/dev/null || { cat "$work/eddyd.log" >&2; fail "eddyd exited"; }
-  sleep 1
-done
-[ "$ok" = 1 ] || { cat "$work/eddyd.log" >&2; fail "eddy health never SERVING: $out"; }
-grep -q SERVING <<<"$out" || fail "eddy health said: $out"
-log "host eddy health: $out"
+# start_eddyd LOG: eddyd from the image on the state volume, in the
+# background; sets run_pid and server_pid and waits until it is SERVING.
+start_eddyd() {
+  local eddyd_log=$1
+  timeout $((grace + 300)) buildah run --isolation chroot --network host \
+    --volume "$state:/var/lib/eddy" "$run_ctr" -- \
+    eddyd --listen="$server" --replica="$replica" --shutdown_grace="$grace" --threads=2 \
+    --state_dir=/var/lib/eddy </dev/null >"$eddyd_log" 2>&1 &
+  run_pid=$!
+  server_pid=""
+  for _ in $(seq 150); do      # <= 30 s
+    server_pid=$(pgrep -f -- "^[^ ]*eddyd --listen=$server --replica=$replica" | head -n1 || true)
+    [ -n "$server_pid" ] && break
+    kill -0 "$run_pid" 2>/dev/null || { cat "$eddyd_log" >&2; fail "eddyd exited at start"; }
+    sleep 0.2
+  done
+  [ -n "$server_pid" ] || fail "no eddyd process after 30 s"
+  log "eddyd pid $server_pid (user $(ps -o user= -p "$server_pid")), listening on $server"
+  [ "$(ps -o uid= -p "$server_pid" | tr -d ' ')" != 0 ] || fail "eddyd runs as root"
+  local ok=0 out=""
+  for _ in $(seq 60); do       # <= ~60 s
+    if out=$(eddy --timeout=2 health 2>&1); then ok=1; break; fi
+    kill -0 "$run_pid" 2>/dev/null || { cat "$eddyd_log" >&2; fail "eddyd exited"; }
+    sleep 1
+  done
+  [ "$ok" = 1 ] || { cat "$eddyd_log" >&2; fail "eddy health never SERVING: $out"; }
+  grep -q SERVING <<<"$out" || fail "eddy health said: $out"
+  log "host eddy health: $out"
+}
+# stop_eddyd LOG: SIGTERM; eddyd must exit 0 within the grace (plus slack).
+stop_eddyd() {
+  local eddyd_log=$1 t0 deadline rc=0 ms
+  t0=$(date +%s%N)
+  kill -TERM "$server_pid"
+  deadline=$((grace + 5))
+  for _ in $(seq $((deadline * 10))); do
+    kill -0 "$run_pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  if kill -0 "$run_pid" 2>/dev/null; then
+    cat "$eddyd_log" >&2
+    fail "eddyd still running ${deadline}s after SIGTERM (grace ${grace}s)"
+  fi
+  wait "$run_pid" || rc=$?
+  run_pid=""; server_pid=""
+  ms=$(( ($(date +%s%N) - t0) / 1000000 ))
+  tail -n 5 "$eddyd_log" | sed 's/^/test-image:   eddyd: /' >&2
+  [ "$rc" = 0 ] || fail "eddyd exited $rc after SIGTERM"
+  log "eddyd exited 0 ${ms} ms after SIGTERM (grace ${grace}s)"
+}
+
+start_eddyd "$work/eddyd.log"
 
 # The image's own CLI, as the HEALTHCHECK runs it (but on the test port).
 out=$(timeout 60 buildah run --isolation chroot --network host "$run_ctr" -- \
@@ -214,26 +250,25 @@ phase "served health, session, watch"
 watch_pid=$!
 sleep 1
 kill -0 "$watch_pid" 2>/dev/null || fail "the long watch ended before SIGTERM"
-t0=$(date +%s%N)
-kill -TERM "$server_pid"
-deadline=$((grace + 5))
-for _ in $(seq $((deadline * 10))); do
-  kill -0 "$run_pid" 2>/dev/null || break
-  sleep 0.1
-done
-if kill -0 "$run_pid" 2>/dev/null; then
-  cat "$work/eddyd.log" >&2
-  fail "eddyd still running ${deadline}s after SIGTERM (grace ${grace}s)"
-fi
-rc=0; wait "$run_pid" || rc=$?
-run_pid=""; server_pid=""
-ms=$(( ($(date +%s%N) - t0) / 1000000 ))
-tail -n 5 "$work/eddyd.log" | sed 's/^/test-image:   eddyd: /' >&2
-[ "$rc" = 0 ] || fail "eddyd exited $rc after SIGTERM"
-log "eddyd exited 0 ${ms} ms after SIGTERM (grace ${grace}s)"
+stop_eddyd "$work/eddyd.log"
 for _ in $(seq 50); do kill -0 "$watch_pid" 2>/dev/null || break; sleep 0.1; done
 kill -0 "$watch_pid" 2>/dev/null && fail "the open watch did not end at shutdown"
 watch_pid=""
+final=$(sed -n "s|.*session $id: final checkpoint at step \([0-9]*\)\$|\1|p" "$work/eddyd.log")
+[ -n "$final" ] || { cat "$work/eddyd.log" >&2; fail "no final checkpoint of $id in the log"; }
+log "final checkpoint of $id at step $final, in the state volume: $(ls "$state" | tr '\n' ' ')"
 phase "graceful shutdown"
+
+# ---- 6. a restarted container on the same volume has the session back
+start_eddyd "$work/eddyd2.log"
+grep -q "session $id restored at step $final" "$work/eddyd2.log" \
+  || { cat "$work/eddyd2.log" >&2; fail "$id was not restored at step $final"; }
+eddy session get "$id" >"$work/get.out" 2>&1 || { cat "$work/get.out" >&2; fail "session get after restart"; }
+step=$(awk '$1 == "step" {print $2}' "$work/get.out")
+[ -n "$step" ] && [ "$step" -ge "$final" ] || { cat "$work/get.out" >&2; fail "restored step '$step' < $final"; }
+grep -q "^checkpoint  *step " "$work/get.out" || { cat "$work/get.out" >&2; fail "no checkpoint status"; }
+log "after the restart: $id at step $step ($(grep '^checkpoint' "$work/get.out" | sed 's/  */ /g'))"
+stop_eddyd "$work/eddyd2.log"
+phase "restart on the same volume"
 
 log "PASS: image $size"

@@ -192,6 +192,19 @@ std::string StateText(const v1::Session& s) {
   }
 }
 
+// One line: where the session's durable copy stands (eddyd --state_dir).
+std::string CheckpointText(const v1::CheckpointStatus& c) {
+  if (!c.enabled()) return "off (eddyd runs without --state_dir)";
+  std::string text =
+      c.last_step() < 0
+          ? std::string("none written yet")
+          : absl::StrFormat("step %d (t = %.4g s), %.1f MB, %d written", c.last_step(),
+                            c.last_time(), c.last_bytes() / 1e6, c.written());
+  if (c.failures() > 0) absl::StrAppendFormat(&text, ", %d failed", c.failures());
+  if (!c.last_error().empty()) absl::StrAppend(&text, "; last error: ", c.last_error());
+  return text;
+}
+
 void PrintSession(std::ostream& out, const v1::Session& s) {
   const v1::SessionConfig& c = s.config();
   Table t;
@@ -219,6 +232,7 @@ void PrintSession(std::ostream& out, const v1::Session& s) {
   }
   t.AddRow({"state hash", absl::StrFormat("%016x", s.state_hash())});
   t.AddRow({"owner", s.owner()});
+  t.AddRow({"checkpoint", CheckpointText(s.checkpoint())});
   t.Print(out);
 }
 

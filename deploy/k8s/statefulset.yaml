@@ -1,6 +1,9 @@
 # eddyd replicas. A StatefulSet for stable pod names (eddyd-0, eddyd-1, ...):
 # a session lives in one replica's memory and its id names that replica
 # (--replica=$(POD_NAME) -> "eddyd-1/s-..."), so clients can always find it.
+# Each replica checkpoints its sessions to its own PersistentVolume (the
+# volumeClaimTemplate "state", mounted at --state_dir): a pod that is
+# restarted or rescheduled gets the same volume back and restores them.
 apiVersion: apps/v1
 kind: StatefulSet
 metadata:
@@ -31,6 +34,8 @@ spec:
         runAsNonRoot: true
         runAsUser: 10001
         runAsGroup: 10001
+        fsGroup: 10001              # the state volume is writable by eddyd
+        fsGroupChangePolicy: OnRootMismatch
         seccompProfile:
           type: RuntimeDefault
       # Spread replicas over nodes: losing a node loses only its sessions.
@@ -63,6 +68,11 @@ spec:
             - --shutdown_grace=10
             - --max_sessions=16          # x --max_particles x ~100 B < the memory limit
             - --max_particles=1000000
+            - --state_dir=/var/lib/eddy  # the "state" volume below
+            - --checkpoint_interval=10
+          volumeMounts:
+            - name: state
+              mountPath: /var/lib/eddy
           ports:
             - name: grpc
               containerPort: 50051
@@ -106,3 +116,18 @@ spec:
             readOnlyRootFilesystem: true
             capabilities:
               drop: ["ALL"]
+  # One volume per replica, kept across restarts and rescheduling. Size:
+  # --max_sessions x --max_particles x up to 60 B (inertial double: positions,
+  # velocities and ages in 8 bytes, generations in 4) = 16 x 1M x 60 B = 1 GB
+  # at most, plus a temporary copy while one session's checkpoint is written.
+  volumeClaimTemplates:
+    - metadata:
+        name: state
+        labels:
+          app.kubernetes.io/name: eddyd
+          app.kubernetes.io/part-of: eddy
+      spec:
+        accessModes: ["ReadWriteOnce"]
+        resources:
+          requests:
+            storage: 2Gi

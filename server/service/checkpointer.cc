@@ -1,5 +1,6 @@
 #include "server/service/checkpointer.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "absl/time/clock.h"
@@ -66,6 +67,7 @@ void Checkpointer::Add(std::shared_ptr<Session> session,
       entry->status.last_step = restored_from->state.step;
       entry->status.last_time = restored_from->state.time;
       entry->status.last_written = absl::Now();
+      entry->status.last_bytes = std::max<int64_t>(0, dir_->FileBytes(session->id()));
     }
     session->SetCheckpointStatus(entry->status);
   }

@@ -58,7 +58,7 @@ absl::Status SessionManager::EnableDurability(const std::string& dir, absl::Dura
   EDDY_ASSIGN_OR_RETURN(checkpointer_, Checkpointer::Open(dir, interval));
   const int restored = checkpointer_->RestoreEach(
       [this](const store::SessionCheckpoint& c) { return Restore(c); });
-  LogEvent("state dir %s: %d sessions restored; checkpoints every %s", dir, restored,
+  LogEvent("state dir %s: %d session(s) restored; checkpoints every %s", dir, restored,
            absl::FormatDuration(interval));
   checkpointer_->Start();
   return absl::OkStatus();
@@ -245,7 +245,7 @@ void SessionManager::Shutdown() {
     // No step runs any more: these are the sessions' final states.
     checkpointer_->Stop();
     checkpointer_->WriteAll();
-    LogEvent("state dir %s: final checkpoints written (%d sessions)", checkpointer_->dir(),
+    LogEvent("state dir %s: final checkpoints written (%d session(s))", checkpointer_->dir(),
              static_cast<int>(all.size()));
   }
 }

@@ -518,6 +518,12 @@ absl::StatusOr<int64_t> CheckpointDir::Write(const SessionCheckpoint& checkpoint
   return sink.written();
 }
 
+int64_t CheckpointDir::FileBytes(absl::string_view id) const {
+  struct stat st;
+  const std::string path = absl::StrCat(path_, "/", CheckpointFileName(id));
+  return ::stat(path.c_str(), &st) == 0 ? static_cast<int64_t>(st.st_size) : -1;
+}
+
 absl::Status CheckpointDir::Remove(absl::string_view id) {
   const std::string path = absl::StrCat(path_, "/", CheckpointFileName(id));
   if (::unlink(path.c_str()) != 0 && errno != ENOENT) {

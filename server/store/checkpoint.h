@@ -106,6 +106,8 @@ class CheckpointDir {
   // On any error (disk full, unwritable dir) the old checkpoint stays and
   // the temporary file is removed. Returns the bytes written.
   absl::StatusOr<int64_t> Write(const SessionCheckpoint& checkpoint);
+  // The size of the session's checkpoint file; -1 if there is none.
+  int64_t FileBytes(absl::string_view id) const;
   // Deletes the session's checkpoint (OK if there is none).
   absl::Status Remove(absl::string_view id);
   // Moves DIR/name to DIR/quarantine/name (name.1, name.2, ... if taken;

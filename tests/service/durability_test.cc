@@ -191,6 +191,7 @@ TEST_F(DurabilityTest, ARestartRestoresEverySessionAndItContinuesBitIdentically)
     ExpectSameSession(before[i], after);
     EXPECT_TRUE(after.checkpoint().enabled());
     EXPECT_EQ(after.checkpoint().last_step(), before[i].step());
+    EXPECT_GT(after.checkpoint().last_bytes(), 1500 * 4 * 4);
     EXPECT_EQ(after.run_state(), v1::RUN_STATE_PAUSED);  // paused stays paused
   }
   const v1::Session continued[2] = {b.Step(ids[0], 25), b.Step(ids[1], 25)};

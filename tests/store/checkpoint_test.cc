@@ -253,7 +253,9 @@ TEST_F(CheckpointDirTest, WritesReadsListsReplacesAndRemoves) {
   EXPECT_EQ(read->state.step, 5000);
   EXPECT_FALSE(Exists(Dir() + "/s-00000000000a.ckpt.tmp"));
 
+  EXPECT_EQ((*dir)->FileBytes("s-00000000000a"), *written);
   ASSERT_TRUE((*dir)->Remove("s-00000000000a").ok());
+  EXPECT_EQ((*dir)->FileBytes("s-00000000000a"), -1);
   ASSERT_TRUE((*dir)->Remove("s-00000000000a").ok());  // none: still OK
   names = (*dir)->List();
   EXPECT_EQ(*names, (std::vector<std::string>{"r-1@s-00000000000b.ckpt"}));
