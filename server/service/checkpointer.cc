@@ -93,11 +93,11 @@ void Checkpointer::Request(const std::string& id) {
 void Checkpointer::RequestIfDue(const std::string& id) {
   std::shared_ptr<Entry> e = Find(id);
   if (e == nullptr) return;
-  bool due;
-  {
-    absl::MutexLock write(&e->write_mu);
-    due = absl::Now() - e->status.last_written >= interval_;
-  }
+  // A write under way holds the lock: then one is being made anyway, and
+  // the StepSession reply does not wait for it.
+  if (!e->write_mu.TryLock()) return;
+  const bool due = absl::Now() - e->status.last_written >= interval_;
+  e->write_mu.Unlock();
   if (due) Request(id);
 }
 

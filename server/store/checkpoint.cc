@@ -192,6 +192,10 @@ class SectionReader {
                                   " bytes; the payload has ", room, " left"));
     }
     absl::string_view data = rest_.substr(kSectionHeadBytes, size);
+    // Zero padding: one byte sequence per checkpoint (encode(decode(f)) = f).
+    for (char c : rest_.substr(kSectionHeadBytes + size, Padding(size))) {
+      if (c != 0) return Corrupt(absl::StrCat("section ", TagName(tag), " has non-zero padding"));
+    }
     rest_.remove_prefix(kSectionHeadBytes + size + Padding(size));
     return data;
   }

@@ -29,8 +29,13 @@
 //     GENS  generations (count u32)
 //
 // Reading checks everything (magic, version, both checksums, lengths,
-// section order and sizes) and says what is wrong; it never trusts a length
-// it has not checked against the bytes it holds.
+// section order, sizes and zero padding) and says what is wrong; it never
+// trusts a length it has not checked against the bytes it holds. A file it
+// accepts is exactly what EncodeCheckpoint makes of the decoded checkpoint.
+// The format was chosen over a protobuf message because arrays of a
+// 100M-particle session exceed protobuf's 2 GB message limit and the layer
+// below the service knows no protobuf (DESIGN.md).
+
 
 #ifndef EDDY_SERVER_STORE_CHECKPOINT_H_
 #define EDDY_SERVER_STORE_CHECKPOINT_H_

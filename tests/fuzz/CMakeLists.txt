@@ -27,3 +27,5 @@ eddy_add_fuzzer(run_convergence SOURCES fuzz_run_convergence.cc LIBS eddy_servic
 eddy_add_fuzzer(watch_session SOURCES fuzz_watch_session.cc LIBS eddy_service eddy_cli)
 eddy_add_fuzzer(snapshot_decode SOURCES fuzz_snapshot_decode.cc LIBS eddy_cli)
 eddy_add_fuzzer(recording SOURCES fuzz_recording.cc LIBS eddy_cli)
+# Durable sessions: the checkpoint reader eddyd runs on its state directory.
+eddy_add_fuzzer(checkpoint SOURCES fuzz_checkpoint.cc LIBS eddy_store PkgConfig::XXHASH)

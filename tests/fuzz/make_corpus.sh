@@ -3,7 +3,10 @@
 # reviewable sources: seeds/<target>/*.txtpb (protobuf text format, encoded
 # with protoc as the target's request type) and, for the targets whose input
 # is not one message, files written below. Inputs the fuzzers found (crash
-# regressions, named crash-*) live in the corpora directly and are kept.
+# regressions, named crash-*) live in the corpora directly and are kept, as
+# do the checkpoint seeds (corpus/checkpoint/seed-*: a mode byte, then a
+# checkpoint file eddyd wrote: 5 3D float tracers, and 3 2D double inertial
+# particles with a lifetime, each after a few steps).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)

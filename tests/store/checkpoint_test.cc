@@ -185,6 +185,7 @@ TEST(Checkpoint, ResealedFilesWithBadSectionsAreRefused) {
       {meta + 32, std::string(reinterpret_cast<const char*>(&nan), 8), "time nan"},
       {meta + 40, i64(-5), "counters -5"},
       {conf_end + 16 + 64, "VEL0", "where \"POS0\" belongs"},
+      {id_end - 1, "\x01", "IDNT has non-zero padding"},
   };
   for (const Case& k : cases) {
     std::string bad = good;
