@@ -168,6 +168,9 @@ absl::StatusOr<uint64_t> CheckHeader(absl::string_view bytes) {
   if (header_bytes != kHeaderBytes) {
     return Corrupt(absl::StrCat("header size ", header_bytes, ", expected ", kHeaderBytes));
   }
+  for (size_t i = 32; i < kHeaderHashed; ++i) {
+    if (bytes[i] != 0) return Corrupt("the header's reserved bytes are not zero");
+  }
   return Get<uint64_t>(bytes.data() + 16);
 }
 

@@ -172,6 +172,8 @@ TEST(Checkpoint, ResealedFilesWithBadSectionsAreRefused) {
   auto i64 = [](int64_t v) { return std::string(reinterpret_cast<const char*>(&v), 8); };
   double nan = std::nan("");
   const Case cases[] = {
+      {36, u32(0x7fffffff), "reserved bytes"},
+      {12, u32(72), "header size 72"},
       {64, "CONF", "where \"IDNT\" belongs"},
       {64 + 4, u32(1), "announces"},
       {64 + 8, i64(int64_t{1} << 40), "announces"},
