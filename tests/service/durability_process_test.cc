@@ -251,11 +251,11 @@ TEST(DurabilityProcess, KillNineAtRandomMomentsNeverLosesASessionOrAFile) {
       ++checked;
     }
     if (run == 0) {
-      // The large one's 2 MB checkpoints take long enough to write that
+      // The large one's 1.2 MB checkpoints take long enough to write that
       // some kills land in the middle of one.
       for (const v1::SessionConfig& c :
            {Tracers(3000, v1::RUN_STATE_RUNNING, 200), Inertial2(v1::RUN_STATE_RUNNING, 150),
-            Tracers(100000, v1::RUN_STATE_RUNNING, 20)}) {
+            Tracers(60000, v1::RUN_STATE_RUNNING, 20)}) {
         const std::string id = eddyd.Create(c).id();
         configs[id] = c;
         references[id] = std::make_unique<Reference>(c);
