@@ -31,6 +31,7 @@
 #include "server/service/convert_sessions.h"
 #include "server/sim/simulation.h"
 #include "server/store/checkpoint.h"
+#include "tests/service/durability_configs.h"
 #include "tests/support/child_process.h"
 #include "tests/support/eddyd_process.h"
 #include "tests/support/wait_for.h"
@@ -159,15 +160,7 @@ v1::SessionConfig Tracers(int64_t particles, v1::RunState state, double rate) {
   return c;
 }
 v1::SessionConfig Inertial2(v1::RunState state, double rate) {
-  v1::SessionConfig c = Tracers(1500, state, rate);
-  c.mutable_field()->set_dimension(2);
-  c.set_dynamics(v1::DYNAMICS_INERTIAL);
-  c.set_integrator(v1::INTEGRATOR_SYMPLECTIC_EULER);
-  c.mutable_gravity()->set_y(-0.3);
-  c.set_lifetime(0.15);
-  c.set_precision(v1::PRECISION_DOUBLE);
-  c.set_domain(v1::DOMAIN_POLICY_RESPAWN);
-  return c;
+  return testing::Inertial2Config(state, rate);
 }
 
 // The step of `id`'s final checkpoint, from the log of a SIGTERM'ed eddyd.

@@ -16,6 +16,7 @@
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
 #include "server/service/server.h"
+#include "tests/service/durability_configs.h"
 #include "tests/support/wait_for.h"
 
 namespace eddy::service {
@@ -137,17 +138,7 @@ v1::SessionConfig Tracers3() {
   return c;
 }
 v1::SessionConfig Inertial2() {
-  v1::SessionConfig c;
-  c.mutable_field()->set_dimension(2);
-  c.set_particle_count(1500);
-  c.set_dynamics(v1::DYNAMICS_INERTIAL);
-  c.set_integrator(v1::INTEGRATOR_SYMPLECTIC_EULER);
-  c.mutable_gravity()->set_y(-0.3);
-  c.set_lifetime(0.15);
-  c.set_precision(v1::PRECISION_DOUBLE);
-  c.set_domain(v1::DOMAIN_POLICY_RESPAWN);
-  c.set_run_state(v1::RUN_STATE_PAUSED);
-  return c;
+  return eddy::testing::Inertial2Config(v1::RUN_STATE_PAUSED, 60);
 }
 
 void ExpectSameSession(const v1::Session& a, const v1::Session& b) {
