@@ -64,6 +64,9 @@ find_package(glm REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
+# libcrypto: eddyd validates its TLS files and compares token digests with
+# the OpenSSL that Debian's gRPC links (libssl-dev).
+find_package(OpenSSL REQUIRED)
 # Highway (libhwy-dev) ships pkg-config files, not a CMake package.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy)

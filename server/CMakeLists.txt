@@ -60,6 +60,7 @@ eddy_add_library(eddy_store
 # The service layer: the only code that knows protobuf and gRPC.
 eddy_add_library(eddy_service
   SOURCES
+    service/auth.cc
     service/call_tracker.cc
     service/grpc_status.cc
     service/call_watch.cc
@@ -68,6 +69,7 @@ eddy_add_library(eddy_service
     service/convert_fields.cc
     service/convert_studies.cc
     service/parse_errors.cc
+    service/read_file.cc
     service/request_checks.cc
     service/log.cc
     service/snapshot.cc
@@ -83,7 +85,7 @@ eddy_add_library(eddy_service
   PUBLIC_LIBS eddy_proto eddy_store eddy_sim eddy_analysis eddy_field eddy_integrate eddy_util gRPC::grpc++
               protobuf::libprotobuf absl::core_headers absl::status absl::statusor absl::strings
               absl::str_format absl::synchronization absl::time
-  PRIVATE_LIBS gRPC::grpc++_reflection glm::glm absl::int128)
+  PRIVATE_LIBS gRPC::grpc++_reflection glm::glm absl::int128 OpenSSL::Crypto)
 
 add_executable(eddyd main.cc)
 target_link_libraries(eddyd PRIVATE eddy_service eddy_field absl::flags absl::flags_config

@@ -93,6 +93,7 @@ absl::StatusOr<LicImage> RenderLicOnThreads(const LicQuery& query, CallWatch& wa
 grpc::Status FieldsService::SampleNoise(grpc::ServerContext* context,
                                         const v1::SampleNoiseRequest* request,
                                         v1::SampleNoiseResponse* response) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kViewer, "SampleNoise"); !s.ok()) return s;
   const absl::StatusOr<NoiseQuery> query = NoiseQueryFromProto(*request, limits_);
   if (!query.ok()) return ToGrpcStatus(query.status());
   CallWatch watch(*context);
@@ -110,6 +111,8 @@ grpc::Status FieldsService::SampleNoise(grpc::ServerContext* context,
 grpc::Status FieldsService::SampleVelocity(grpc::ServerContext* context,
                                            const v1::SampleVelocityRequest* request,
                                            v1::SampleVelocityResponse* response) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kViewer, "SampleVelocity"); !s.ok())
+    return s;
   const absl::StatusOr<VelocityQuery> query = VelocityQueryFromProto(*request, limits_);
   if (!query.ok()) return ToGrpcStatus(query.status());
   CallWatch watch(*context);
@@ -128,6 +131,7 @@ grpc::Status FieldsService::SampleVelocity(grpc::ServerContext* context,
 grpc::Status FieldsService::RenderLic(grpc::ServerContext* context,
                                       const v1::RenderLicRequest* request,
                                       v1::RenderLicResponse* response) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kViewer, "RenderLic"); !s.ok()) return s;
   const absl::StatusOr<LicQuery> query = LicQueryFromProto(*request, limits_);
   if (!query.ok()) return ToGrpcStatus(query.status());
   CallWatch watch(*context);

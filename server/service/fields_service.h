@@ -30,14 +30,18 @@
 #define EDDY_SERVER_SERVICE_FIELDS_SERVICE_H_
 
 #include "eddy/v1/fields.grpc.pb.h"
+#include "server/service/auth.h"
 #include "server/service/limits.h"
 
 namespace eddy::service {
 
-// Thread-safe: handlers share only the immutable limits.
+// Every RPC needs the viewer role (auth.h). Thread-safe: handlers share only
+// the immutable limits and the thread-safe Authorizer.
 class FieldsService final : public eddy::v1::Fields::Service {
  public:
-  explicit FieldsService(const ServerLimits& limits) : limits_(limits) {}
+  // `auth` must outlive the service; null allows every call.
+  explicit FieldsService(const ServerLimits& limits, const Authorizer* auth = nullptr)
+      : limits_(limits), auth_(auth) {}
 
   grpc::Status SampleNoise(grpc::ServerContext* context, const v1::SampleNoiseRequest* request,
                            v1::SampleNoiseResponse* response) override;
@@ -49,6 +53,7 @@ class FieldsService final : public eddy::v1::Fields::Service {
 
  private:
   const ServerLimits limits_;
+  const Authorizer* const auth_;
 };
 
 }  // namespace eddy::service

@@ -28,46 +28,61 @@ class RejectReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
 
 }  // namespace
 
-grpc::Status SessionsService::CreateSession(grpc::ServerContext*,
+grpc::Status SessionsService::CreateSession(grpc::ServerContext* context,
                                             const v1::CreateSessionRequest* request,
                                             v1::Session* response) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kOperator, "CreateSession"); !s.ok())
+    return s;
   return Reply(manager_->Create(request->config()), response);
 }
 
-grpc::Status SessionsService::GetSession(grpc::ServerContext*, const v1::GetSessionRequest* request,
+grpc::Status SessionsService::GetSession(grpc::ServerContext* context,
+                                         const v1::GetSessionRequest* request,
                                          v1::Session* response) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kViewer, "GetSession"); !s.ok()) return s;
   return Reply(manager_->Get(request->id()), response);
 }
 
-grpc::Status SessionsService::ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,
+grpc::Status SessionsService::ListSessions(grpc::ServerContext* context,
+                                           const v1::ListSessionsRequest*,
                                            v1::ListSessionsResponse* response) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kViewer, "ListSessions"); !s.ok()) return s;
   for (v1::Session& s : manager_->List()) *response->add_sessions() = std::move(s);
   return grpc::Status::OK;
 }
 
-grpc::Status SessionsService::UpdateSession(grpc::ServerContext*,
+grpc::Status SessionsService::UpdateSession(grpc::ServerContext* context,
                                             const v1::UpdateSessionRequest* request,
                                             v1::Session* response) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kOperator, "UpdateSession"); !s.ok())
+    return s;
   return Reply(manager_->Update(*request), response);
 }
 
 grpc::Status SessionsService::StepSession(grpc::ServerContext* context,
                                           const v1::StepSessionRequest* request,
                                           v1::Session* response) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kOperator, "StepSession"); !s.ok())
+    return s;
   const absl::Time deadline = absl::FromChrono(context->deadline());
   return Reply(manager_->Step(request->id(), request->steps(), deadline,
                               [context] { return context->IsCancelled(); }),
                response);
 }
 
-grpc::Status SessionsService::DeleteSession(grpc::ServerContext*,
+grpc::Status SessionsService::DeleteSession(grpc::ServerContext* context,
                                             const v1::DeleteSessionRequest* request,
                                             v1::DeleteSessionResponse*) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kOperator, "DeleteSession"); !s.ok())
+    return s;
   return ToGrpcStatus(manager_->Delete(request->id()));
 }
 
 grpc::ServerWriteReactor<grpc::ByteBuffer>* SessionsService::WatchSession(
-    grpc::CallbackServerContext*, const grpc::ByteBuffer* request) {
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kViewer, "WatchSession"); !s.ok()) {
+    return new RejectReactor(s);
+  }
   v1::WatchSessionRequest req;
   std::vector<grpc::Slice> slices;
   std::string bytes;

@@ -2,11 +2,17 @@
 // synchronous handlers (they run on gRPC's sync thread pool and may wait,
 // e.g. StepSession); WatchSession uses the callback API with raw byte
 // buffers so that one encoded snapshot body is shared by every viewer.
+//
+// Each handler first asks the Authorizer (auth.h): GetSession, ListSessions
+// and WatchSession need the viewer role, CreateSession, UpdateSession,
+// StepSession and DeleteSession the operator role. A refused call returns
+// before the manager is touched, so it changes nothing.
 
 #ifndef EDDY_SERVER_SERVICE_SESSIONS_SERVICE_H_
 #define EDDY_SERVER_SERVICE_SESSIONS_SERVICE_H_
 
 #include "eddy/v1/sessions.grpc.pb.h"
+#include "server/service/auth.h"
 #include "server/service/session_manager.h"
 
 namespace eddy::service {
@@ -14,8 +20,10 @@ namespace eddy::service {
 class SessionsService final
     : public v1::Sessions::WithRawCallbackMethod_WatchSession<v1::Sessions::Service> {
  public:
-  // `manager` must outlive the service.
-  explicit SessionsService(SessionManager* manager) : manager_(manager) {}
+  // `manager` and `auth` must outlive the service; a null `auth` allows
+  // every call.
+  explicit SessionsService(SessionManager* manager, const Authorizer* auth = nullptr)
+      : manager_(manager), auth_(auth) {}
 
   grpc::Status CreateSession(grpc::ServerContext* context, const v1::CreateSessionRequest* request,
                              v1::Session* response) override;
@@ -34,6 +42,7 @@ class SessionsService final
 
  private:
   SessionManager* const manager_;
+  const Authorizer* const auth_;
 };
 
 }  // namespace eddy::service

@@ -12,6 +12,8 @@ namespace eddy::service {
 grpc::Status StudiesService::RunConvergence(grpc::ServerContext* context,
                                             const v1::RunConvergenceRequest* request,
                                             v1::RunConvergenceResponse* response) {
+  if (grpc::Status s = Authorize(auth_, *context, Role::kViewer, "RunConvergence"); !s.ok())
+    return s;
   const absl::StatusOr<StudyConfig> config = StudyConfigFromProto(*request, limits_);
   if (!config.ok()) return ToGrpcStatus(config.status());
   CallWatch watch(*context);

@@ -22,14 +22,18 @@
 #define EDDY_SERVER_SERVICE_STUDIES_SERVICE_H_
 
 #include "eddy/v1/studies.grpc.pb.h"
+#include "server/service/auth.h"
 #include "server/service/limits.h"
 
 namespace eddy::service {
 
-// Thread-safe: handlers share only the immutable limits.
+// Every RPC needs the viewer role (auth.h). Thread-safe: handlers share only
+// the immutable limits and the thread-safe Authorizer.
 class StudiesService final : public eddy::v1::Studies::Service {
  public:
-  explicit StudiesService(const ServerLimits& limits) : limits_(limits) {}
+  // `auth` must outlive the service; null allows every call.
+  explicit StudiesService(const ServerLimits& limits, const Authorizer* auth = nullptr)
+      : limits_(limits), auth_(auth) {}
 
   grpc::Status RunConvergence(grpc::ServerContext* context,
                               const v1::RunConvergenceRequest* request,
@@ -37,6 +41,7 @@ class StudiesService final : public eddy::v1::Studies::Service {
 
  private:
   const ServerLimits limits_;
+  const Authorizer* const auth_;
 };
 
 }  // namespace eddy::service
