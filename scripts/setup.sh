@@ -13,6 +13,9 @@ packages=(
   libhwy-dev
   # xxHash: the checksums of session checkpoints (server/store/).
   libxxhash-dev
+  # TLS: eddyd checks its certificate files with OpenSSL (libgrpc-dev pulls
+  # libssl-dev in too); the tests and the README make certificates with openssl.
+  libssl-dev openssl
   # eddy-view: SDL2 window, OpenGL via Mesa (EGL surfaceless offscreen), and
   # Xvfb + xdotool for its windowed-mode test.
   libsdl2-dev libgl-dev libegl-dev libgl1-mesa-dri libegl-mesa0 libglx-mesa0 xvfb xdotool

@@ -82,6 +82,7 @@ eddy_add_library(eddy_service
     service/server.cc
     service/fields_service.cc
     service/studies_service.cc
+    service/tls.cc
   PUBLIC_LIBS eddy_proto eddy_store eddy_sim eddy_analysis eddy_field eddy_integrate eddy_util gRPC::grpc++
               protobuf::libprotobuf absl::core_headers absl::status absl::statusor absl::strings
               absl::str_format absl::synchronization absl::time

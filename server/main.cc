@@ -1,11 +1,13 @@
 // eddyd: the eddy simulation server.
 //
 //   eddyd [--listen=0.0.0.0:50051] [--threads=N] [--simd=auto] [--state_dir=DIR] ...
+//         [--tls_cert=FILE --tls_key=FILE [--tls_client_ca=FILE]] [--auth_tokens=FILE]
 //
 // Serves eddy.v1.Sessions, Fields and Studies plus grpc.health.v1 and
 // server reflection. SIGTERM or SIGINT: health goes NOT_SERVING, snapshot
 // streams end with UNAVAILABLE, the server shuts down within
-// --shutdown_grace and the process exits 0.
+// --shutdown_grace and the process exits 0. SIGHUP: the TLS files and the
+// token table are read again (a bad file is logged and the old one kept).
 
 #include <signal.h>
 
@@ -55,6 +57,15 @@ ABSL_FLAG(double, checkpoint_interval, 10.0,
           "Seconds a changed session goes at most without a checkpoint (with --state_dir).");
 ABSL_FLAG(double, shutdown_grace, 5.0,
           "Seconds in-flight calls get to finish on SIGTERM/SIGINT before they are cancelled.");
+ABSL_FLAG(std::string, tls_cert, "",
+          "PEM certificate chain (leaf first); with --tls_key, eddyd serves TLS only. Re-read "
+          "on SIGHUP.");
+ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert (unencrypted).");
+ABSL_FLAG(std::string, tls_client_ca, "",
+          "PEM CA certificates; clients must present a certificate they signed (mTLS).");
+ABSL_FLAG(std::string, auth_tokens, "",
+          "Token table: lines of TOKEN ROLE [NAME], ROLE viewer or operator; clients send "
+          "'authorization: Bearer TOKEN'. Re-read on SIGHUP. Empty = no authentication.");
 
 namespace {
 
@@ -75,7 +86,9 @@ int main(int argc, char** argv) {
   absl::SetFlagsUsageConfig(usage);
   absl::SetProgramUsageMessage(
       "eddy simulation server: sessions of particles in procedural flow fields, streamed over "
-      "gRPC.\nUsage: eddyd [--listen=HOST:PORT] [--threads=N] [--simd=TARGET] [limits...]");
+      "gRPC.\nUsage: eddyd [--listen=HOST:PORT] [--threads=N] [--simd=TARGET] [limits...]\n"
+      "             [--tls_cert=FILE --tls_key=FILE [--tls_client_ca=FILE]] "
+      "[--auth_tokens=FILE]");
   absl::ParseCommandLine(argc, argv);
 
   using eddy::service::EddyServer;
@@ -84,6 +97,10 @@ int main(int argc, char** argv) {
   options.workers = absl::GetFlag(FLAGS_threads);
   options.advertise = absl::GetFlag(FLAGS_advertise);
   options.replica = absl::GetFlag(FLAGS_replica);
+  options.tls.cert = absl::GetFlag(FLAGS_tls_cert);
+  options.tls.key = absl::GetFlag(FLAGS_tls_key);
+  options.tls.client_ca = absl::GetFlag(FLAGS_tls_client_ca);
+  options.auth_tokens = absl::GetFlag(FLAGS_auth_tokens);
   for (char c : options.replica) {
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.')) {
       return Fail("--replica may hold only letters, digits, '-' and '.' (a DNS label)");
@@ -123,12 +140,13 @@ int main(int argc, char** argv) {
   // A file-size limit makes a checkpoint write fail (logged, counted), not
   // the process die.
   signal(SIGXFSZ, SIG_IGN);
-  // Block the shutdown signals in every thread; one thread waits for them
-  // with sigwait, so no work happens inside a signal handler.
+  // Block the shutdown and reload signals in every thread; one thread waits
+  // for them with sigwait, so no work happens inside a signal handler.
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   absl::StatusOr<std::unique_ptr<EddyServer>> server = EddyServer::Start(options);
@@ -136,7 +154,10 @@ int main(int argc, char** argv) {
 
   std::thread waiter([&] {
     int signal_number = 0;
-    sigwait(&signals, &signal_number);
+    while (sigwait(&signals, &signal_number) == 0 && signal_number == SIGHUP) {
+      eddy::service::LogEvent("received SIGHUP");
+      (void)(*server)->ReloadSecurity();  // logs what it reloaded or why not
+    }
     eddy::service::LogEvent("received %s", signal_number == SIGTERM ? "SIGTERM" : "SIGINT");
     (*server)->Shutdown(absl::Seconds(grace));
   });

@@ -1,11 +1,12 @@
 # Each test binary is made by eddy_add_test (cmake/EddyHelpers.cmake).
 
 # Child processes, temp directories and condition waits for tests that run
-# eddy's real binaries.
+# eddy's real binaries; test certificates made with openssl.
 eddy_add_library(eddy_test_support
   SOURCES
     support/child_process.cc
     support/eddyd_process.cc
+    support/test_pki.cc
   PRIVATE_LIBS absl::strings GTest::gtest)
 
 add_subdirectory(util)

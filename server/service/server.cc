@@ -16,6 +16,21 @@
 #include "server/service/parse_errors.h"
 
 namespace eddy::service {
+namespace {
+
+std::string DescribeTokens(const TokenTable& table, const std::string& path) {
+  return absl::StrCat(table.entries.size(), " tokens from ", path, " (",
+                      table.CountOf(Role::kOperator), " operator, ", table.CountOf(Role::kViewer),
+                      " viewer)");
+}
+
+}  // namespace
+
+bool IsLoopbackListenAddress(const std::string& listen) {
+  if (listen.rfind("unix:", 0) == 0) return true;
+  const std::string host = listen.substr(0, listen.rfind(':'));
+  return host == "localhost" || host.rfind("127.", 0) == 0 || host == "[::1]" || host == "::1";
+}
 
 absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& options) {
   grpc::EnableDefaultHealthCheckService(true);
@@ -26,8 +41,34 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
                           ? options.workers
                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 
+  if (options.tls.cert.empty() != options.tls.key.empty() ||
+      (options.tls.cert.empty() && !options.tls.client_ca.empty())) {
+    return absl::InvalidArgumentError(
+        "TLS needs both a certificate and its key (--tls_cert and --tls_key); "
+        "--tls_client_ca needs them too");
+  }
+  s->auth_ = std::make_unique<Authorizer>();
+  s->auth_tokens_ = options.auth_tokens;
+  if (!options.auth_tokens.empty()) {
+    absl::StatusOr<TokenTable> table = LoadTokenTable(options.auth_tokens);
+    if (!table.ok()) return table.status();
+    LogEvent("auth: %s", DescribeTokens(*table, options.auth_tokens));
+    s->auth_->Replace(std::move(*table));
+  }
+  std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
+  if (!options.tls.cert.empty()) {
+    absl::StatusOr<std::unique_ptr<ServerTls>> tls = ServerTls::Create(options.tls);
+    if (!tls.ok()) return tls.status();
+    s->tls_ = std::move(tls).value();
+    credentials = s->tls_->Credentials();
+    LogEvent("tls: %s from %s%s", s->tls_->summary(), options.tls.cert,
+             s->tls_->mutual()
+                 ? absl::StrCat("; client certificates required (CA ", options.tls.client_ca, ")")
+                 : "");
+  }
+
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &s->port_);
+  builder.AddListeningPort(options.listen, credentials, &s->port_);
   builder.SetMaxReceiveMessageSize(options.limits.max_message_bytes);
   builder.SetMaxSendMessageSize(options.limits.max_message_bytes);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
@@ -47,9 +88,9 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
       return durable;
     }
   }
-  s->sessions_service_ = std::make_unique<SessionsService>(s->manager_.get());
-  s->fields_service_ = std::make_unique<FieldsService>(options.limits);
-  s->studies_service_ = std::make_unique<StudiesService>(options.limits);
+  s->sessions_service_ = std::make_unique<SessionsService>(s->manager_.get(), s->auth_.get());
+  s->fields_service_ = std::make_unique<FieldsService>(options.limits, s->auth_.get());
+  s->studies_service_ = std::make_unique<StudiesService>(options.limits, s->auth_.get());
   builder.RegisterService(s->sessions_service_.get());
   builder.RegisterService(s->fields_service_.get());
   builder.RegisterService(s->studies_service_.get());
@@ -68,7 +109,44 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
   s->server_->GetHealthCheckService()->SetServingStatus(true);
   LogEvent("listening on %s (port %d), %d simulation workers, owner %s, simd=%s", options.listen,
            s->port_, workers, s->owner_, SimdTargetName(CurrentSimdTarget()));
+  if (!IsLoopbackListenAddress(options.listen)) {
+    if (s->tls_ == nullptr) {
+      LogEvent(
+          "warning: %s is not a loopback address and eddyd serves it without TLS "
+          "(--tls_cert, --tls_key): calls and tokens cross the network in plaintext",
+          options.listen);
+    }
+    if (!s->auth_->enabled()) {
+      LogEvent(
+          "warning: %s is not a loopback address and eddyd has no --auth_tokens: "
+          "anyone who reaches it may change and delete every session",
+          options.listen);
+    }
+  }
   return s;
+}
+
+absl::Status EddyServer::ReloadSecurity() {
+  absl::Status first;
+  if (tls_ != nullptr) {
+    if (absl::Status reloaded = tls_->Reload(); reloaded.ok()) {
+      LogEvent("tls: reloaded %s from %s", tls_->summary(), tls_->files().cert);
+    } else {
+      LogEvent("tls: reload failed, the certificate in use stays: %s", reloaded.message());
+      first.Update(reloaded);
+    }
+  }
+  if (!auth_tokens_.empty()) {
+    if (absl::StatusOr<TokenTable> table = LoadTokenTable(auth_tokens_); table.ok()) {
+      LogEvent("auth: reloaded %s", DescribeTokens(*table, auth_tokens_));
+      auth_->Replace(std::move(*table));
+    } else {
+      LogEvent("auth: reload failed, the tokens in use stay: %s", table.status().message());
+      first.Update(table.status());
+    }
+  }
+  if (tls_ == nullptr && auth_tokens_.empty()) LogEvent("nothing to reload (no TLS, no tokens)");
+  return first;
 }
 
 EddyServer::~EddyServer() { Shutdown(absl::ZeroDuration()); }

@@ -1,6 +1,8 @@
 // EddyServer: one eddyd replica — the gRPC server with the Sessions,
 // Fields and Studies services, the standard health service
-// (grpc.health.v1) and server reflection, over a SessionManager.
+// (grpc.health.v1) and server reflection, over a SessionManager;
+// optionally TLS (tls.h) and bearer tokens with roles (auth.h), both
+// reloadable while it serves (ReloadSecurity, on SIGHUP).
 //
 // Example:
 //   EddyServer::Options options;
@@ -19,14 +21,21 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "grpcpp/server.h"
+#include "server/service/auth.h"
 #include "server/service/call_tracker.h"
 #include "server/service/fields_service.h"
 #include "server/service/limits.h"
 #include "server/service/session_manager.h"
 #include "server/service/sessions_service.h"
 #include "server/service/studies_service.h"
+#include "server/service/tls.h"
 
 namespace eddy::service {
+
+// True if `listen` ("HOST:PORT" or "unix:PATH") accepts connections from
+// this machine only: localhost, 127.0.0.0/8, [::1], a Unix socket. eddyd
+// warns when it serves any other address without TLS or without tokens.
+bool IsLoopbackListenAddress(const std::string& listen);
 
 class EddyServer {
  public:
@@ -44,11 +53,18 @@ class EddyServer {
     // and the longest a changed session goes without a checkpoint.
     std::string state_dir;
     absl::Duration checkpoint_interval = absl::Seconds(10);
+    // TLS: with tls.cert and tls.key set, TLS only (plaintext connections
+    // fail their handshake); with tls.client_ca too, mTLS. Empty = plaintext.
+    TlsFiles tls;
+    // A token table (auth.h); empty = every call allowed.
+    std::string auth_tokens;
   };
 
   // Builds and starts the server, after restoring the sessions of
   // options.state_dir. UNAVAILABLE if the address cannot be bound; the
-  // state dir's error if it cannot be used (e.g. held by another eddyd).
+  // state dir's error if it cannot be used (e.g. held by another eddyd);
+  // INVALID_ARGUMENT (or the read error) naming the file if a TLS file or
+  // the token table is bad, or if only one of tls.cert and tls.key is set.
   static absl::StatusOr<std::unique_ptr<EddyServer>> Start(const Options& options);
 
   ~EddyServer();  // Shutdown(absl::ZeroDuration()) if not done
@@ -56,6 +72,13 @@ class EddyServer {
   int port() const { return port_; }
   const std::string& owner() const { return owner_; }
   SessionManager& sessions() { return *manager_; }
+
+  // Re-reads the TLS files and the token table (whichever are configured)
+  // and logs what was reloaded (file names, the certificate's subject and
+  // expiry, token counts by role; never a secret). Each part that fails
+  // keeps what it had and logs why; returns the first error, OK when all
+  // reloaded or nothing is configured. Thread-safe with serving calls.
+  absl::Status ReloadSecurity();
 
   // Health goes NOT_SERVING, streams end with UNAVAILABLE, workers stop,
   // calls in flight get until `grace` to finish (then are cancelled), and
@@ -71,6 +94,9 @@ class EddyServer {
   std::string owner_;
   bool shut_down_ = false;
   std::unique_ptr<CallTracker> calls_;  // outlives server_ (its interceptors)
+  std::string auth_tokens_;
+  std::unique_ptr<Authorizer> auth_;  // outlives server_ (its handlers)
+  std::unique_ptr<ServerTls> tls_;    // null = plaintext; outlives server_ (its handshakes)
   std::unique_ptr<SessionManager> manager_;
   std::unique_ptr<SessionsService> sessions_service_;
   std::unique_ptr<FieldsService> fields_service_;

@@ -30,3 +30,6 @@ eddy_add_test(durability_process_test SOURCES durability_process_test.cc
               LIBS eddy_service eddy_store eddy_test_support)
 add_dependencies(durability_process_test eddyd)
 target_compile_definitions(durability_process_test PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
+
+# TLS and mTLS with certificates made by openssl at test time; rotation.
+eddy_add_test(tls_test SOURCES tls_test.cc LIBS eddy_service eddy_test_support)
