@@ -31,5 +31,9 @@ eddy_add_test(durability_process_test SOURCES durability_process_test.cc
 add_dependencies(durability_process_test eddyd)
 target_compile_definitions(durability_process_test PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
 
+# Bearer tokens and roles: the token table, every RPC with and without the
+# right token, health and reflection open.
+eddy_add_test(auth_test SOURCES auth_test.cc LIBS eddy_service eddy_test_support)
+
 # TLS and mTLS with certificates made by openssl at test time; rotation.
 eddy_add_test(tls_test SOURCES tls_test.cc LIBS eddy_service eddy_test_support)
