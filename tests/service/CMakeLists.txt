@@ -37,3 +37,9 @@ eddy_add_test(auth_test SOURCES auth_test.cc LIBS eddy_service eddy_test_support
 
 # TLS and mTLS with certificates made by openssl at test time; rotation.
 eddy_add_test(tls_test SOURCES tls_test.cc LIBS eddy_service eddy_test_support)
+
+# The real eddyd with TLS and tokens: SIGHUP rotation, bad files at start.
+eddy_add_test(eddyd_security_test SOURCES eddyd_security_test.cc
+              LIBS eddy_proto eddy_test_support gRPC::grpc++ absl::strings)
+add_dependencies(eddyd_security_test eddyd)
+target_compile_definitions(eddyd_security_test PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
