@@ -14,12 +14,15 @@ eddy_add_library(eddy_render
   PUBLIC_LIBS absl::status absl::statusor
   PRIVATE_LIBS PNG::PNG absl::strings)
 
-# Which replica a call goes to (session ids name their owner) and status
-# code names. No dependencies.
+# Which replica a call goes to (session ids name their owner), status code
+# names, and the channels' credentials (TLS, bearer token) for both clients.
 eddy_add_library(eddy_client_common
   SOURCES
+    common/channel_security.cc
     common/routing.cc
-    common/status_name.cc)
+    common/status_name.cc
+  PUBLIC_LIBS gRPC::grpc++ absl::status absl::statusor
+  PRIVATE_LIBS absl::strings)
 
 # The eddy commands as a library (RunCli), so tests run them in-process.
 eddy_add_library(eddy_cli
@@ -40,9 +43,9 @@ eddy_add_library(eddy_cli
     cli/sample_commands.cc
     cli/lic_command.cc
     cli/study_command.cc
-  PUBLIC_LIBS eddy_proto eddy_render gRPC::grpc++ protobuf::libprotobuf absl::status
-              absl::statusor absl::strings
-  PRIVATE_LIBS eddy_client_common absl::str_format)
+  PUBLIC_LIBS eddy_proto eddy_render eddy_client_common gRPC::grpc++ protobuf::libprotobuf
+              absl::status absl::statusor absl::strings
+  PRIVATE_LIBS absl::str_format)
 
 add_executable(eddy cli/main.cc)
 target_link_libraries(eddy PRIVATE eddy_cli eddy_warnings)

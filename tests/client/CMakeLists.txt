@@ -13,3 +13,7 @@ target_compile_definitions(cli_end_to_end_test PRIVATE
 eddy_add_test(routing_test SOURCES routing_test.cc LIBS eddy_client_common)
 eddy_add_test(samples_test SOURCES samples_test.cc LIBS eddy_cli eddy_render)
 eddy_add_test(output_test SOURCES output_test.cc LIBS eddy_cli eddy_render)
+# The clients' channel security (flags, environment, files) and channels
+# with TLS, mTLS and tokens to an in-process eddyd.
+eddy_add_test(channel_security_test SOURCES channel_security_test.cc
+              LIBS eddy_client_common eddy_service eddy_test_support)
