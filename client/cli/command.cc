@@ -27,6 +27,24 @@ void AddGlobalFlags(FlagSet& flags, GlobalOptions* options) {
                   "deadline of every unary call, > 0; 1e9 or more (or inf) = no deadline",
                   "SECONDS");
   flags.AddBool("json", &options->json, "print protobuf JSON (one object per line)");
+  client::SecurityFlags& security = options->security;
+  flags.AddString("tls-ca", &security.tls_ca,
+                  "use TLS, trusting the CA certificates in FILE (PEM); also $EDDY_TLS_CA", "FILE",
+                  "$EDDY_TLS_CA or plaintext");
+  flags.AddString("tls-cert", &security.tls_cert,
+                  "client certificate for mTLS (PEM, with --tls-key); also $EDDY_TLS_CERT", "FILE",
+                  "$EDDY_TLS_CERT or none");
+  flags.AddString("tls-key", &security.tls_key,
+                  "private key of --tls-cert (PEM); also $EDDY_TLS_KEY", "FILE",
+                  "$EDDY_TLS_KEY or none");
+  flags.AddString("tls-server-name", &security.tls_server_name,
+                  "name to check in the server's certificate instead of the --server host; "
+                  "also $EDDY_TLS_SERVER_NAME",
+                  "NAME", "$EDDY_TLS_SERVER_NAME or the host");
+  flags.AddString("token-file", &security.token_file,
+                  "send the bearer token in FILE on every call; also $EDDY_TOKEN (the token "
+                  "itself) or $EDDY_TOKEN_FILE",
+                  "FILE", "$EDDY_TOKEN, $EDDY_TOKEN_FILE or none");
 }
 
 absl::Status ValidateGlobals(const GlobalOptions& options) {
@@ -51,18 +69,20 @@ CommandContext::CommandContext(GlobalOptions globals, std::ostream& out, std::os
 
 namespace {
 
-std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target) {
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target,
+                                           const client::ChannelSecurity& security) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(-1);
   args.SetMaxSendMessageSize(-1);
   args.SetLoadBalancingPolicyName("round_robin");
-  return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+  return client::MakeChannel(target, security, args);
 }
 
 }  // namespace
 
 std::shared_ptr<grpc::Channel> CommandContext::Channel() {
-  if (channel_ == nullptr) channel_ = MakeChannel(client::StatelessTarget(globals_.server));
+  if (channel_ == nullptr)
+    channel_ = MakeChannel(client::StatelessTarget(globals_.server), security_);
   return channel_;
 }
 
@@ -71,7 +91,7 @@ std::shared_ptr<grpc::Channel> CommandContext::SessionChannel(const std::string&
   if (target == globals_.server) return Channel();
   if (session_channel_ == nullptr || session_target_ != target) {
     session_target_ = target;
-    session_channel_ = MakeChannel(target);
+    session_channel_ = MakeChannel(target, security_);
   }
   return session_channel_;
 }
@@ -145,6 +165,12 @@ int CommandContext::ParseFlags(FlagSet& flags, const std::vector<std::string>& a
   if (absl::Status s = ValidateGlobals(globals_); !s.ok()) {
     return UsageError(flags, std::string(s.message()));
   }
+  absl::StatusOr<client::ChannelSecurity> security = client::LoadChannelSecurity(globals_.security);
+  if (!security.ok()) {
+    if (absl::IsInvalidArgument(security.status())) return UsageError(flags, security.status());
+    return Failure(security.status());
+  }
+  security_ = std::move(*security);
   return -1;
 }
 

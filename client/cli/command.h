@@ -19,6 +19,7 @@
 
 #include "absl/status/status.h"
 #include "client/cli/flags.h"
+#include "client/common/channel_security.h"
 #include "google/protobuf/message.h"
 #include "grpcpp/grpcpp.h"
 
@@ -44,9 +45,12 @@ struct GlobalOptions {
   std::string server_origin = "--server";
   double timeout = 30;  // seconds, every unary call; >= kNoDeadlineTimeout: none
   bool json = false;    // protobuf JSON output
+  // --tls-ca, --tls-cert, --tls-key, --tls-server-name, --token-file; the
+  // environment fills what is not given (client/common/channel_security.h).
+  client::SecurityFlags security;
 };
 
-// Adds --server, --timeout and --json bound to *options.
+// Adds --server, --timeout, --json and the security flags bound to *options.
 void AddGlobalFlags(FlagSet& flags, GlobalOptions* options);
 
 // INVALID_ARGUMENT naming the option if the server address is empty or
@@ -65,11 +69,13 @@ class CommandContext {
   bool json() const { return globals_.json; }
 
   // The channel for stateless calls to globals().server, created on first
-  // use (insecure, no message size cap on receive: the server enforces its
-  // limits; round_robin over every address a DNS name resolves to).
+  // use (TLS and token as the security flags say, plaintext by default; no
+  // message size cap on receive: the server enforces its limits;
+  // round_robin over every address a DNS name resolves to).
   std::shared_ptr<grpc::Channel> Channel();
   // The channel for calls about session `id`: to its owning replica when
-  // the id names one (client/common/routing.h), else Channel().
+  // the id names one (client/common/routing.h), else Channel(); the same
+  // security as Channel().
   std::shared_ptr<grpc::Channel> SessionChannel(const std::string& id);
 
   // A ClientContext with the unary deadline, now + globals().timeout, or
@@ -86,8 +92,9 @@ class CommandContext {
   int Failure(const std::string& message);
   int Failure(const absl::Status& status);
 
-  // Parses a command's flags. Returns -1 to go on, or the exit code to
-  // return now (0 after printing --help, 2 on a usage error).
+  // Parses a command's flags and loads the security files. Returns -1 to go
+  // on, or the exit code to return now (0 after printing --help, 2 on a
+  // usage error, 1 when a certificate, key or token file cannot be read).
   int ParseFlags(FlagSet& flags, const std::vector<std::string>& args,
                  std::vector<std::string>* positional);
   // ParseFlags for a command without operands: any operand is a usage error.
@@ -132,6 +139,7 @@ class CommandContext {
   std::ostream& err_;
   bool interactive_;
   bool status_shown_ = false;
+  client::ChannelSecurity security_;  // loaded by ParseFlags
   std::shared_ptr<grpc::Channel> channel_;
   std::string session_target_;
   std::shared_ptr<grpc::Channel> session_channel_;
