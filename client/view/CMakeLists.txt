@@ -14,9 +14,9 @@ eddy_add_library(eddy_view
     scene_renderer.cc
     offscreen_context.cc
     viewer.cc
-  PUBLIC_LIBS eddy_proto eddy_render glm::glm gRPC::grpc++ absl::status absl::statusor
-              absl::synchronization absl::time
-  PRIVATE_LIBS eddy_client_common OpenGL::OpenGL OpenGL::EGL SDL2::SDL2 absl::strings
+  PUBLIC_LIBS eddy_proto eddy_render eddy_client_common glm::glm gRPC::grpc++ absl::status
+              absl::statusor absl::synchronization absl::time
+  PRIVATE_LIBS OpenGL::OpenGL OpenGL::EGL SDL2::SDL2 absl::strings
                absl::str_format)
 
 add_executable(eddy-view main.cc)

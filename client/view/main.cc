@@ -1,6 +1,6 @@
 // eddy-view: a live viewer of one eddy session.
 //
-//   eddy-view [--server HOST:PORT] SESSION
+//   eddy-view [--server HOST:PORT] [--tls-ca FILE] [--token-file FILE] SESSION
 //   eddy-view --offscreen --frames N --out DIR SESSION
 //
 // Draws the session's particles from WatchSession with OpenGL, in an SDL2
@@ -9,6 +9,7 @@
 
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "client/view/options.h"
@@ -26,5 +27,12 @@ int main(int argc, char** argv) {
     std::fputs(eddy::view::ViewHelp().c_str(), stdout);
     return 0;
   }
+  absl::StatusOr<eddy::client::ChannelSecurity> security =
+      eddy::client::LoadChannelSecurity(options.security_flags);
+  if (!security.ok()) {
+    std::fprintf(stderr, "eddy-view: %s\n", std::string(security.status().message()).c_str());
+    return absl::IsInvalidArgument(security.status()) ? 2 : 1;
+  }
+  options.security = std::move(*security);
   return options.offscreen ? eddy::view::RunOffscreen(options) : eddy::view::RunWindowed(options);
 }

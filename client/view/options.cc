@@ -47,6 +47,13 @@ absl::Status ParseViewOptions(const std::vector<std::string>& args, ViewOptions*
       return absl::OkStatus();
     };
   };
+  auto text = [](std::string* target) -> Setter {
+    return [=](const std::string& name, const std::string& v) {
+      if (v.empty()) return Bad(name, v, "want a non-empty value");
+      *target = v;
+      return absl::OkStatus();
+    };
+  };
   const std::map<std::string, Setter> valued = {
       {"server",
        [&](const std::string&, const std::string& v) {
@@ -82,6 +89,11 @@ absl::Status ParseViewOptions(const std::vector<std::string>& args, ViewOptions*
          return absl::OkStatus();
        }},
       {"quit-after", double_in(&o.quit_after, 0, 1e7, false)},
+      {"tls-ca", text(&o.security_flags.tls_ca)},
+      {"tls-cert", text(&o.security_flags.tls_cert)},
+      {"tls-key", text(&o.security_flags.tls_key)},
+      {"tls-server-name", text(&o.security_flags.tls_server_name)},
+      {"token-file", text(&o.security_flags.token_file)},
   };
   const std::map<std::string, bool*> booleans = {
       {"offscreen", &o.offscreen}, {"trails", &o.trails}, {"help", &o.help}};
@@ -172,6 +184,14 @@ Flags:
                          is drawn anyway (default: 3)
   --out DIR              folder for offscreen frames and screenshots (default: .)
   --quit-after S         windowed: quit after S seconds; 0 = never (default: 0)
+  --tls-ca FILE          use TLS, trusting the CA certificates in FILE (PEM)
+                         (default: $EDDY_TLS_CA, else plaintext)
+  --tls-cert FILE        client certificate for mTLS, with --tls-key (default: $EDDY_TLS_CERT)
+  --tls-key FILE         its private key (default: $EDDY_TLS_KEY)
+  --tls-server-name NAME name to check in the server's certificate instead of the
+                         --server host (default: $EDDY_TLS_SERVER_NAME)
+  --token-file FILE      send the bearer token in FILE on every call (default:
+                         $EDDY_TOKEN, the token itself, else $EDDY_TOKEN_FILE)
   -h, --help             this text
 
 Keys (window):

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "client/common/channel_security.h"
 
 namespace eddy::view {
 
@@ -38,6 +39,12 @@ struct ViewOptions {
   std::string out = ".";  // PNG folder: offscreen frames and screenshots
   double quit_after = 0;  // windowed: quit after this many seconds; 0 = never
   bool help = false;
+  // --tls-ca, --tls-cert, --tls-key, --tls-server-name, --token-file as
+  // given (client/common/channel_security.h: the environment fills the rest).
+  client::SecurityFlags security_flags;
+  // What the channel is made with: LoadChannelSecurity(security_flags), done
+  // by main after parsing (parsing reads no files). Plaintext by default.
+  client::ChannelSecurity security;
 };
 
 // Parses `args` (argv without the program name) into *options. Accepts

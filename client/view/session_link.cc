@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "client/common/channel_security.h"
 #include "client/common/routing.h"
 #include "client/common/status_name.h"
 
@@ -57,8 +58,8 @@ SessionLink::SessionLink(Options options) : options_(std::move(options)) {
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS,
               static_cast<int>(absl::ToInt64Milliseconds(options_.max_backoff)));
   // The session's owning replica (ids "REPLICA/s-..." name it).
-  channel_ = grpc::CreateCustomChannel(client::SessionTarget(options_.server, options_.session),
-                                       grpc::InsecureChannelCredentials(), args);
+  channel_ = client::MakeChannel(client::SessionTarget(options_.server, options_.session),
+                                 options_.security, args);
   stub_ = v1::Sessions::NewStub(channel_);
   stream_thread_ = std::thread([this] { StreamLoop(); });
   control_thread_ = std::thread([this] { ControlLoop(); });

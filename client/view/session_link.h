@@ -32,6 +32,7 @@
 
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "client/common/channel_security.h"
 #include "client/view/frame.h"
 #include "eddy/v1/sessions.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
@@ -69,6 +70,7 @@ class SessionLink {
     absl::Duration initial_backoff = absl::Milliseconds(250);
     absl::Duration max_backoff = absl::Seconds(5);
     absl::Duration session_refresh = absl::Seconds(1);
+    client::ChannelSecurity security;  // TLS and token; plaintext by default
   };
 
   // Starts both threads; returns at once.

@@ -35,6 +35,7 @@ SessionLink::Options LinkOptions(const ViewOptions& options) {
   o.max_rate_hz = options.rate;
   o.max_particles = ParticleBudget(options);
   o.quantized = options.encoding != "float32";
+  o.security = options.security;
   return o;
 }
 

@@ -67,6 +67,23 @@ TEST(ViewOptions, DefaultsAndFlags) {
   EXPECT_EQ(ParticleBudget(o), 200000);
 }
 
+TEST(ViewOptions, SecurityFlagsAreKeptForLoadChannelSecurity) {
+  ViewOptions o;
+  ASSERT_TRUE(ParseViewOptions({"--tls-ca", "ca.pem", "--tls-cert=c.pem", "--tls-key", "c.key",
+                                "--tls-server-name", "eddyd.example", "--token-file", "t", "s-1"},
+                               &o)
+                  .ok());
+  EXPECT_EQ(o.security_flags.tls_ca, "ca.pem");
+  EXPECT_EQ(o.security_flags.tls_cert, "c.pem");
+  EXPECT_EQ(o.security_flags.tls_key, "c.key");
+  EXPECT_EQ(o.security_flags.tls_server_name, "eddyd.example");
+  EXPECT_EQ(o.security_flags.token_file, "t");
+  EXPECT_FALSE(o.security.tls) << "parsing reads no file";
+  EXPECT_FALSE(ParseViewOptions({"--tls-ca=", "s-1"}, &o).ok());
+  EXPECT_NE(ViewHelp().find("--token-file FILE"), std::string::npos);
+  EXPECT_NE(ViewHelp().find("$EDDY_TOKEN"), std::string::npos);
+}
+
 TEST(ViewOptions, RejectsBadInputNamingTheFlag) {
   ViewOptions o;
   absl::Status s = ParseViewOptions({"--width", "5", "s-1"}, &o);

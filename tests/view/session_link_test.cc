@@ -7,8 +7,10 @@
 #include <chrono>
 #include <thread>
 
+#include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "gtest/gtest.h"
+#include "tests/support/test_pki.h"
 #include "tests/view/test_support.h"
 
 namespace eddy::view {
@@ -65,6 +67,56 @@ TEST(SessionLink, TogglePauseAndRateReachTheSession) {
   ASSERT_TRUE(testing::Child::WaitFor(
       [&] { return server.Get(s.id()).run_state() == v1::RUN_STATE_RUNNING; },
       std::chrono::seconds(10)));
+}
+
+// The viewer's channel carries TLS and the token: a viewer token streams and
+// its pause is refused; without a token the stream is UNAUTHENTICATED.
+TEST(SessionLink, StreamsOverTlsWithAViewerToken) {
+  const eddy::testing::TestPki pki = eddy::testing::MakeTestPki();
+  ASSERT_FALSE(pki.dir.empty());
+  const std::string tokens = pki.dir + "/tokens";
+  eddy::testing::WriteFile(tokens,
+                           "op-0123456789abcdef-operator operator\n"
+                           "view-0123456789abcdef-viewer viewer class\n");
+  service::EddyServer::Options options;
+  options.listen = "127.0.0.1:0";
+  options.workers = 1;
+  options.tls = {pki.server, pki.server_key, ""};
+  options.auth_tokens = tokens;
+  auto server = service::EddyServer::Start(options);
+  ASSERT_TRUE(server.ok()) << server.status();
+  const std::string address = absl::StrCat("127.0.0.1:", (*server)->port());
+  client::ChannelSecurity security;
+  security.tls = true;
+  security.root_certs = eddy::testing::ReadFile(pki.ca);
+  security.token = "op-0123456789abcdef-operator";
+  auto stub = v1::Sessions::NewStub(client::MakeChannel(address, security, {}));
+  v1::CreateSessionRequest create;
+  create.mutable_config()->set_particle_count(200);
+  v1::Session session;
+  grpc::ClientContext context;
+  ASSERT_TRUE(stub->CreateSession(&context, create, &session).ok());
+
+  SessionLink::Options o = LinkTo(address, session.id());
+  o.security = security;
+  o.security.token = "view-0123456789abcdef-viewer";
+  {
+    SessionLink link(o);
+    ASSERT_GE(link.WaitForFrame(1, absl::Seconds(20)), 2u);
+    link.TogglePause();
+    ASSERT_TRUE(testing::Child::WaitFor(
+        [&] { return link.Status().notice.find("PERMISSION_DENIED") != std::string::npos; },
+        std::chrono::seconds(10)))
+        << link.Status().notice;
+  }
+  o.security.token.clear();
+  SessionLink anonymous(o);
+  ASSERT_TRUE(testing::Child::WaitFor(
+      [&] { return anonymous.Status().error.find("UNAUTHENTICATED") != std::string::npos; },
+      std::chrono::seconds(10)))
+      << anonymous.Status().error;
+  EXPECT_EQ(anonymous.Latest(), nullptr);
+  (*server)->Shutdown(absl::Seconds(1));
 }
 
 TEST(SessionLink, UnknownSessionIsNotFound) {
