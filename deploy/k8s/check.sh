@@ -7,7 +7,9 @@
 #      installed into a temporary folder (needs the npm registry), and
 #      walked along its type declarations so unknown fields are errors;
 #   3. eddy's own rules: the StatefulSet's serviceName is a headless Service,
-#      selectors match the pod labels, probes are gRPC on the container port,
+#      selectors match the pod labels, probes are gRPC on the container port
+#      (plaintext) or `eddy --server=localhost:PORT --tls-ca=... health` (TLS),
+#      every file or directory a flag names is on a mounted volume,
 #      --replica/--advertise use the downward-API POD_NAME/NAMESPACE, and
 #      terminationGracePeriodSeconds > preStop sleep + --shutdown_grace,
 #      --threads = the CPU limit, and --max_sessions x --max_particles x
@@ -125,11 +127,27 @@ for (const sts of byKind("StatefulSet")) {
     if (!subset(p.spec.selector.matchLabels, labels)) fail(`PDB ${p.metadata.name} selects no eddyd pod`);
   const c = pod.spec.containers.find((c) => c.name === "eddyd");
   const port = (c.ports || []).find((p) => p.name === "grpc").containerPort;
-  for (const probe of ["startupProbe", "readinessProbe", "livenessProbe"])
-    if (!c[probe] || !c[probe].grpc || c[probe].grpc.port !== port) fail(`${probe} is not gRPC on ${port}`);
+
   const env = Object.fromEntries((c.env || []).map((e) => [e.name, e.valueFrom && e.valueFrom.fieldRef && e.valueFrom.fieldRef.fieldPath]));
   if (env.POD_NAME !== "metadata.name" || env.NAMESPACE !== "metadata.namespace") fail("POD_NAME/NAMESPACE are not from the downward API");
   const arg = (f) => { const a = (c.args || []).find((a) => a.startsWith(`--${f}=`)); return a && a.slice(f.length + 3); };
+  // gRPC probes on the port, or (TLS: the kubelet's gRPC probe is
+  // plaintext only) `eddy --server=localhost:PORT ... health` over TLS.
+  const tls = (c.args || []).some((a) => a.startsWith("--tls_cert="));
+  for (const probe of ["startupProbe", "readinessProbe", "livenessProbe"]) {
+    const p = c[probe];
+    const cmd = p && p.exec ? (p.exec.command || []).join(" ") : "";
+    const ok = p && ((p.grpc && p.grpc.port === port && !tls) ||
+      (cmd.includes(`eddy --server=localhost:${port}`) && / health$/.test(cmd) &&
+       (!tls || cmd.includes("--tls-ca="))));
+    if (!ok) fail(`${probe} is neither gRPC on ${port} (plaintext) nor eddy health on localhost:${port}${tls ? " with --tls-ca" : ""}`);
+  }
+  // Every file a flag names lies in a mounted volume.
+  for (const f of ["tls_cert", "tls_key", "tls_client_ca", "auth_tokens", "state_dir"]) {
+    const v = arg(f);
+    if (v && !(c.volumeMounts || []).some((m) => v === m.mountPath || v.startsWith(m.mountPath + "/")))
+      fail(`--${f}=${v} is not on a mounted volume`);
+  }
   if (arg("replica") !== "$(POD_NAME)") fail("--replica is not $(POD_NAME)");
   const adv = `$(POD_NAME).${sts.spec.serviceName}.$(NAMESPACE).svc.cluster.local:${port}`;
   if (arg("advertise") !== adv) fail(`--advertise is not ${adv}`);

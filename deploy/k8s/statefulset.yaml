@@ -4,6 +4,15 @@
 # Each replica checkpoints its sessions to its own PersistentVolume (the
 # volumeClaimTemplate "state", mounted at --state_dir): a pod that is
 # restarted or rescheduled gets the same volume back and restores them.
+# eddyd serves TLS only and requires bearer tokens: both come from Secrets
+# the operator creates before applying (README, "Kubernetes: deploy/k8s/"):
+#   eddyd-tls     tls.crt, tls.key (SANs: *.eddyd.<ns>.svc.cluster.local,
+#                 eddyd.<ns>.svc.cluster.local, eddyd-any.<ns>.svc.cluster.local)
+#                 and ca.crt (the CA that signed it; the probes trust it)
+#   eddyd-tokens  tokens (lines of TOKEN ROLE NAME)
+# After a Secret changes (the kubelet updates the mounted files within a
+# minute or so), `kubectl exec eddyd-N -- sh -c 'kill -HUP 1'` makes that
+# replica re-read them without a restart.
 apiVersion: apps/v1
 kind: StatefulSet
 metadata:
@@ -70,28 +79,46 @@ spec:
             - --max_particles=1000000
             - --state_dir=/var/lib/eddy  # the "state" volume below
             - --checkpoint_interval=10
+            - --tls_cert=/etc/eddy/tls/tls.crt
+            - --tls_key=/etc/eddy/tls/tls.key
+            - --auth_tokens=/etc/eddy/tokens/tokens
           volumeMounts:
             - name: state
               mountPath: /var/lib/eddy
+            - name: tls
+              mountPath: /etc/eddy/tls
+              readOnly: true
+            - name: tokens
+              mountPath: /etc/eddy/tokens
+              readOnly: true
           ports:
             - name: grpc
               containerPort: 50051
               protocol: TCP
-          # grpc.health.v1 (served by eddyd; NOT_SERVING once SIGTERM arrives).
+          # grpc.health.v1 (served by eddyd, open without a token; NOT_SERVING
+          # once SIGTERM arrives). The kubelet's own gRPC probe cannot speak
+          # TLS, so the probes run the image's eddy CLI over TLS to localhost.
           startupProbe:
-            grpc:
-              port: 50051
+            exec:
+              command: &health
+                - sh
+                - -c
+                - >-
+                  exec eddy --server=localhost:50051 --timeout=2
+                  --tls-ca=/etc/eddy/tls/ca.crt
+                  --tls-server-name=eddyd.$NAMESPACE.svc.cluster.local health
             periodSeconds: 1
+            timeoutSeconds: 3
             failureThreshold: 30
           readinessProbe:
-            grpc:
-              port: 50051
+            exec:
+              command: *health
             periodSeconds: 5
-            timeoutSeconds: 2
+            timeoutSeconds: 3
             failureThreshold: 1
           livenessProbe:
-            grpc:
-              port: 50051
+            exec:
+              command: *health
             periodSeconds: 10
             timeoutSeconds: 3
             failureThreshold: 3
@@ -116,6 +143,15 @@ spec:
             readOnlyRootFilesystem: true
             capabilities:
               drop: ["ALL"]
+      volumes:
+        - name: tls
+          secret:
+            secretName: eddyd-tls
+            defaultMode: 0440     # readable by fsGroup 10001 (eddyd), no one else
+        - name: tokens
+          secret:
+            secretName: eddyd-tokens
+            defaultMode: 0440
   # One volume per replica, kept across restarts and rescheduling. Size:
   # --max_sessions x --max_particles x up to 60 B (inertial double: positions,
   # velocities and ages in 8 bytes, generations in 4) = 16 x 1M x 60 B = 1 GB
