@@ -122,8 +122,8 @@ void Checkpointer::Write(Entry* e) {
   if (e->removed) return;
   store::SessionCheckpoint checkpoint;
   uint64_t version = 0;
-  const absl::Time start = absl::Now();
-  if (!e->session->Capture(e->written_version, &checkpoint, &version)) return;
+  absl::Duration held;
+  if (!e->session->Capture(e->written_version, &checkpoint, &version, &held)) return;
   const absl::Time captured = absl::Now();
   absl::StatusOr<int64_t> bytes = dir_->Write(checkpoint);
   const absl::Time end = absl::Now();
@@ -138,7 +138,7 @@ void Checkpointer::Write(Entry* e) {
     s.last_time = checkpoint.state.time;
     s.last_written = end;
     s.last_bytes = *bytes;
-    s.last_capture = captured - start;
+    s.last_capture = held;
     s.last_write = end - captured;
     ++s.written;
     s.last_error.clear();

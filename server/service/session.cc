@@ -79,10 +79,11 @@ absl::Status Session::Restore(const store::SessionCheckpoint& checkpoint) {
 }
 
 bool Session::Capture(std::optional<uint64_t> unless_version, store::SessionCheckpoint* out,
-                      uint64_t* version) {
+                      uint64_t* version, absl::Duration* held) {
   bool captured = false;
   RunBetweenSteps([&]() ABSL_NO_THREAD_SAFETY_ANALYSIS {
     if (unless_version.has_value() && *unless_version == version_) return;
+    const absl::Time start = absl::Now();
     out->id = id_;
     v1::SessionConfig config;
     ToProto(sim_->config(), run_, &config);
@@ -93,6 +94,7 @@ bool Session::Capture(std::optional<uint64_t> unless_version, store::SessionChec
     sim_->SaveState(&out->state);
     *version = version_;
     captured = true;
+    if (held != nullptr) *held = absl::Now() - start;
   });
   return captured;
 }

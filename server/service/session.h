@@ -74,9 +74,10 @@ class Session {
   // Copies what a checkpoint holds, between steps (the copy is the only
   // time the checkpoint holds up stepping). Returns false, copying nothing,
   // if nothing changed since the copy that returned `unless_version`.
-  // *version identifies the state copied.
+  // *version identifies the state copied; *held (if set) is how long the
+  // copy held up stepping (not counting the wait for a step under way).
   bool Capture(std::optional<uint64_t> unless_version, store::SessionCheckpoint* out,
-               uint64_t* version);
+               uint64_t* version, absl::Duration* held = nullptr);
   void SetCheckpointStatus(const CheckpointStatus& status);
   // Identifies the current state (Capture's *version).
   uint64_t version() const;
