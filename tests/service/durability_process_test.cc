@@ -6,6 +6,7 @@
 // limit (as a full disk) is reported while the simulation continues; a
 // second eddyd on the same directory exits non-zero.
 
+#include <dirent.h>
 #include <signal.h>
 #include <sys/stat.h>
 
@@ -64,6 +65,18 @@ std::vector<std::string> Files(const std::string& dir) {
     }
   }
   return names;
+}
+
+// True if `dir` holds a checkpoint being written (a *.tmp file).
+bool HasTemporary(const std::string& dir) {
+  DIR* d = opendir(dir.c_str());
+  if (d == nullptr) return false;
+  bool found = false;
+  while (const dirent* e = readdir(d)) {
+    if (absl::EndsWith(e->d_name, ".tmp")) found = true;
+  }
+  closedir(d);
+  return found;
 }
 
 // One eddyd on a state directory, with the calls these tests make.
@@ -244,11 +257,12 @@ TEST(DurabilityProcess, KillNineAtRandomMomentsNeverLosesASessionOrAFile) {
       ++checked;
     }
     if (run == 0) {
-      // The large one's 1.2 MB checkpoints take long enough to write that
-      // some kills land in the middle of one.
+      // Paced, so that the reference runs (in this process, one thread,
+      // perhaps under a sanitizer) keep up with eddyd; the large one's
+      // 1.2 MB checkpoints take a while to write.
       for (const v1::SessionConfig& c :
-           {Tracers(3000, v1::RUN_STATE_RUNNING, 200), Inertial2(v1::RUN_STATE_RUNNING, 150),
-            Tracers(60000, v1::RUN_STATE_RUNNING, 20)}) {
+           {Tracers(3000, v1::RUN_STATE_RUNNING, 50), Inertial2(v1::RUN_STATE_RUNNING, 50),
+            Tracers(60000, v1::RUN_STATE_RUNNING, 5)}) {
         const std::string id = eddyd.Create(c).id();
         configs[id] = c;
         references[id] = std::make_unique<Reference>(c);
@@ -256,10 +270,16 @@ TEST(DurabilityProcess, KillNineAtRandomMomentsNeverLosesASessionOrAFile) {
     }
     if (run == 7) {
       // Killed right after CreateSession returned: the session survives.
-      const v1::SessionConfig c = Tracers(1000, v1::RUN_STATE_RUNNING, 100);
+      const v1::SessionConfig c = Tracers(1000, v1::RUN_STATE_RUNNING, 50);
       const std::string id = eddyd.Create(c).id();
       configs[id] = c;
       references[id] = std::make_unique<Reference>(c);
+    } else if (run % 2 == 1) {
+      // Aimed: killed as soon as a write is under way (a temporary file
+      // exists), or after 2 s.
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+      while (!HasTemporary(dir) && std::chrono::steady_clock::now() < deadline) {
+      }
     } else {
       std::this_thread::sleep_for(milliseconds(pause_ms(rng)));
     }
@@ -276,6 +296,7 @@ TEST(DurabilityProcess, KillNineAtRandomMomentsNeverLosesASessionOrAFile) {
   }
   // How many kills cut a write short (left a temporary file), for the log.
   std::printf("%d of %d kills cut a checkpoint write short\n", cut_writes, kRuns);
+  EXPECT_GT(cut_writes, 0) << "no kill landed during a write: the test lost its point";
   EXPECT_EQ(configs.size(), 4u);
   EXPECT_GE(checked, 3 * (kRuns - 1));
   // The sessions got somewhere across the kills.
