@@ -121,6 +121,15 @@ class Eddyd : public EddydProcess {
     EXPECT_TRUE(st.ok()) << st.error_message();
     return {out.sessions().begin(), out.sessions().end()};
   }
+  void SetRunState(const std::string& id, v1::RunState state) {
+    v1::UpdateSessionRequest request;
+    request.set_id(id);
+    request.set_run_state(state);
+    v1::Session out;
+    const grpc::Status st =
+        Call([&](grpc::ClientContext* c) { return stub_->UpdateSession(c, request, &out); });
+    EXPECT_TRUE(st.ok()) << st.error_message();
+  }
   v1::Session Step(const std::string& id, int64_t steps) {
     v1::StepSessionRequest request;
     request.set_id(id);
@@ -236,8 +245,12 @@ TEST(DurabilityProcess, KillNineAtRandomMomentsNeverLosesASessionOrAFile) {
     Eddyd eddyd(dir, args);
     ASSERT_FALSE(eddyd.address().empty());
     // Every session created so far is back, in a state it passed through.
+    // Paused while they are checked, so that the reference runs (in this
+    // process, on one thread, perhaps under a sanitizer) have a fixed
+    // number of steps to catch up on; resumed for the next kill.
     const std::vector<v1::Session> sessions = eddyd.List();
     EXPECT_EQ(sessions.size(), configs.size()) << eddyd.log();
+    for (const v1::Session& s : sessions) eddyd.SetRunState(s.id(), v1::RUN_STATE_PAUSED);
     for (const v1::Session& s : sessions) {
       ASSERT_EQ(configs.count(s.id()), 1u) << s.id();
       // The first Get may see a step or two after the restore; the log
@@ -256,13 +269,14 @@ TEST(DurabilityProcess, KillNineAtRandomMomentsNeverLosesASessionOrAFile) {
           << s.id() << " at step " << stepped.step();
       ++checked;
     }
+    for (const v1::Session& s : sessions) eddyd.SetRunState(s.id(), v1::RUN_STATE_RUNNING);
     if (run == 0) {
       // Paced, so that the reference runs (in this process, one thread,
       // perhaps under a sanitizer) keep up with eddyd; the large one's
-      // 1.2 MB checkpoints take a while to write.
+      // 0.6 MB checkpoints take a while to write.
       for (const v1::SessionConfig& c :
            {Tracers(3000, v1::RUN_STATE_RUNNING, 50), Inertial2(v1::RUN_STATE_RUNNING, 50),
-            Tracers(60000, v1::RUN_STATE_RUNNING, 5)}) {
+            Tracers(30000, v1::RUN_STATE_RUNNING, 5)}) {
         const std::string id = eddyd.Create(c).id();
         configs[id] = c;
         references[id] = std::make_unique<Reference>(c);
