@@ -13,8 +13,6 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <iterator>
 #include <map>
 #include <memory>
 #include <random>
@@ -35,6 +33,7 @@
 #include "tests/service/durability_configs.h"
 #include "tests/support/child_process.h"
 #include "tests/support/eddyd_process.h"
+#include "tests/support/test_pki.h"
 #include "tests/support/wait_for.h"
 
 namespace eddy {
@@ -42,15 +41,10 @@ namespace {
 
 using std::chrono::milliseconds;
 using testing::EddydProcess;
+using testing::ReadFile;
 using testing::WaitFor;
+using testing::WriteFile;
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-void WriteFile(const std::string& path, const std::string& bytes) {
-  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
-}
 std::vector<std::string> Files(const std::string& dir) {
   std::vector<std::string> names;
   testing::Child ls({"/bin/ls", "-1", dir});
