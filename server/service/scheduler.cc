@@ -38,15 +38,9 @@ void Scheduler::Stop() {
     stopping_ = true;
     cv_.SignalAll();
   }
+  // Every step under way ends (its EndStep runs what was queued between
+  // steps), so no session is left busy.
   for (std::thread& t : threads_) t.join();
-  // Every step has ended; run what sessions queued for the end of a step
-  // that will not come, so requests waiting between steps return.
-  std::vector<std::shared_ptr<Session>> left;
-  {
-    absl::MutexLock lock(&mu_);
-    left = sessions_;
-  }
-  for (const auto& s : left) s->ReleaseAfterStop();
 }
 
 void Scheduler::WorkerLoop() {

@@ -197,14 +197,6 @@ void Session::Close(const absl::Status& status) {
   hub_->CloseAll(status);
 }
 
-void Session::ReleaseAfterStop() {
-  absl::MutexLock lock(&mu_);
-  busy_ = false;
-  std::vector<std::function<void()>> queued;
-  queued.swap(between_steps_);
-  for (const auto& fn : queued) fn();
-}
-
 bool Session::TryBeginStep(absl::Time now, absl::Time* next_due) {
   absl::MutexLock lock(&mu_);
   *next_due = absl::InfiniteFuture();

@@ -108,11 +108,6 @@ class Session {
   // Marks the session gone: waiters wake, streams end with `status`.
   void Close(const absl::Status& status);
 
-  // After the Scheduler has stopped (no worker touches the session any
-  // more): runs requests queued between steps, for a step that will not
-  // come.
-  void ReleaseAfterStop();
-
  private:
   friend class Scheduler;
 

@@ -240,7 +240,6 @@ void SessionManager::Shutdown() {
   const absl::Status unavailable = absl::UnavailableError("eddyd is shutting down");
   for (auto& s : all) s->Close(unavailable);
   scheduler_.Stop();
-  for (auto& s : all) s->ReleaseAfterStop();
   if (checkpointer_ != nullptr) {
     // No step runs any more: these are the sessions' final states.
     checkpointer_->Stop();
