@@ -90,7 +90,7 @@ class SimulationImpl final : public Simulation {
     out->generations = system_.generations();
   }
 
-  absl::Status RestoreState(SimState state) override {
+  absl::Status RestoreState(const SimState& state) override {
     const size_t n = system_.size();
     auto mismatch = [](absl::string_view what, auto got, auto want) {
       return absl::InvalidArgumentError(
@@ -130,7 +130,7 @@ class SimulationImpl final : public Simulation {
     std::vector<T> age;
     FromBytes(state.ages, &age);
     system_.Restore(state.step, state.time, std::move(pos), std::move(vel), std::move(age),
-                    std::move(state.generations));
+                    state.generations);
     return absl::OkStatus();
   }
 

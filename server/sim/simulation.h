@@ -99,7 +99,7 @@ class Simulation {
   // config (between steps). INVALID_ARGUMENT, changing nothing, if its
   // dimension, precision, dynamics, count or array sizes do not fit, or if
   // step < 0 or time is not finite.
-  virtual absl::Status RestoreState(SimState state) = 0;
+  virtual absl::Status RestoreState(const SimState& state) = 0;
 
   // Appends 3 floats per selected particle (z = 0 in 2D) to *xyz: particles
   // 0, stride, 2 stride, ... at most max_count of them. Velocities are the
