@@ -174,6 +174,19 @@ absl::StatusOr<uint64_t> CheckHeader(absl::string_view bytes) {
   return Get<uint64_t>(bytes.data() + 16);
 }
 
+// The payload's size against the one the header announces.
+absl::Status CheckPayloadSize(uint64_t have, uint64_t announced) {
+  if (have < announced) {
+    return Corrupt(absl::StrCat("truncated: the header announces ", announced,
+                                " payload bytes, the file has ", have));
+  }
+  if (have > announced) {
+    return Corrupt(absl::StrCat(have - announced, " trailing bytes after the ", announced,
+                                " payload bytes the header announces"));
+  }
+  return absl::OkStatus();
+}
+
 // Walks the sections of a checked payload.
 class SectionReader {
  public:
@@ -277,26 +290,20 @@ bool IsCheckpointName(absl::string_view name) {
          !absl::StrContains(name, '/') && name[0] != '.';
 }
 
-absl::StatusOr<std::string> ReadFile(const std::string& path, uint64_t max_bytes) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return ErrnoError(errno, "cannot open", path);
-  std::string bytes;
-  char buffer[1 << 16];
-  absl::Status status;
-  while (true) {
-    const ssize_t n = ::read(fd, buffer, sizeof(buffer));
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      status = ErrnoError(errno, "cannot read", path);
-      break;
-    }
-    if (n == 0) break;
-    bytes.append(buffer, static_cast<size_t>(n));
-    if (bytes.size() > max_bytes) break;  // the caller reports the size
+// Appends up to `n` bytes of `fd` to *out (fewer at the end of the file).
+absl::Status ReadUpTo(int fd, uint64_t n, const std::string& path, std::string* out) {
+  const size_t start = out->size();
+  out->resize(start + n);
+  size_t got = 0;
+  while (got < n) {
+    const ssize_t r = ::read(fd, &(*out)[start + got], std::min<uint64_t>(n - got, 1 << 30));
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) return ErrnoError(errno, "cannot read", path);
+    if (r == 0) break;
+    got += static_cast<size_t>(r);
   }
-  ::close(fd);
-  if (!status.ok()) return status;
-  return bytes;
+  out->resize(start + got);
+  return absl::OkStatus();
 }
 
 }  // namespace
@@ -312,14 +319,9 @@ std::string EncodeCheckpoint(const SessionCheckpoint& checkpoint) {
 absl::StatusOr<SessionCheckpoint> DecodeCheckpoint(absl::string_view bytes) {
   absl::StatusOr<uint64_t> payload_bytes = CheckHeader(bytes);
   if (!payload_bytes.ok()) return payload_bytes.status();
-  const uint64_t have = bytes.size() - kHeaderBytes;
-  if (have < *payload_bytes) {
-    return Corrupt(absl::StrCat("truncated: the header announces ", *payload_bytes,
-                                " payload bytes, the file has ", have));
-  }
-  if (have > *payload_bytes) {
-    return Corrupt(absl::StrCat(have - *payload_bytes, " trailing bytes after the ",
-                                *payload_bytes, " payload bytes the header announces"));
+  if (absl::Status size = CheckPayloadSize(bytes.size() - kHeaderBytes, *payload_bytes);
+      !size.ok()) {
+    return size;
   }
   const absl::string_view payload = bytes.substr(kHeaderBytes);
   if (Get<uint64_t>(bytes.data() + 24) != Hash(payload.data(), payload.size())) {
@@ -476,14 +478,24 @@ absl::StatusOr<SessionCheckpoint> CheckpointDir::Read(const std::string& name) c
     return absl::InvalidArgumentError(absl::StrCat("\"", name, "\" is not a checkpoint name"));
   }
   const std::string path = absl::StrCat(path_, "/", name);
-  // The header first: a large foreign file is refused without reading it.
-  absl::StatusOr<std::string> head = ReadFile(path, kHeaderBytes);
-  if (!head.ok()) return head.status();
-  absl::StatusOr<uint64_t> payload = CheckHeader(head->substr(0, kHeaderBytes));
-  if (!payload.ok()) return payload.status();
-  absl::StatusOr<std::string> bytes = ReadFile(path, kHeaderBytes + *payload);
-  if (!bytes.ok()) return bytes.status();
-  absl::StatusOr<SessionCheckpoint> c = DecodeCheckpoint(*bytes);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return ErrnoError(errno, "cannot open", path);
+  // The header first, and the size it announces against the file's: a
+  // foreign or damaged file is refused without reading the rest of it.
+  std::string bytes;
+  struct stat st;
+  absl::Status status = ::fstat(fd, &st) == 0 ? ReadUpTo(fd, kHeaderBytes, path, &bytes)
+                                              : ErrnoError(errno, "cannot stat", path);
+  absl::StatusOr<uint64_t> payload = status.ok() ? CheckHeader(bytes) : status;
+  if (payload.ok()) {
+    status = CheckPayloadSize(static_cast<uint64_t>(st.st_size) - kHeaderBytes, *payload);
+    if (status.ok()) status = ReadUpTo(fd, *payload, path, &bytes);
+  } else {
+    status = payload.status();
+  }
+  ::close(fd);
+  if (!status.ok()) return status;
+  absl::StatusOr<SessionCheckpoint> c = DecodeCheckpoint(bytes);
   if (!c.ok()) return c.status();
   if (CheckpointFileName(c->id) != name) {
     return Corrupt(absl::StrCat("the file holds session ", absl::CHexEscape(c->id),
