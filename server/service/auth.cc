@@ -55,7 +55,6 @@ std::array<uint8_t, 32> TokenDigest(absl::string_view token) {
 
 absl::StatusOr<TokenTable> ParseTokenTable(absl::string_view text, absl::string_view path) {
   TokenTable table;
-  std::vector<std::array<uint8_t, 32>> seen;
   int line_number = 0;
   for (absl::string_view line : absl::StrSplit(text, '\n')) {
     ++line_number;
@@ -96,14 +95,12 @@ absl::StatusOr<TokenTable> ParseTokenTable(absl::string_view text, absl::string_
     }
     entry.name = fields.size() == 3 ? std::string(fields[2]) : absl::StrCat("line ", line_number);
     entry.digest = TokenDigest(token);
-    for (size_t i = 0; i < seen.size(); ++i) {
-      if (seen[i] == entry.digest) {
-        return LineError(
-            path, line_number,
-            absl::StrCat("duplicate token (the same as '", table.entries[i].name, "')"));
+    for (const TokenEntry& earlier : table.entries) {
+      if (earlier.digest == entry.digest) {
+        return LineError(path, line_number,
+                         absl::StrCat("duplicate token (the same as '", earlier.name, "')"));
       }
     }
-    seen.push_back(entry.digest);
     table.entries.push_back(std::move(entry));
   }
   if (table.entries.empty()) {
