@@ -10,6 +10,7 @@
 #include <signal.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -45,32 +46,26 @@ using testing::ReadFile;
 using testing::WaitFor;
 using testing::WriteFile;
 
+// The names in `dir`, sorted (none if it cannot be read).
 std::vector<std::string> Files(const std::string& dir) {
   std::vector<std::string> names;
-  testing::Child ls({"/bin/ls", "-1", dir});
-  ls.Wait(std::chrono::seconds(30));
-  std::string out = ls.Stdout(), line;
-  for (char c : out) {
-    if (c == '\n') {
-      if (!line.empty()) names.push_back(line);
-      line.clear();
-    } else {
-      line.push_back(c);
+  if (DIR* d = opendir(dir.c_str())) {
+    while (const dirent* e = readdir(d)) {
+      const std::string name = e->d_name;
+      if (name != "." && name != "..") names.push_back(name);
     }
+    closedir(d);
   }
+  std::sort(names.begin(), names.end());
   return names;
 }
 
 // True if `dir` holds a checkpoint being written (a *.tmp file).
 bool HasTemporary(const std::string& dir) {
-  DIR* d = opendir(dir.c_str());
-  if (d == nullptr) return false;
-  bool found = false;
-  while (const dirent* e = readdir(d)) {
-    if (absl::EndsWith(e->d_name, ".tmp")) found = true;
+  for (const std::string& name : Files(dir)) {
+    if (absl::EndsWith(name, ".tmp")) return true;
   }
-  closedir(d);
-  return found;
+  return false;
 }
 
 // One eddyd on a state directory, with the calls these tests make.
