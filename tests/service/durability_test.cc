@@ -231,7 +231,7 @@ TEST_F(DurabilityTest, RunningSessionsResumeRunningAndCheckpointStatusIsShown) {
     EXPECT_EQ(s.failures(), 0);
     EXPECT_EQ(s.last_error(), "");
     EXPECT_GT(s.last_write_seconds(), 0);
-    EXPECT_GE(s.last_capture_seconds(), 0);
+    EXPECT_GT(s.last_capture_seconds(), 0);  // the copy of 3000 particles takes time
   }
   Server b(dir_);
   const v1::Session restored = b.Get(id);
