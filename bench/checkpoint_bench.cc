@@ -42,6 +42,15 @@ std::unique_ptr<Session> MakeSession(int64_t particles, bool inertial_double) {
   return std::make_unique<Session>("s-000000000001", *config, run);
 }
 
+// The checkpoint of a fresh session of the benchmark's arguments.
+store::SessionCheckpoint Captured(const benchmark::State& state) {
+  std::unique_ptr<Session> session = MakeSession(state.range(0), state.range(1) != 0);
+  store::SessionCheckpoint checkpoint;
+  uint64_t version = 0;
+  session->Capture(std::nullopt, &checkpoint, &version);
+  return checkpoint;
+}
+
 std::string BenchDir() {
   const char* base = std::getenv("EDDY_BENCH_DIR");
   static const std::string dir = absl::StrCat(base != nullptr ? base : "/tmp",
@@ -64,10 +73,7 @@ void BM_CheckpointCapture(benchmark::State& state) {
 BENCHMARK(BM_CheckpointCapture)->Args({2000000, 0})->Args({2000000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_CheckpointWrite(benchmark::State& state) {
-  std::unique_ptr<Session> session = MakeSession(state.range(0), state.range(1) != 0);
-  store::SessionCheckpoint checkpoint;
-  uint64_t version = 0;
-  session->Capture(std::nullopt, &checkpoint, &version);
+  const store::SessionCheckpoint checkpoint = Captured(state);
   absl::StatusOr<std::unique_ptr<store::CheckpointDir>> dir = store::CheckpointDir::Open(BenchDir());
   if (!dir.ok()) {
     state.SkipWithError(std::string(dir.status().message()).c_str());
@@ -89,10 +95,7 @@ void BM_CheckpointWrite(benchmark::State& state) {
 BENCHMARK(BM_CheckpointWrite)->Args({2000000, 0})->Args({2000000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_CheckpointRead(benchmark::State& state) {
-  std::unique_ptr<Session> session = MakeSession(state.range(0), state.range(1) != 0);
-  store::SessionCheckpoint checkpoint;
-  uint64_t version = 0;
-  session->Capture(std::nullopt, &checkpoint, &version);
+  const store::SessionCheckpoint checkpoint = Captured(state);
   absl::StatusOr<std::unique_ptr<store::CheckpointDir>> dir = store::CheckpointDir::Open(BenchDir());
   if (!dir.ok() || !(*dir)->Write(checkpoint).ok()) {
     state.SkipWithError("cannot write the checkpoint to read");
