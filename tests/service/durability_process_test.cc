@@ -25,6 +25,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "eddy/v1/sessions.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
@@ -404,8 +405,10 @@ TEST(DurabilityProcess, AFullDiskIsReportedAndTheSimulationContinues) {
     ++count;
   }
   EXPECT_EQ(count, 1u) << log;
-  EXPECT_FALSE(absl::EndsWith(Files(dir).back(), ".tmp"));
+  // Failed writes leave no temporary file behind (checked once eddyd has
+  // stopped: while it runs, a write under way legitimately has one).
   EXPECT_EQ(eddyd.Terminate().second, 0);
+  EXPECT_FALSE(HasTemporary(dir)) << absl::StrJoin(Files(dir), " ");
 }
 
 TEST(DurabilityProcess, ASecondEddydOnTheSameDirectoryExitsNonZero) {
