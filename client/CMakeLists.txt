@@ -15,13 +15,15 @@ eddy_add_library(eddy_render
   PRIVATE_LIBS PNG::PNG absl::strings)
 
 # Which replica a call goes to (session ids name their owner), status code
-# names, and the channels' credentials (TLS, bearer token) for both clients.
+# names, the channels' credentials (TLS, bearer token) and the joining of
+# chunked snapshots, for every client.
 eddy_add_library(eddy_client_common
   SOURCES
     common/channel_security.cc
     common/routing.cc
+    common/snapshot_assembler.cc
     common/status_name.cc
-  PUBLIC_LIBS gRPC::grpc++ absl::status absl::statusor
+  PUBLIC_LIBS eddy_proto gRPC::grpc++ absl::status absl::statusor
   PRIVATE_LIBS absl::strings)
 
 # The eddy commands as a library (RunCli), so tests run them in-process.

@@ -17,3 +17,5 @@ eddy_add_test(output_test SOURCES output_test.cc LIBS eddy_cli eddy_render)
 # with TLS, mTLS and tokens to an in-process eddyd.
 eddy_add_test(channel_security_test SOURCES channel_security_test.cc
               LIBS eddy_client_common eddy_service eddy_test_support)
+# Joining chunked snapshots, message by message, good and broken streams.
+eddy_add_test(snapshot_assembler_test SOURCES snapshot_assembler_test.cc LIBS eddy_client_common)
