@@ -224,7 +224,7 @@ grpc::Slice SnapshotSizedBody() {
   f.positions.assign(3 * kStreamParticles, 0.5f);
   const EncodingKey key;
   EncodeBody(key, &f);
-  return f.bodies.at(key);
+  return f.bodies.at(key).at(0);
 }
 
 class RawStreamReactor final : public grpc::ServerGenericBidiReactor {
@@ -465,7 +465,7 @@ void BM_StreamSessionFixedCost(benchmark::State& state) {
       f.positions.reserve(3 * sim->size());
       sim->CopyPositions(1, sim->size(), &f.positions);
       EncodeBody(key, &f);
-      benchmark::DoNotOptimize(f.bodies.at(key).size());
+      benchmark::DoNotOptimize(f.bodies.at(key).at(0).size());
     }
   }
 }

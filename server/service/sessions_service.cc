@@ -95,10 +95,14 @@ grpc::ServerWriteReactor<grpc::ByteBuffer>* SessionsService::WatchSession(
         grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                      MalformedRequestMessage("/eddy.v1.Sessions/WatchSession")));
   }
-  absl::StatusOr<ViewerOptions> options = ViewerOptionsFromProto(req);
+  absl::StatusOr<ViewerOptions> options =
+      ViewerOptionsFromProto(req, manager_->limits().max_message_bytes);
   if (!options.ok()) return new RejectReactor(ToGrpcStatus(options.status()));
   absl::StatusOr<std::shared_ptr<Session>> session = manager_->Find(req.id());
   if (!session.ok()) return new RejectReactor(ToGrpcStatus(session.status()));
+  // Applies to every message of this call; gRPC compresses each one as it
+  // is written, per viewer (the shared bodies cannot be compressed once).
+  if (options->gzip) context->set_compression_algorithm(GRPC_COMPRESS_GZIP);
   auto* reactor = new WatchReactor((*session)->hub(), *options);
   reactor->Start(manager_->limits().max_viewers);
   return reactor;

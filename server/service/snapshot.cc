@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -145,7 +146,8 @@ uint8_t* PutMessage(const google::protobuf::MessageLite& m, uint8_t* out) {
 
 }  // namespace
 
-absl::StatusOr<ViewerOptions> ViewerOptionsFromProto(const v1::WatchSessionRequest& r) {
+absl::StatusOr<ViewerOptions> ViewerOptionsFromProto(const v1::WatchSessionRequest& r,
+                                                     int64_t server_max_message_bytes) {
   ViewerOptions o;
   if (r.has_max_rate_hz()) {
     o.max_rate_hz = r.max_rate_hz();
@@ -173,6 +175,23 @@ absl::StatusOr<ViewerOptions> ViewerOptionsFromProto(const v1::WatchSessionReque
   }
   o.velocities = r.include_velocities();
   o.speed = r.include_speed();
+  o.max_message_bytes = server_max_message_bytes;
+  if (r.has_max_message_bytes()) {
+    EDDY_RETURN_IF_ERROR(CheckIntRange("max_message_bytes", r.max_message_bytes(),
+                                       kMinMessageBytes, std::numeric_limits<int32_t>::max()));
+    o.max_message_bytes = std::min(o.max_message_bytes, r.max_message_bytes());
+  }
+  switch (r.compression()) {
+    case v1::COMPRESSION_UNSPECIFIED:
+    case v1::COMPRESSION_NONE:
+      break;
+    case v1::COMPRESSION_GZIP:
+      o.gzip = true;
+      break;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("compression = ", r.compression(), " is not a known value"));
+  }
   return o;
 }
 
@@ -187,14 +206,23 @@ EncodingKey EncodingKey::For(const ViewerOptions& o, uint64_t total) {
   k.encoding = o.encoding;
   k.velocities = o.velocities;
   k.speed = o.speed;
+  // Bytes per particle over the byte fields; the rest is bounded by
+  // kMessageOverheadBytes, so a chunk of `chunk_particles` never exceeds
+  // the cap (kMinMessageBytes leaves room for thousands of particles).
+  const int64_t value_bytes = k.encoding == v1::ENCODING_QUANTIZED16 ? 2 : 4;
+  const int64_t per_particle =
+      value_bytes * (3 + (k.velocities ? 3 : 0) + (k.speed ? 1 : 0));
+  const int64_t count = total == 0 ? 0 : static_cast<int64_t>((total - 1) / k.stride + 1);
+  const int64_t room = o.max_message_bytes - kMessageOverheadBytes;
+  if (count * per_particle > room) k.chunk_particles = std::max<int64_t>(1, room / per_particle);
   return k;
 }
 
-// The body is the serialization of a Snapshot without `skipped`, byte for
-// byte what SerializeToString would give (fields in number order: 1-11,
-// positions 12, velocities 13, velocity_scale 14, speed 15, max_speed 16),
-// but written in one pass into one buffer: the bytes fields are never built
-// as strings and copied again.
+// Each chunk is the serialization of a Snapshot without `skipped`, byte
+// for byte what SerializeToString would give (fields in number order: 1-11,
+// positions 12, velocities 13, velocity_scale 14, speed 15, max_speed 16,
+// first_particle 17, last_chunk 18), but written in one pass into one
+// buffer: the bytes fields are never built as strings and copied again.
 void EncodeBody(const EncodingKey& key, Frame* f) {
   v1::Snapshot head;  // fields 1-11
   head.set_session_id(f->session_id);
@@ -216,10 +244,9 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
   const bool quantized = key.encoding == v1::ENCODING_QUANTIZED16;
   const size_t stride = static_cast<size_t>(key.stride);
   const size_t count = f->total_particles == 0 ? 0 : (f->total_particles - 1) / stride + 1;
-  head.set_particle_count(static_cast<uint32_t>(count));
   const size_t value_bytes = quantized ? 2 : 4;
-  const size_t triples_bytes = count * 3 * value_bytes;
 
+  // The scales are the whole snapshot's, so every chunk quantises alike.
   const bool with_velocity_data = key.velocities || key.speed;
   v1::Snapshot velocity_scale, max_speed;  // fields 14 and 16 alone
   if (with_velocity_data) {
@@ -236,47 +263,65 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
     velocity_scale.set_velocity_scale(vmax);
     max_speed.set_max_speed(smax);
   }
-  const size_t velocities_bytes = key.velocities ? triples_bytes : 0;
-  const size_t speed_bytes = key.speed ? count * value_bytes : 0;
+  const double p_lo[3] = {f->bounds_min[0], f->bounds_min[1], f->bounds_min[2]};
+  const double p_hi[3] = {f->bounds_max[0], f->bounds_max[1], f->bounds_max[2]};
+  const double vmax = velocity_scale.velocity_scale();
+  const double v_lo[3] = {-vmax, -vmax, -vmax};
+  const double v_hi[3] = {vmax, vmax, vmax};
+  const double smax = max_speed.max_speed();
 
-  const size_t size = head.ByteSizeLong() + BytesFieldSize(triples_bytes) +
-                      BytesFieldSize(velocities_bytes) + velocity_scale.ByteSizeLong() +
-                      BytesFieldSize(speed_bytes) + max_speed.ByteSizeLong();
-  grpc::Slice body = BodyPool::Instance().Take(size);
-  uint8_t* out = const_cast<uint8_t*>(body.begin());
-  out = PutMessage(head, out);
-  if (triples_bytes > 0) {
-    out = PutBytesFieldHeader(12, triples_bytes, out);
-    const double lo[3] = {f->bounds_min[0], f->bounds_min[1], f->bounds_min[2]};
-    const double hi[3] = {f->bounds_max[0], f->bounds_max[1], f->bounds_max[2]};
-    out = PutTriples(f->positions.data(), count, stride, quantized, lo, hi, out);
-  }
-  if (velocities_bytes > 0) {
-    out = PutBytesFieldHeader(13, velocities_bytes, out);
-    const double vmax = velocity_scale.velocity_scale();
-    const double lo[3] = {-vmax, -vmax, -vmax};
-    const double hi[3] = {vmax, vmax, vmax};
-    out = PutTriples(f->velocities.data(), count, stride, quantized, lo, hi, out);
-  }
-  out = PutMessage(velocity_scale, out);
-  if (speed_bytes > 0) {
-    out = PutBytesFieldHeader(15, speed_bytes, out);
-    const double smax = max_speed.max_speed();
-    for (size_t i = 0; i < count; ++i) {
-      const float* v = &f->velocities[3 * i * stride];
-      const float speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-      out = quantized ? PutQuantized(speed, 0, smax, out) : PutFloat(speed, out);
+  const size_t per_chunk = key.chunk_particles > 0 ? static_cast<size_t>(key.chunk_particles)
+                                                    : std::max<size_t>(count, 1);
+  std::vector<grpc::Slice>& chunks = f->bodies[key];
+  chunks.clear();
+  size_t first = 0;
+  do {
+    const size_t n = std::min(per_chunk, count - first);
+    head.set_particle_count(static_cast<uint32_t>(n));
+    v1::Snapshot tail;  // fields 17 and 18
+    tail.set_first_particle(first);
+    tail.set_last_chunk(first + n == count);
+    const size_t triples_bytes = n * 3 * value_bytes;
+    const size_t velocities_bytes = key.velocities ? triples_bytes : 0;
+    const size_t speed_bytes = key.speed ? n * value_bytes : 0;
+    const size_t size = head.ByteSizeLong() + BytesFieldSize(triples_bytes) +
+                        BytesFieldSize(velocities_bytes) + velocity_scale.ByteSizeLong() +
+                        BytesFieldSize(speed_bytes) + max_speed.ByteSizeLong() +
+                        tail.ByteSizeLong();
+    grpc::Slice body = BodyPool::Instance().Take(size);
+    uint8_t* out = const_cast<uint8_t*>(body.begin());
+    out = PutMessage(head, out);
+    const size_t at = 3 * first * stride;  // float index of the chunk's first particle
+    if (triples_bytes > 0) {
+      out = PutBytesFieldHeader(12, triples_bytes, out);
+      out = PutTriples(f->positions.data() + at, n, stride, quantized, p_lo, p_hi, out);
     }
-  }
-  out = PutMessage(max_speed, out);
-  assert(out == body.end());
-  f->bodies.emplace(key, std::move(body));
+    if (velocities_bytes > 0) {
+      out = PutBytesFieldHeader(13, velocities_bytes, out);
+      out = PutTriples(f->velocities.data() + at, n, stride, quantized, v_lo, v_hi, out);
+    }
+    out = PutMessage(velocity_scale, out);
+    if (speed_bytes > 0) {
+      out = PutBytesFieldHeader(15, speed_bytes, out);
+      for (size_t i = 0; i < n; ++i) {
+        const float* v = f->velocities.data() + at + 3 * i * stride;
+        const float speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        out = quantized ? PutQuantized(speed, 0, smax, out) : PutFloat(speed, out);
+      }
+    }
+    out = PutMessage(max_speed, out);
+    out = PutMessage(tail, out);
+    assert(out == body.end());
+    chunks.push_back(std::move(body));
+    first += n;
+  } while (first < count);
 }
 
-grpc::ByteBuffer ViewerMessage(const Frame& frame, const EncodingKey& key, uint64_t skipped) {
+grpc::ByteBuffer ViewerMessage(const Frame& frame, const EncodingKey& key, size_t chunk,
+                               uint64_t skipped) {
   v1::Snapshot header;
   header.set_skipped(skipped);
-  const grpc::Slice slices[2] = {SerializeToSlice(header), frame.bodies.at(key)};
+  const grpc::Slice slices[2] = {SerializeToSlice(header), frame.bodies.at(key).at(chunk)};
   return grpc::ByteBuffer(slices, 2);
 }
 

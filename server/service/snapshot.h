@@ -1,13 +1,14 @@
 // Snapshots: the immutable state a session publishes, and its wire encoding.
 //
 // A Frame is copied from the simulation once per publication. Its wire
-// bodies — a serialized eddy.v1.Snapshot without the per-viewer `skipped`
-// field — are encoded once per distinct viewer option set (stride,
-// encoding, velocities, speed) and shared by every viewer through
-// ref-counted grpc::Slices. A viewer's message is the concatenation
-// [header with `skipped`][shared body]: protobuf parses concatenated
-// messages as one merged message, so the large payload is never copied per
-// viewer.
+// bodies — serialized eddy.v1.Snapshot messages without the per-viewer
+// `skipped` field — are encoded once per distinct viewer option set
+// (stride, encoding, velocities, speed, chunk size) and shared by every
+// viewer through ref-counted grpc::Slices. A viewer's message is the
+// concatenation [header with `skipped`][shared body]: protobuf parses
+// concatenated messages as one merged message, so the large payload is
+// never copied per viewer. A snapshot over the viewer's message size cap
+// has several bodies, its chunks, sent one after another.
 
 #ifndef EDDY_SERVER_SERVICE_SNAPSHOT_H_
 #define EDDY_SERVER_SERVICE_SNAPSHOT_H_
@@ -34,24 +35,41 @@ struct ViewerOptions {
   v1::Encoding encoding = v1::ENCODING_FLOAT32;
   bool velocities = false;
   bool speed = false;
+  // The cap on every message's encoded size: the request's, at most the
+  // server's send limit.
+  int64_t max_message_bytes = 64 << 20;
+  bool gzip = false;
 };
 
-absl::StatusOr<ViewerOptions> ViewerOptionsFromProto(const v1::WatchSessionRequest& request);
+// The smallest cap a viewer may ask for (WatchSessionRequest.max_message_bytes).
+inline constexpr int64_t kMinMessageBytes = 64 << 10;
+
+// Validates `request`'s options; `server_max_message_bytes` is eddyd's send
+// limit (the default cap, and the most a viewer gets).
+absl::StatusOr<ViewerOptions> ViewerOptionsFromProto(const v1::WatchSessionRequest& request,
+                                                     int64_t server_max_message_bytes);
 
 // The encoding-relevant part of ViewerOptions for a session of `total`
-// particles: the effective stride (grown to honour max_particles).
+// particles: the effective stride (grown to honour max_particles) and the
+// particles per chunk (0 = the whole snapshot fits in one message).
 struct EncodingKey {
   int64_t stride = 1;
   int encoding = v1::ENCODING_FLOAT32;
   bool velocities = false;
   bool speed = false;
+  int64_t chunk_particles = 0;
 
   static EncodingKey For(const ViewerOptions& options, uint64_t total);
   bool operator<(const EncodingKey& o) const {
-    return std::tie(stride, encoding, velocities, speed) <
-           std::tie(o.stride, o.encoding, o.velocities, o.speed);
+    return std::tie(stride, encoding, velocities, speed, chunk_particles) <
+           std::tie(o.stride, o.encoding, o.velocities, o.speed, o.chunk_particles);
   }
 };
+
+// A bound on everything of a viewer's message except the particle arrays'
+// bytes: the header with `skipped`, the scalar fields, a session id of up
+// to 256 bytes and the byte fields' tags and lengths.
+inline constexpr int64_t kMessageOverheadBytes = 1024;
 
 // One published state. Immutable once published (shared by viewers).
 struct Frame {
@@ -66,16 +84,19 @@ struct Frame {
   // Raw state, used while encoding and emptied before publication.
   std::vector<float> positions;               // xyz per particle (all particles)
   std::vector<float> velocities;              // xyz per particle, when some viewer asked
-  std::map<EncodingKey, grpc::Slice> bodies;  // filled by EncodeBody before publication
+  // Filled by EncodeBody before publication: the chunks of each encoding.
+  std::map<EncodingKey, std::vector<grpc::Slice>> bodies;
 };
 
 // Encodes `frame` for `key` (REQUIRES: velocities present if the key needs
-// them) and stores it in frame->bodies. Called before the frame is shared.
+// them) and stores its chunks (one, unless key.chunk_particles > 0) in
+// frame->bodies. Called before the frame is shared.
 void EncodeBody(const EncodingKey& key, Frame* frame);
 
-// The message for one viewer: header (sequence gap) + the shared body.
-// REQUIRES: frame.bodies contains key.
-grpc::ByteBuffer ViewerMessage(const Frame& frame, const EncodingKey& key, uint64_t skipped);
+// Chunk `chunk` of the message for one viewer: header (sequence gap) + the
+// shared body. REQUIRES: frame.bodies[key] has more than `chunk` chunks.
+grpc::ByteBuffer ViewerMessage(const Frame& frame, const EncodingKey& key, size_t chunk,
+                               uint64_t skipped);
 
 }  // namespace eddy::service
 

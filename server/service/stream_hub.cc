@@ -62,6 +62,13 @@ WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
     finished_ = true;
     return Action::kFinish;
   }
+  if (in_flight_ != nullptr) {
+    // The next chunk of the snapshot under way: at once, whatever the rate
+    // (the rate counts snapshots), and before any newer snapshot.
+    buffer_ = ViewerMessage(*in_flight_, in_flight_key_, next_chunk_++, in_flight_skipped_);
+    writing_ = true;
+    return Action::kWrite;
+  }
   if (pending_ == nullptr) return Action::kNone;
   const absl::Time now = absl::Now();
   const absl::Time allowed = last_write_ + min_interval_;
@@ -81,9 +88,12 @@ WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
   const uint64_t skipped = last_sequence_ == 0 ? 0 : pending_->sequence - last_sequence_ - 1;
   skipped_total_ += skipped;
   last_sequence_ = pending_->sequence;
-  buffer_ = ViewerMessage(*pending_, key, skipped);
+  buffer_ = ViewerMessage(*pending_, key, 0, skipped);
   in_flight_ = std::move(pending_);
   pending_ = nullptr;
+  in_flight_key_ = key;
+  in_flight_skipped_ = skipped;
+  next_chunk_ = 1;
   writing_ = true;
   last_write_ = now;
   ++sent_;
@@ -142,7 +152,9 @@ void WatchReactor::OnWriteDone(bool ok) {
   {
     absl::MutexLock lock(&mu_);
     writing_ = false;
-    in_flight_ = nullptr;
+    if (in_flight_ != nullptr && next_chunk_ == in_flight_->bodies.at(in_flight_key_).size()) {
+      in_flight_ = nullptr;  // its last chunk is out
+    }
     if (!ok && !close_requested_) {  // the stream broke (client gone, call cancelled)
       close_requested_ = true;
       close_status_ = grpc::Status(grpc::StatusCode::CANCELLED, "the stream was cancelled");

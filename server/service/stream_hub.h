@@ -4,7 +4,8 @@
 // only swaps a pointer. Each viewer (a WatchReactor, gRPC's callback API)
 // keeps at most one frame in flight and one pending; a newer frame replaces
 // the pending one (latest wins), and the gap in sequence numbers reaches the
-// viewer as `skipped`. A viewer that stops reading therefore holds at most
+// viewer as `skipped`. A frame in chunks stays in flight until its last
+// chunk is written, so chunks of two snapshots never interleave. A viewer that stops reading therefore holds at most
 // two frames.
 //
 // gRPC operations (StartWrite, Finish, Alarm::Set) are claimed under the
@@ -72,7 +73,11 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
 
   absl::Mutex mu_;
   std::shared_ptr<const Frame> pending_ ABSL_GUARDED_BY(mu_);
+  // The snapshot being sent, until its last chunk's write is done.
   std::shared_ptr<const Frame> in_flight_ ABSL_GUARDED_BY(mu_);
+  EncodingKey in_flight_key_ ABSL_GUARDED_BY(mu_);
+  uint64_t in_flight_skipped_ ABSL_GUARDED_BY(mu_) = 0;
+  size_t next_chunk_ ABSL_GUARDED_BY(mu_) = 0;  // of in_flight_
   // The message being written; written only by the thread that claimed the
   // write (writing_ false -> true), read by gRPC until OnWriteDone.
   grpc::ByteBuffer buffer_;

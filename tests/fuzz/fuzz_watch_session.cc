@@ -1,10 +1,11 @@
 // WatchSessionRequest options and a frame of particles -> the server's
 // snapshot encoder -> the clients' decoder:
 //   - ViewerOptionsFromProto rejects bad options with a clear error;
-//   - the hand-written body is byte for byte Snapshot::SerializeToString
-//     of what it parses to (snapshot.h's promise);
-//   - a viewer's message parses, carries `skipped` and ceil(total/stride)
-//     particles, and decodes: float32 to the same bits, quantized16 to
+//   - each hand-written chunk body is byte for byte
+//     Snapshot::SerializeToString of what it parses to (snapshot.h's promise);
+//   - every viewer message is within the viewer's max_message_bytes, parses
+//     and carries `skipped`; the chunks join (SnapshotAssembler) into one
+//     snapshot of ceil(total/stride) particles, which decodes: float32 to the same bits, quantized16 to
 //     within one step of (hi - lo) / 65535 of the value clamped to the
 //     bounds (NaN to the lower bound).
 // The frame's positions are arbitrary floats (NaN and infinities too: a
@@ -22,6 +23,7 @@
 #include <fuzzer/FuzzedDataProvider.h>
 
 #include "client/cli/recording.h"
+#include "client/common/snapshot_assembler.h"
 #include "eddy/v1/sessions.pb.h"
 #include "grpcpp/support/byte_buffer.h"
 #include "server/service/snapshot.h"
@@ -55,6 +57,9 @@ float AnyFloat(FuzzedDataProvider& fdp, eddy::SplitMix64& rng, double lo, double
   return static_cast<float>(lo + u * (hi - lo));
 }
 
+// eddyd's default --max_message_bytes.
+constexpr int64_t kServerMaxMessageBytes = 64 << 20;
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -63,7 +68,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   v1::WatchSessionRequest request;
   const std::string request_bytes = fdp.ConsumeRandomLengthString(128);
   if (!request.ParseFromString(request_bytes)) return 0;
-  const auto options = service::ViewerOptionsFromProto(request);
+  const auto options = service::ViewerOptionsFromProto(request, kServerMaxMessageBytes);
   if (!options.ok()) {
     FUZZ_CHECK(!options.status().message().empty());
     return 0;
@@ -97,14 +102,27 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   service::EncodeBody(key, &frame);
 
-  // The body is the canonical serialization of what it parses to.
-  const std::string body = Bytes(frame.bodies.at(key));
-  v1::Snapshot parsed_body;
-  FUZZ_CHECK(parsed_body.ParseFromString(body));
-  FUZZ_CHECK(parsed_body.SerializeAsString() == body);
+  client::SnapshotAssembler assembler;
+  const std::vector<grpc::Slice>& chunks = frame.bodies.at(key);
+  FUZZ_CHECK(!chunks.empty());
+  for (size_t c = 0; c < chunks.size(); ++c) {
+    // Each body is the canonical serialization of what it parses to.
+    const std::string body = Bytes(chunks[c]);
+    v1::Snapshot parsed_body;
+    FUZZ_CHECK(parsed_body.ParseFromString(body));
+    FUZZ_CHECK(parsed_body.SerializeAsString() == body);
 
-  v1::Snapshot s;
-  FUZZ_CHECK(s.ParseFromString(Bytes(service::ViewerMessage(frame, key, skipped))));
+    const std::string message = Bytes(service::ViewerMessage(frame, key, c, skipped));
+    FUZZ_CHECK(static_cast<int64_t>(message.size()) <= options->max_message_bytes);
+    v1::Snapshot chunk;
+    FUZZ_CHECK(chunk.ParseFromString(message));
+    FUZZ_CHECK(chunk.skipped() == skipped);
+    FUZZ_CHECK(chunk.last_chunk() == (c + 1 == chunks.size()));
+    const auto whole = assembler.Add(std::move(chunk));
+    FUZZ_CHECK(whole.ok());
+    FUZZ_CHECK(*whole == (c + 1 == chunks.size()));
+  }
+  const v1::Snapshot& s = assembler.snapshot();
   FUZZ_CHECK(s.skipped() == skipped);
   const size_t stride = static_cast<size_t>(key.stride);
   const size_t count = n == 0 ? 0 : (n - 1) / stride + 1;

@@ -1,9 +1,11 @@
 # Service tests: an in-process eddyd on a real loopback channel.
 eddy_add_test(fields_service_test SOURCES fields_service_test.cc LIBS eddy_service eddy_test_support)
 eddy_add_test(studies_service_test SOURCES studies_service_test.cc LIBS eddy_service eddy_test_support)
-eddy_add_test(sessions_service_test SOURCES sessions_service_test.cc LIBS eddy_service eddy_test_support)
+eddy_add_test(sessions_service_test SOURCES sessions_service_test.cc
+              LIBS eddy_service eddy_client_common eddy_test_support)
 # The viewers of one session, with frames published by the test.
-eddy_add_test(stream_hub_test SOURCES stream_hub_test.cc LIBS eddy_service eddy_test_support)
+eddy_add_test(stream_hub_test SOURCES stream_hub_test.cc
+              LIBS eddy_service eddy_client_common eddy_test_support)
 
 # The real eddyd binary on SIGTERM.
 eddy_add_test(shutdown_test SOURCES shutdown_test.cc LIBS eddy_proto eddy_test_support gRPC::grpc++)

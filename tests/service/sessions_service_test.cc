@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "client/common/snapshot_assembler.h"
 #include "eddy/v1/sessions.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
@@ -740,6 +741,120 @@ TEST(WatchSession, PausingSendsTheStateTheSessionStopsAt) {
   }
   EXPECT_EQ(snap.step(), final_step);
   ctx->TryCancel();
+}
+
+// gRPC clients refuse messages over 4 MiB unless told otherwise; a
+// 2M-particle float32 snapshot is 24 MB. Asked for chunks, a stock client
+// receives it whole and exact; not asked, the same client cannot.
+TEST(WatchSession, A2MParticleSnapshotReachesAClientAtTheDefault4MiBLimitInChunks) {
+  constexpr int64_t kParticles = 2'000'000;
+  TestServer t;
+  const v1::SessionConfig config = WindConfig(kParticles);
+  const v1::Session s = Create(t, config);
+  auto chunked_stub = t.NewConnection(), whole_stub = t.NewConnection();  // default limits
+  v1::WatchSessionRequest chunked;
+  chunked.set_id(s.id());
+  chunked.set_max_message_bytes(4 << 20);
+  v1::WatchSessionRequest whole = chunked;
+  whole.clear_max_message_bytes();
+  auto chunked_ctx = Context(120), whole_ctx = Context(120);
+  auto chunked_reader = chunked_stub->WatchSession(chunked_ctx.get(), chunked);
+  auto whole_reader = whole_stub->WatchSession(whole_ctx.get(), whole);
+  WaitForViewers(t, s.id(), 2);
+  v1::Session stepped;
+  ASSERT_TRUE(Step(t, s.id(), 1, &stepped).ok());
+
+  client::SnapshotAssembler assembler;
+  v1::Snapshot m;
+  int messages = 0;
+  bool complete = false;
+  while (!complete && chunked_reader->Read(&m)) {
+    ++messages;
+    const absl::StatusOr<bool> done = assembler.Add(std::move(m));
+    ASSERT_TRUE(done.ok()) << done.status();
+    complete = *done;
+  }
+  ASSERT_TRUE(complete);
+  EXPECT_GE(messages, 6);  // 24 MB in messages of at most 4 MiB
+  const v1::Snapshot& snapshot = assembler.snapshot();
+  EXPECT_EQ(snapshot.step(), 1);
+  ASSERT_EQ(snapshot.particle_count(), static_cast<uint64_t>(kParticles));
+  // Byte for byte the core's state after the same step.
+  RunSettings run;
+  auto core_config = SimulationConfigFromProto(config, ServerLimits(), &run);
+  ASSERT_TRUE(core_config.ok());
+  auto sim = Simulation::Create(*core_config);
+  sim->Step();
+  std::vector<float> expected;
+  sim->CopyPositions(1, sim->size(), &expected);
+  ASSERT_EQ(snapshot.positions().size(), expected.size() * 4);
+  EXPECT_EQ(std::memcmp(snapshot.positions().data(), expected.data(), expected.size() * 4), 0);
+
+  EXPECT_FALSE(whole_reader->Read(&m));
+  const grpc::Status whole_status = whole_reader->Finish();
+  EXPECT_EQ(whole_status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
+      << whole_status.error_message();
+  chunked_ctx->TryCancel();
+}
+
+TEST(WatchSession, BadChunkAndCompressionOptionsAreRejected) {
+  TestServer t;
+  const v1::Session s = Create(t, PausedConfig(100));
+  struct Case {
+    const char* name;
+    void (*apply)(v1::WatchSessionRequest*);
+    const char* message;
+  };
+  const Case cases[] = {
+      {"below 64 KiB", [](v1::WatchSessionRequest* r) { r->set_max_message_bytes(65535); },
+       "max_message_bytes"},
+      {"negative", [](v1::WatchSessionRequest* r) { r->set_max_message_bytes(-1); },
+       "max_message_bytes"},
+      {"over int32", [](v1::WatchSessionRequest* r) { r->set_max_message_bytes(int64_t{1} << 31); },
+       "max_message_bytes"},
+      {"unknown compression",
+       [](v1::WatchSessionRequest* r) { r->set_compression(static_cast<v1::Compression>(7)); },
+       "compression"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    v1::WatchSessionRequest w;
+    w.set_id(s.id());
+    c.apply(&w);
+    auto ctx = Context();
+    auto reader = t.stub().WatchSession(ctx.get(), w);
+    v1::Snapshot snap;
+    EXPECT_FALSE(reader->Read(&snap));
+    const grpc::Status st = reader->Finish();
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st.error_message().find(c.message), std::string::npos) << st.error_message();
+  }
+  EXPECT_EQ(Get(t, s.id()).viewers(), 0);
+}
+
+TEST(WatchSession, GzipStreamsCarryTheSameSnapshots) {
+  TestServer t;
+  const v1::Session s = Create(t, WindConfig(20000));
+  v1::WatchSessionRequest plain;
+  plain.set_id(s.id());
+  plain.set_encoding(v1::ENCODING_QUANTIZED16);
+  v1::WatchSessionRequest gzip = plain;
+  gzip.set_compression(v1::COMPRESSION_GZIP);
+  auto plain_ctx = Context(60), gzip_ctx = Context(60);
+  auto plain_reader = t.stub().WatchSession(plain_ctx.get(), plain);
+  auto gzip_reader = t.stub().WatchSession(gzip_ctx.get(), gzip);
+  WaitForViewers(t, s.id(), 2);
+  v1::Session stepped;
+  ASSERT_TRUE(Step(t, s.id(), 1, &stepped).ok());
+  v1::Snapshot a, b;
+  ASSERT_TRUE(plain_reader->Read(&a));
+  ASSERT_TRUE(gzip_reader->Read(&b));
+  EXPECT_EQ(a.sequence(), b.sequence());
+  EXPECT_EQ(a.positions(), b.positions());
+  EXPECT_EQ(a.particle_count(), 20000u);
+  // (What gzip saves and costs is measured in eddy_service_bench.)
+  plain_ctx->TryCancel();
+  gzip_ctx->TryCancel();
 }
 
 TEST(SessionsService, StepSessionHonoursItsDeadline) {

@@ -18,6 +18,7 @@
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/support/proto_buffer_reader.h"
 #include "gtest/gtest.h"
+#include "client/common/snapshot_assembler.h"
 #include "server/service/snapshot.h"
 #include "tests/support/wait_for.h"
 
@@ -41,7 +42,7 @@ class HubService final
     grpc::ProtoBufferReader reader(&copy);
     v1::WatchSessionRequest parsed;
     EXPECT_TRUE(parsed.ParseFromZeroCopyStream(&reader));
-    const absl::StatusOr<ViewerOptions> options = ViewerOptionsFromProto(parsed);
+    const absl::StatusOr<ViewerOptions> options = ViewerOptionsFromProto(parsed, 64 << 20);
     EXPECT_TRUE(options.ok()) << options.status();
     auto* reactor = new WatchReactor(hub_, options.value_or(ViewerOptions()));
     reactor->Start(max_viewers_);
@@ -72,11 +73,11 @@ class HubServer {
 
   // A stub on its own channel (its own HTTP/2 connection), so one stalled
   // stream's flow control cannot hold back another viewer.
-  std::unique_ptr<v1::Sessions::Stub> NewStub() {
+  std::unique_ptr<v1::Sessions::Stub> NewStub(int max_receive_bytes = 64 << 20) {
     grpc::ChannelArguments args;
     args.SetInt("grpc.use_local_subchannel_pool", 1);
     args.SetString("test-connection", absl::StrCat(next_connection_++));
-    args.SetMaxReceiveMessageSize(64 << 20);
+    args.SetMaxReceiveMessageSize(max_receive_bytes);
     return v1::Sessions::NewStub(grpc::CreateCustomChannel(
         absl::StrCat("127.0.0.1:", port_), grpc::InsecureChannelCredentials(), args));
   }
@@ -91,7 +92,9 @@ class HubServer {
 
 // One viewer: its own connection, context and stream.
 struct Viewer {
-  Viewer(HubServer& server, const v1::WatchSessionRequest& request) : stub(server.NewStub()) {
+  Viewer(HubServer& server, const v1::WatchSessionRequest& request,
+         int max_receive_bytes = 64 << 20)
+      : stub(server.NewStub(max_receive_bytes)) {
     context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));
     stream = stub->WatchSession(&context, request);
   }
@@ -223,6 +226,51 @@ TEST(StreamHub, AStalledViewerHoldsAtMostOneFrameInFlightAndOnePending) {
   }
   EXPECT_EQ(read.size() + skipped, kFrames - read.front().sequence() + 1);
   EXPECT_GT(skipped, kFrames / 2) << "only " << read.size() << " frames could have been queued";
+}
+
+TEST(StreamHub, ASnapshotOverTheViewersCapComesInChunksThatNeverInterleave) {
+  HubServer server;
+  v1::WatchSessionRequest request = Request(1000);
+  request.set_max_message_bytes(65536);
+  request.set_include_velocities(true);
+  request.set_include_speed(true);
+  // The client's receive limit is the cap: a larger message would fail the
+  // stream with RESOURCE_EXHAUSTED.
+  Viewer viewer(server, request, /*max_receive_bytes=*/65536);
+  WaitForViewers(server.hub(), 1);
+  // 28 bytes a particle: 10,000 particles are 280 kB, five chunks.
+  constexpr size_t kParticles = 10000;
+  constexpr uint64_t kFrames = 4;
+  for (uint64_t seq = 1; seq <= kFrames; ++seq) Publish(server.hub(), seq, kParticles);
+
+  client::SnapshotAssembler assembler;
+  std::vector<uint64_t> whole;  // sequences of the snapshots completed
+  v1::Snapshot m;
+  uint64_t previous_sequence = 0;
+  while ((whole.empty() || whole.back() < kFrames) && viewer.stream->Read(&m)) {
+    EXPECT_LE(m.ByteSizeLong(), 65536u);
+    EXPECT_GE(m.sequence(), previous_sequence);
+    previous_sequence = m.sequence();
+    const uint64_t sequence = m.sequence();
+    const absl::StatusOr<bool> done = assembler.Add(std::move(m));
+    ASSERT_TRUE(done.ok()) << done.status();
+    if (!*done) continue;
+    const v1::Snapshot& s = assembler.snapshot();
+    whole.push_back(sequence);
+    EXPECT_GE(assembler.chunks(), 5);
+    ASSERT_EQ(s.particle_count(), kParticles);
+    ASSERT_EQ(s.positions().size(), 12 * kParticles);
+    EXPECT_EQ(s.velocities().size(), 12 * kParticles);
+    EXPECT_EQ(s.speed().size(), 4 * kParticles);
+    for (size_t i = 0; i < kParticles; i += 997) {
+      float x;
+      std::memcpy(&x, s.positions().data() + 12 * i, 4);
+      EXPECT_EQ(x, static_cast<float>(i));
+      EXPECT_EQ(PositionY(s, i), static_cast<float>(sequence));
+    }
+  }
+  ASSERT_FALSE(whole.empty());
+  EXPECT_EQ(whole.back(), kFrames);  // the latest arrives whole
 }
 
 TEST(StreamHub, EachViewerGetsItsOwnEncodingAndDemandIsTheirUnion) {
