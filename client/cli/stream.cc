@@ -7,6 +7,7 @@
 #include <csignal>
 #include <thread>
 
+#include "client/common/snapshot_assembler.h"
 #include "eddy/v1/sessions.grpc.pb.h"
 
 namespace eddy::cli {
@@ -60,11 +61,18 @@ StreamResult WatchStream(CommandContext& ctx, const v1::WatchSessionRequest& req
 
   std::unique_ptr<grpc::ClientReader<v1::Snapshot>> reader = stub->WatchSession(&context, request);
   v1::Snapshot snapshot;
+  client::SnapshotAssembler assembler;
   bool stopped_by_us = false;
   while (reader->Read(&snapshot)) {
-    ++result.received;
-    result.skipped += snapshot.skipped();
-    result.local = on_snapshot(snapshot);
+    absl::StatusOr<bool> whole = assembler.Add(std::move(snapshot));
+    if (whole.ok() && !*whole) continue;  // a chunk; the rest follows
+    if (whole.ok()) {
+      ++result.received;
+      result.skipped += assembler.snapshot().skipped();
+      result.local = on_snapshot(assembler.snapshot());
+    } else {
+      result.local = whole.status();
+    }
     if (!result.local.ok() || (frames > 0 && static_cast<int64_t>(result.received) >= frames)) {
       stopped_by_us = true;
       context.TryCancel();

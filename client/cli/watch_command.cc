@@ -24,6 +24,8 @@ struct WatchFlags {
   std::string encoding = "float32";
   bool velocities = false;
   bool speed = false;
+  int64_t max_message_bytes = 0;
+  bool gzip = false;
 };
 
 void AddWatchFlags(FlagSet& flags, WatchFlags* f) {
@@ -35,6 +37,11 @@ void AddWatchFlags(FlagSet& flags, WatchFlags* f) {
   flags.AddString("encoding", &f->encoding, "float32 or quantized16", "ENC");
   flags.AddBool("velocities", &f->velocities, "include particle velocities");
   flags.AddBool("speed", &f->speed, "include particle speeds");
+  flags.AddInt("max-message-bytes", &f->max_message_bytes,
+               "receive snapshots in chunks of at most N bytes each (>= 65536; 0 = "
+               "eddyd's limit)",
+               "N");
+  flags.AddBool("gzip", &f->gzip, "ask for gzip-compressed messages");
 }
 
 absl::Status BuildWatchRequest(const FlagSet& flags, const WatchFlags& f, const std::string& id,
@@ -56,6 +63,8 @@ absl::Status BuildWatchRequest(const FlagSet& flags, const WatchFlags& f, const 
   request->set_encoding(*encoding);
   request->set_include_velocities(f.velocities);
   request->set_include_speed(f.speed);
+  if (f.max_message_bytes != 0) request->set_max_message_bytes(f.max_message_bytes);
+  if (f.gzip) request->set_compression(v1::COMPRESSION_GZIP);
   return absl::OkStatus();
 }
 

@@ -9,10 +9,13 @@
 #include "absl/strings/str_format.h"
 #include "client/common/channel_security.h"
 #include "client/common/routing.h"
+#include "client/common/snapshot_assembler.h"
 #include "client/common/status_name.h"
 
 namespace eddy::view {
 namespace {
+
+constexpr int64_t kMessageBytes = 4 << 20;
 
 constexpr absl::Duration kControlDeadline = absl::Seconds(3);
 
@@ -48,7 +51,8 @@ const char* LinkStateName(LinkState state) {
 
 SessionLink::SessionLink(Options options) : options_(std::move(options)) {
   grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(1 << 30);  // 2M float32 particles are ~24 MB
+  // Left at gRPC's default 4 MiB receive limit: snapshots come in chunks
+  // of kMessageBytes.
   // gRPC's own reconnect backoff would otherwise grow to 120 s and hold our
   // attempts back; keep it in step with ours.
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS,
@@ -109,6 +113,9 @@ void SessionLink::StreamLoop() {
   if (options_.max_particles > 0) request.set_max_particles(options_.max_particles);
   request.set_encoding(options_.quantized ? v1::ENCODING_QUANTIZED16 : v1::ENCODING_FLOAT32);
   request.set_include_speed(true);
+  // Chunks of at most 4 MiB, which every gRPC client and proxy accepts by
+  // default, joined again below.
+  request.set_max_message_bytes(kMessageBytes);
 
   Log(absl::StrCat("connecting to ", options_.server, " for session ", options_.session));
   while (true) {
@@ -122,9 +129,16 @@ void SessionLink::StreamLoop() {
     std::unique_ptr<grpc::ClientReader<v1::Snapshot>> reader =
         stub_->WatchSession(&context, request);
     v1::Snapshot snapshot;
+    client::SnapshotAssembler assembler;
     bool streaming = false;
     while (reader->Read(&snapshot)) {
-      absl::StatusOr<Frame> frame = DecodeSnapshot(snapshot);
+      absl::StatusOr<bool> whole = assembler.Add(std::move(snapshot));
+      if (!whole.ok()) {
+        Log(std::string(whole.status().message()));
+        continue;
+      }
+      if (!*whole) continue;
+      absl::StatusOr<Frame> frame = DecodeSnapshot(assembler.snapshot());
       if (!frame.ok()) {
         Log(std::string(frame.status().message()));
         continue;
@@ -141,7 +155,7 @@ void SessionLink::StreamLoop() {
       }
       latest_ = std::move(shared);
       ++status_.frames_received;
-      status_.dropped += snapshot.skipped();
+      status_.dropped += assembler.snapshot().skipped();
       const absl::Time now = absl::Now();
       receive_times_.push_back(now);
       while (!receive_times_.empty() && now - receive_times_.front() > absl::Seconds(1)) {
