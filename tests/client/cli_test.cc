@@ -516,6 +516,33 @@ TEST_F(CliTest, WatchJsonIsOneSnapshotPerLineInOrder) {
   Run({"session", "delete", id});
 }
 
+TEST_F(CliTest, WatchJoinsSnapshotsThatComeInChunks) {
+  // 10,000 particles with velocities and speeds are 280 kB a snapshot:
+  // five messages of at most 64 KiB each, joined into one row each.
+  const std::string id = CreateSession({"--particles", "10000", "--rate", "100"});
+  Result r = Run({"--json", "watch", id, "--frames", "3", "--rate", "100", "--velocities",
+                  "--speed", "--max-message-bytes", "65536"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = absl::StrSplit(r.out, '\n', absl::SkipEmpty());
+  ASSERT_EQ(lines.size(), 3u);
+  uint64_t previous = 0;
+  for (const std::string& line : lines) {
+    const v1::Snapshot s = ParseJson<v1::Snapshot>(line);
+    EXPECT_GT(s.sequence(), previous);
+    previous = s.sequence();
+    EXPECT_EQ(s.particle_count(), 10000u);
+    EXPECT_EQ(s.first_particle(), 0u);
+    EXPECT_TRUE(s.last_chunk());
+    EXPECT_EQ(s.positions().size(), 10000u * 12);
+    EXPECT_EQ(s.velocities().size(), 10000u * 12);
+    EXPECT_EQ(s.speed().size(), 10000u * 4);
+  }
+  r = Run({"watch", id, "--frames", "1", "--max-message-bytes", "1000"});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("max_message_bytes"), std::string::npos) << r.err;
+  Run({"session", "delete", id});
+}
+
 TEST_F(CliTest, WatchRecordsEveryFormatAndItReadsBackInOrder) {
   const std::string id = CreateSession({"--particles", "500", "--rate", "300"});
   struct Case {
