@@ -1,5 +1,6 @@
 #include "server/sim/simulation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <utility>
@@ -181,11 +182,19 @@ class SimulationImpl final : public Simulation {
     if (!to->empty()) std::memcpy(to->data(), from.data(), from.size());
   }
 
+  // Appends up to max_count particles' triples (i = 0, stride, ...) to
+  // xyz: sized once and written through a pointer, so the common case (a
+  // publication of every particle) is a plain interleaving loop.
   template <typename Get>
   void Copy(size_t stride, size_t max_count, std::vector<float>* xyz, Get get) const {
-    size_t taken = 0;
-    for (size_t i = 0; i < system_.size() && taken < max_count; i += stride, ++taken) {
-      for (int k = 0; k < 3; ++k) xyz->push_back(k < D ? get(i, k) : 0.0f);
+    const size_t size = system_.size();
+    const size_t n = size == 0 ? 0 : std::min(max_count, (size - 1) / stride + 1);
+    const size_t base = xyz->size();
+    xyz->resize(base + 3 * n);
+    float* out = xyz->data() + base;
+    for (size_t j = 0; j < n; ++j) {
+      const size_t i = j * stride;
+      for (int k = 0; k < 3; ++k) out[3 * j + k] = k < D ? get(i, k) : 0.0f;
     }
   }
 
