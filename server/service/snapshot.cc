@@ -16,12 +16,20 @@
 namespace eddy::service {
 namespace {
 
-// Little-endian uint16 quantisation of v in [lo, hi] (clamped), at out.
-inline uint8_t* PutQuantized(float v, double lo, double hi, uint8_t* out) {
+// uint16 quantisation of v in [lo, hi] (clamped; NaN to lo): round(s *
+// 65535) for s = (v - lo) / (hi - lo). floor(x + 0.5) is lround's value for
+// these x in [0, 65535], without the library call, so loops of it
+// vectorise.
+inline uint16_t Quantize(float v, double lo, double hi) {
   double s = hi > lo ? (v - lo) / (hi - lo) : 0.0;
-  if (!(s >= 0)) s = 0;  // NaN too
-  if (s > 1) s = 1;
-  const uint16_t q = static_cast<uint16_t>(std::lround(s * 65535.0));
+  s = s >= 0 ? s : 0;  // NaN too
+  s = s <= 1 ? s : 1;
+  return static_cast<uint16_t>(s * 65535.0 + 0.5);
+}
+
+// Little-endian uint16 quantisation of v (see Quantize), at out.
+inline uint8_t* PutQuantized(float v, double lo, double hi, uint8_t* out) {
+  const uint16_t q = Quantize(v, lo, hi);
   out[0] = static_cast<uint8_t>(q & 0xFF);
   out[1] = static_cast<uint8_t>(q >> 8);
   return out + 2;
@@ -39,6 +47,29 @@ uint8_t* PutTriples(const float* xyz, size_t count, size_t stride, bool quantize
   if (!quantized && stride == 1) {
     std::memcpy(out, xyz, count * 12);
     return out + count * 12;
+  }
+  if (quantized && stride == 1) {
+    // The common quantised case: the scale per component once, then a
+    // branch-free loop (clamps compile to min/max) the compiler vectorises.
+    // A product with the reciprocal instead of Quantize's quotient differs
+    // in the last bit at most, which moves a value across a rounding
+    // boundary rarely and by one step (within the encoding's resolution).
+    double offset[3], scale[3];
+    for (int k = 0; k < 3; ++k) {
+      offset[k] = lo[k];
+      scale[k] = hi[k] > lo[k] ? 65535.0 / (hi[k] - lo[k]) : 0.0;
+    }
+    for (size_t i = 0; i < count; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        double x = (static_cast<double>(xyz[3 * i + k]) - offset[k]) * scale[k];
+        x = x >= 0 ? x : 0;  // NaN too
+        x = x <= 65535.0 ? x : 65535.0;
+        // (through int32: the conversion SSE2 has in vector form)
+        const uint16_t q = static_cast<uint16_t>(static_cast<int32_t>(x + 0.5));
+        std::memcpy(out + 6 * i + 2 * k, &q, 2);
+      }
+    }
+    return out + 6 * count;
   }
   for (size_t i = 0; i < count; ++i) {
     const float* p = &xyz[3 * i * stride];
