@@ -19,12 +19,15 @@ target_link_libraries(eddy_bench PRIVATE
   eddy_field eddy_sim eddy_analysis benchmark::benchmark eddy_warnings)
 
 # eddy_service_bench: the service over loopback against an in-process eddyd
-# (streaming vs a raw gRPC stream, viewer fan-out CPU, StepSession vs the
-# core).
+# (streaming vs a raw gRPC stream, viewer fan-out CPU against a raw fan-out,
+# snapshot encodings' bytes and CPU, StepSession vs the core). zlib (which
+# gRPC's gzip uses; Debian zlib1g-dev comes with libgrpc-dev) sizes the
+# gzip messages.
 #   ./build/bench/eddy_service_bench --benchmark_min_time=1
+find_package(ZLIB REQUIRED)
 add_executable(eddy_service_bench service_bench.cc)
 target_link_libraries(eddy_service_bench PRIVATE
-  eddy_service benchmark::benchmark eddy_warnings)
+  eddy_service benchmark::benchmark ZLIB::ZLIB eddy_warnings)
 
 # eddy_checkpoint_bench: the checkpoint of a 2M-particle session (capture
 # under the step lock, then write + fsync off the simulation's threads; read).

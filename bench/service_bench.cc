@@ -19,6 +19,14 @@
 //       with 1 or 8 viewers of one session. The viewers run in a child
 //       process (this binary in --viewer mode, started with posix_spawn) so
 //       their CPU is not counted. Target: /8 <= 1.5 x /1 (counter `vs_1`).
+//   BM_FanOutVsRaw/1, /8
+//       The same server CPU per snapshot against the honest peer: a raw
+//       callback gRPC service fanning the same pre-encoded bytes at the
+//       same rate to as many streams (latest wins, no simulation), measured
+//       in alternating windows. Target: /8 vs_raw <= 1.1.
+//   BM_SnapshotEncodingCost/0, /1, /2
+//       Bytes and server CPU per snapshot of a 100k-particle curl-noise
+//       session for float32, quantized16 and quantized16 + gzip.
 //   BM_SessionStepInProcess / BM_SessionStepThroughServer
 //       The same 20k-particle curl-noise RK4 session stepped by
 //       Simulation::Step vs StepSession over loopback (EddyServer workers =
@@ -47,7 +55,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <map>
+#include <mutex>
 #include <memory>
 #include <string>
 #include <thread>
@@ -57,6 +67,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "benchmark/benchmark.h"
+#include "zlib.h"
 #include "eddy/v1/sessions.grpc.pb.h"
 #include "grpcpp/generic/async_generic_service.h"
 #include "grpcpp/grpcpp.h"
@@ -445,8 +456,8 @@ BENCHMARK(BM_StreamVsRawPaired)->Iterations(6)->UseManualTime()->Unit(benchmark:
 
 // The fixed, per-snapshot work of the stream benchmarks' session without
 // any network: one step of the 100k-particle uniform-flow Euler session,
-// then the publication copy (CopyPositions) and the float32 body encode.
-// Arg 0: step only; 1: copy + encode only.
+// then the publication copy (CopyPositions) and the body encode.
+// Arg 0: step only; 1: copy + float32 encode; 2: copy + quantized16 encode.
 void BM_StreamSessionFixedCost(benchmark::State& state) {
   RunSettings run;
   auto config =
@@ -454,7 +465,8 @@ void BM_StreamSessionFixedCost(benchmark::State& state) {
   if (!config.ok()) std::abort();
   std::unique_ptr<Simulation> sim = Simulation::Create(*config);
   sim->Step();
-  const EncodingKey key;
+  EncodingKey key;
+  if (state.range(0) == 2) key.encoding = v1::ENCODING_QUANTIZED16;
   for (auto _ : state) {
     if (state.range(0) == 0) {
       sim->Step();
@@ -462,6 +474,8 @@ void BM_StreamSessionFixedCost(benchmark::State& state) {
       Frame f;
       f.session_id = "s-000000000000";
       f.total_particles = sim->size();
+      f.bounds_min = {-2, -2, -2};
+      f.bounds_max = {2, 2, 2};
       f.positions.reserve(3 * sim->size());
       sim->CopyPositions(1, sim->size(), &f.positions);
       EncodeBody(key, &f);
@@ -472,21 +486,34 @@ void BM_StreamSessionFixedCost(benchmark::State& state) {
 BENCHMARK(BM_StreamSessionFixedCost)
     ->Arg(0)
     ->Arg(1)
+    ->Arg(2)
     ->ArgName("encode")
     ->Unit(benchmark::kMicrosecond);
 
 // ---------------------------------------------------------------------------
 // Fan-out: viewers in a child process.
 
-// --viewer=HOST:PORT,SESSION,N: N viewers, each on its own connection, read
-// until their streams end; prints "received MESSAGES BYTES" and exits.
+// --viewer=HOST:PORT,SESSION,N[,raw|float32|quantized16|quantized16+gzip]:
+// N viewers, each on its own connection, read until their streams end
+// (WatchSession with that encoding, or the raw fan-out service's method);
+// prints "received MESSAGES BYTES" and exits.
 int ViewerMain(const std::string& spec) {
   const std::vector<std::string> parts = absl::StrSplit(spec, ',');
   int n = 0;
-  if (parts.size() != 3 || !absl::SimpleAtoi(parts[2], &n) || n < 1) {
-    std::fprintf(stderr, "--viewer=HOST:PORT,SESSION,N\n");
+  const std::string mode = parts.size() == 4 ? parts[3] : "float32";
+  if (parts.size() < 3 || parts.size() > 4 || !absl::SimpleAtoi(parts[2], &n) || n < 1 ||
+      (mode != "raw" && mode != "float32" && mode != "quantized16" &&
+       mode != "quantized16+gzip")) {
+    std::fprintf(stderr, "--viewer=HOST:PORT,SESSION,N[,raw|float32|quantized16|quantized16+gzip]\n");
     return 2;
   }
+  const char* method = mode == "raw" ? kRawMethod : kWatchMethod;
+  v1::WatchSessionRequest w;
+  w.set_id(parts[1]);
+  w.set_max_rate_hz(1000);
+  if (mode.rfind("quantized16", 0) == 0) w.set_encoding(v1::ENCODING_QUANTIZED16);
+  if (mode == "quantized16+gzip") w.set_compression(v1::COMPRESSION_GZIP);
+  const grpc::ByteBuffer request = Serialized(w);
   std::atomic<int64_t> messages{0}, bytes{0};
   std::vector<std::thread> threads;
   for (int i = 0; i < n; ++i) {
@@ -494,7 +521,7 @@ int ViewerMain(const std::string& spec) {
       auto channel = NewChannel(parts[0], i);
       grpc::ClientContext context;
       context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(300));
-      auto reader = RawStream(channel.get(), kWatchMethod, &context, WatchRequest(parts[1]));
+      auto reader = RawStream(channel.get(), method, &context, request);
       grpc::ByteBuffer message;
       while (reader->Read(&message)) {
         messages.fetch_add(1, std::memory_order_relaxed);
@@ -600,6 +627,343 @@ BENCHMARK(BM_FanOutCpuPerSnapshot)
     ->Arg(1)
     ->Arg(8)
     ->Iterations(20)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
+
+// ---------------------------------------------------------------------------
+// Fan-out against its honest peer.
+
+class RawFanOutService;
+
+// One stream of the raw fan-out: latest wins with one message in flight,
+// writes started by whoever offers (the publisher thread) or completes one.
+class FanOutReactor final : public grpc::ServerGenericBidiReactor {
+ public:
+  FanOutReactor(RawFanOutService* service, const grpc::Slice& body)
+      : service_(service), body_(body) {
+    StartRead(&request_);
+  }
+
+  void OnReadDone(bool ok) override;
+  void Offer(uint64_t sequence);
+  void Close();
+  void OnWriteDone(bool ok) override;
+  void OnDone() override;
+
+ private:
+  // Claims the next write or the finish under mu_; runs it after.
+  void Next(std::unique_lock<std::mutex>& lock);
+
+  RawFanOutService* const service_;
+  const grpc::Slice body_;
+  grpc::ByteBuffer request_;
+  grpc::ByteBuffer buffer_;
+  std::mutex mu_;
+  bool writing_ = false, closing_ = false, finished_ = false;
+  uint64_t pending_ = 0, last_ = 0;
+};
+
+// The peer of a session's fan-out: a callback generic service whose
+// publisher offers one pre-encoded snapshot-sized body (the real encoder's)
+// at a fixed rate to every open stream — only the sending, nothing else.
+class RawFanOutService final : public grpc::CallbackGenericService {
+ public:
+  RawFanOutService() : body_(SnapshotSizedBody()) {}
+  ~RawFanOutService() override { Stop(); }
+
+  grpc::ServerGenericBidiReactor* CreateReactor(grpc::GenericCallbackServerContext*) override {
+    return new FanOutReactor(this, body_);
+  }
+  void Add(FanOutReactor* r) {
+    std::lock_guard<std::mutex> lock(mu_);
+    streams_.push_back(r);
+  }
+  void Remove(FanOutReactor* r) {
+    std::lock_guard<std::mutex> lock(mu_);
+    streams_.erase(std::remove(streams_.begin(), streams_.end(), r), streams_.end());
+  }
+  int size() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return static_cast<int>(streams_.size());
+  }
+  void SetPublishing(bool on) { publishing_ = on; }
+  uint64_t published() const { return sequence_; }
+
+  void StartPublisher(double rate_hz) {
+    publisher_ = std::thread([this, rate_hz] {
+      const auto period = std::chrono::duration<double>(1.0 / rate_hz);
+      auto next = Clock::now();
+      while (!stop_) {
+        next += std::chrono::duration_cast<Clock::duration>(period);
+        std::this_thread::sleep_until(next);
+        if (!publishing_) continue;
+        const uint64_t sequence = ++sequence_;
+        std::lock_guard<std::mutex> lock(mu_);
+        for (FanOutReactor* r : streams_) r->Offer(sequence);
+      }
+    });
+  }
+  void Stop() {
+    stop_ = true;
+    if (publisher_.joinable()) publisher_.join();
+    std::lock_guard<std::mutex> lock(mu_);
+    for (FanOutReactor* r : streams_) r->Close();
+  }
+
+ private:
+  const grpc::Slice body_;
+  std::mutex mu_;
+  std::vector<FanOutReactor*> streams_;
+  std::thread publisher_;
+  std::atomic<bool> stop_{false}, publishing_{false};
+  std::atomic<uint64_t> sequence_{0};
+};
+
+void FanOutReactor::OnReadDone(bool ok) {
+  if (!ok) {
+    Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "no request"));
+    return;
+  }
+  service_->Add(this);
+}
+
+void FanOutReactor::Offer(uint64_t sequence) {
+  std::unique_lock<std::mutex> lock(mu_);
+  pending_ = sequence;
+  Next(lock);
+}
+
+void FanOutReactor::Close() {
+  std::unique_lock<std::mutex> lock(mu_);
+  closing_ = true;
+  Next(lock);
+}
+
+void FanOutReactor::OnWriteDone(bool ok) {
+  std::unique_lock<std::mutex> lock(mu_);
+  writing_ = false;
+  if (!ok) closing_ = true;
+  Next(lock);
+}
+
+void FanOutReactor::OnDone() {
+  service_->Remove(this);
+  delete this;
+}
+
+void FanOutReactor::Next(std::unique_lock<std::mutex>& lock) {
+  if (writing_ || finished_) return;
+  if (closing_) {
+    finished_ = true;
+    lock.unlock();
+    Finish(grpc::Status::OK);
+    return;
+  }
+  if (pending_ == 0) return;
+  // The same per-message work as a viewer: a header with the gap + the body.
+  v1::Snapshot header;
+  header.set_skipped(last_ == 0 ? 0 : pending_ - last_ - 1);
+  last_ = pending_;
+  pending_ = 0;
+  const grpc::Slice slices[2] = {grpc::Slice(header.SerializeAsString()), body_};
+  buffer_ = grpc::ByteBuffer(slices, 2);
+  writing_ = true;
+  lock.unlock();
+  StartWrite(&buffer_);
+}
+
+// BM_FanOutVsRaw/N: the server CPU that streaming one session (100k
+// float32 particles at 30 Hz) to N viewers costs, per snapshot, against
+// RawFanOutService fanning the same bytes at the same rate to N streams.
+// The raw service does not simulate, so eddy's streaming cost is its CPU
+// with the viewers minus the CPU of an identical session stepping at the
+// same rate without viewers (which publishes nothing): the publication
+// copy, the encoding and the fan-out. Both servers and both sessions live
+// in this process for the whole run, the viewers in child processes; the
+// three are measured in alternating windows (the others paused), so load
+// from elsewhere hits all alike. Counters: vs_raw = eddy streaming / raw;
+// vs_raw_total = eddy with its stepping / raw. Target (issue 12): vs_raw
+// <= 1.1 at N = 8.
+void BM_FanOutVsRaw(benchmark::State& state) {
+  const int viewers = static_cast<int>(state.range(0));
+  std::unique_ptr<EddyServer> server = StartEddy(/*workers=*/1);
+  const std::string id = CreateSession(*server, StreamConfig(v1::RUN_STATE_PAUSED, 0));
+  const std::string alone = CreateSession(*server, StreamConfig(v1::RUN_STATE_PAUSED, 0));
+  RawFanOutService raw;
+  grpc::ServerBuilder builder;
+  int raw_port = 0;
+  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &raw_port);
+  builder.SetMaxSendMessageSize(64 << 20);
+  builder.RegisterCallbackGenericService(&raw);
+  std::unique_ptr<grpc::Server> raw_server = builder.BuildAndStart();
+  raw.StartPublisher(kFanOutRateHz);
+
+  const Child eddy_viewers =
+      SpawnViewers(absl::StrCat("127.0.0.1:", server->port(), ",", id, ",", viewers));
+  const Child raw_viewers = SpawnViewers(absl::StrCat("127.0.0.1:", raw_port, ",-,", viewers, ",raw"));
+  const std::shared_ptr<StreamHub> hub = (*server->sessions().Find(id))->hub();
+  for (int i = 0; i < 1000 && (hub->size() < viewers || raw.size() < viewers); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (hub->size() < viewers || raw.size() < viewers) state.SkipWithError("viewers did not join");
+  auto set_state = [&](const std::string& session, v1::RunState run_state) {
+    v1::UpdateSessionRequest u;
+    u.set_id(session);
+    u.set_run_state(run_state);
+    u.set_target_rate(kFanOutRateHz);
+    if (!server->sessions().Update(u).ok()) std::abort();
+  };
+  const auto window = std::chrono::milliseconds(1500), settle = std::chrono::milliseconds(200);
+  // CPU and snapshots over one window of the running side.
+  struct Window {
+    double cpu = 0;
+    uint64_t snapshots = 0;
+  };
+  auto measure = [&](const std::function<uint64_t()>& count) {
+    std::this_thread::sleep_for(settle);
+    const uint64_t p0 = count();
+    const double c0 = ProcessCpuSeconds();
+    std::this_thread::sleep_for(window);
+    return Window{ProcessCpuSeconds() - c0, count() - p0};
+  };
+  std::vector<double> eddy_per, alone_per, raw_per;
+  for (auto _ : state) {
+    const Clock::time_point t0 = Clock::now();
+    set_state(id, v1::RUN_STATE_RUNNING);
+    const Window e = measure([&] { return GetSession(*server, id).snapshots_published(); });
+    set_state(id, v1::RUN_STATE_PAUSED);
+    set_state(alone, v1::RUN_STATE_RUNNING);
+    const Window a = measure([&] { return GetSession(*server, alone).step(); });
+    set_state(alone, v1::RUN_STATE_PAUSED);
+    raw.SetPublishing(true);
+    const Window r = measure([&] { return raw.published(); });
+    raw.SetPublishing(false);
+    if (e.snapshots > 0) eddy_per.push_back(e.cpu / e.snapshots);
+    if (a.snapshots > 0) alone_per.push_back(a.cpu / a.snapshots);
+    if (r.snapshots > 0) raw_per.push_back(r.cpu / r.snapshots);
+    state.SetIterationTime(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  (void)server->sessions().Delete(id);  // ends the eddy viewers' streams
+  raw.Stop();                           // and the raw ones
+  ReapViewers(eddy_viewers);
+  ReapViewers(raw_viewers);
+  server->Shutdown(absl::Seconds(2));
+  raw_server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  raw_server->Wait();
+
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double e = median(eddy_per), a = median(alone_per), r = median(raw_per);
+  state.counters["eddy_cpu_us_per_snapshot"] = e * 1e6;
+  state.counters["stepping_cpu_us_per_step"] = a * 1e6;
+  state.counters["raw_cpu_us_per_snapshot"] = r * 1e6;
+  state.counters["vs_raw"] = r > 0 ? (e - a) / r : 0;
+  state.counters["vs_raw_total"] = r > 0 ? e / r : 0;
+}
+BENCHMARK(BM_FanOutVsRaw)->Arg(1)->Arg(8)->Iterations(5)->UseManualTime()->Unit(
+    benchmark::kMillisecond);
+
+// BM_SnapshotEncodingCost/0..2: bytes per snapshot and server CPU per
+// snapshot for one viewer of a 100k-particle session (curl noise, RK4, 30
+// Hz) asking for float32, quantized16, or quantized16 with gzip. The three
+// viewers (child processes) watch three identical sessions, run in
+// alternating windows; CPU is net of the same session stepping without
+// viewers (as in BM_FanOutVsRaw). Bytes are the messages' encoded size;
+// with gzip, the size zlib gives them at gRPC's settings (gzip wrapper,
+// default level), which is what the wire carries.
+void BM_SnapshotEncodingCost(benchmark::State& state) {
+  static const char* const kModes[] = {"float32", "quantized16", "quantized16+gzip"};
+  const int mode = static_cast<int>(state.range(0));
+  state.SetLabel(kModes[mode]);
+  std::unique_ptr<EddyServer> server = StartEddy(/*workers=*/1);
+  v1::SessionConfig config;
+  config.set_particle_count(kStreamParticles);
+  config.set_run_state(v1::RUN_STATE_PAUSED);
+  const std::string watched = CreateSession(*server, config);
+  const std::string alone = CreateSession(*server, config);
+  const Child viewer = SpawnViewers(
+      absl::StrCat("127.0.0.1:", server->port(), ",", watched, ",1,", kModes[mode]));
+  const std::shared_ptr<StreamHub> hub = (*server->sessions().Find(watched))->hub();
+  for (int i = 0; i < 1000 && hub->size() < 1; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (hub->size() < 1) state.SkipWithError("the viewer did not join");
+  auto set_state = [&](const std::string& session, v1::RunState run_state) {
+    v1::UpdateSessionRequest u;
+    u.set_id(session);
+    u.set_run_state(run_state);
+    u.set_target_rate(kFanOutRateHz);
+    if (!server->sessions().Update(u).ok()) std::abort();
+  };
+  auto window = [&](const std::string& session) {
+    set_state(session, v1::RUN_STATE_RUNNING);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    const int64_t s0 = GetSession(*server, session).step();
+    const double c0 = ProcessCpuSeconds();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    const double cpu = ProcessCpuSeconds() - c0;
+    const int64_t steps = GetSession(*server, session).step() - s0;
+    set_state(session, v1::RUN_STATE_PAUSED);
+    return steps > 0 ? cpu / static_cast<double>(steps) : 0.0;
+  };
+  std::vector<double> net;
+  for (auto _ : state) {
+    const Clock::time_point t0 = Clock::now();
+    const double with_viewer = window(watched), without = window(alone);
+    net.push_back(with_viewer - without);
+    state.SetIterationTime(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  (void)server->sessions().Delete(watched);
+  ReapViewers(viewer);
+
+  // The bytes of one snapshot as this viewer gets it, from the real encoder.
+  Frame f;
+  f.session_id = watched;
+  f.sequence = 1;
+  f.total_particles = kStreamParticles;
+  {
+    RunSettings run;
+    auto core = SimulationConfigFromProto(config, ServerLimits(), &run);
+    auto sim = Simulation::Create(*core);
+    for (int i = 0; i < 10; ++i) sim->Step();
+    sim->CopyPositions(1, sim->size(), &f.positions);
+  }
+  f.bounds_min = {-2, -2, -2};
+  f.bounds_max = {2, 2, 2};
+  ViewerOptions options;
+  options.encoding = mode == 0 ? v1::ENCODING_FLOAT32 : v1::ENCODING_QUANTIZED16;
+  const EncodingKey key = EncodingKey::For(options, f.total_particles);
+  EncodeBody(key, &f);
+  std::string message;
+  std::vector<grpc::Slice> slices;
+  (void)ViewerMessage(f, key, 0, 0).Dump(&slices);
+  for (const grpc::Slice& slice : slices) {
+    message.append(reinterpret_cast<const char*>(slice.begin()), slice.size());
+  }
+  double bytes = static_cast<double>(message.size());
+  if (mode == 2) {
+    z_stream z = {};
+    deflateInit2(&z, Z_DEFAULT_COMPRESSION, Z_DEFLATED, 15 | 16, 8, Z_DEFAULT_STRATEGY);
+    std::string out(deflateBound(&z, message.size()), '\0');
+    z.next_in = reinterpret_cast<Bytef*>(message.data());
+    z.avail_in = static_cast<uInt>(message.size());
+    z.next_out = reinterpret_cast<Bytef*>(out.data());
+    z.avail_out = static_cast<uInt>(out.size());
+    deflate(&z, Z_FINISH);
+    bytes = static_cast<double>(z.total_out);
+    deflateEnd(&z);
+  }
+  server->Shutdown(absl::Seconds(2));
+  std::sort(net.begin(), net.end());
+  state.counters["bytes_per_snapshot"] = bytes;
+  state.counters["cpu_us_per_snapshot"] = net.empty() ? 0 : net[net.size() / 2] * 1e6;
+}
+BENCHMARK(BM_SnapshotEncodingCost)
+    ->DenseRange(0, 2)
+    ->Iterations(3)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
 
@@ -742,6 +1106,13 @@ class Reporter : public benchmark::ConsoleReporter {
           r.counters["per_viewer_us"] = per_viewer;
           r.counters["fixed_us"] = one - per_viewer;
         }
+      } else if (starts("BM_FanOutVsRaw/")) {
+        const std::string n = name.substr(std::strlen("BM_FanOutVsRaw/"), name.find('/', 15) - 15);
+        g_results["fanout_vs_raw_" + n].push_back(value("vs_raw"));
+        g_results["fanout_eddy_" + n].push_back(value("eddy_cpu_us_per_snapshot"));
+        g_results["fanout_raw_" + n].push_back(value("raw_cpu_us_per_snapshot"));
+        g_results["fanout_step_" + n].push_back(value("stepping_cpu_us_per_step"));
+        g_results["fanout_vs_raw_total_" + n].push_back(value("vs_raw_total"));
       } else if (starts("BM_SchedulerPacedSessionBesideBusyOnes")) {
         g_results["paced_vs_target"].push_back(value("vs_target"));
         g_results["busy_share"].push_back(value("busy_share"));
@@ -782,6 +1153,18 @@ class Reporter : public benchmark::ConsoleReporter {
           "             = %.0f us fixed + %.0f us per viewer; user-space only "
           "%.0f vs %.0f us = %.2f x\n",
           f1, f8, f8 / f1, f1 - per_viewer, per_viewer, u1, u8, u1 > 0 ? u8 / u1 : 0);
+    }
+    for (const char* n : {"1", "8"}) {
+      if (Median(absl::StrCat("fanout_vs_raw_", n)) <= 0) continue;
+      const double e = Median(absl::StrCat("fanout_eddy_", n));
+      const double a = Median(absl::StrCat("fanout_step_", n));
+      std::printf(
+          "  vs raw     %s viewer(s): eddy streaming %.0f us (%.0f with its %.0f us step), "
+          "raw fan-out %.0f us server CPU/snapshot = %.2f x%s (%.2f x with the step)\n",
+          n, e - a, e, a, Median(absl::StrCat("fanout_raw_", n)),
+          Median(absl::StrCat("fanout_vs_raw_", n)),
+          std::string(n) == "8" ? "   [target <= 1.10]" : "",
+          Median(absl::StrCat("fanout_vs_raw_total_", n)));
     }
     const double in_process = Median("step_in_process"), server = Median("step_server");
     if (in_process > 0 && server > 0) {
