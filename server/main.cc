@@ -25,6 +25,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
 #include "server/field/simd.h"
+#include "server/service/limits.h"
 #include "server/service/log.h"
 #include "server/service/server.h"
 
@@ -40,16 +41,19 @@ ABSL_FLAG(std::string, advertise, "",
 ABSL_FLAG(std::string, replica, "",
           "This replica's name (e.g. the Kubernetes pod name); session ids become "
           "NAME/s-... so clients route session calls to the owning replica.");
-ABSL_FLAG(int, max_sessions, 64, "Most sessions this replica hosts at once.");
-ABSL_FLAG(int64_t, max_particles, 2000000, "Most particles in one session.");
-ABSL_FLAG(int, max_viewers, 64, "Most WatchSession streams per session.");
-ABSL_FLAG(int64_t, max_samples, 4194304,
+ABSL_FLAG(int, max_sessions, eddy::service::ServerLimits().max_sessions, "Most sessions this replica hosts at once.");
+ABSL_FLAG(int64_t, max_particles, eddy::service::ServerLimits().max_particles, "Most particles in one session.");
+ABSL_FLAG(int, max_viewers, eddy::service::ServerLimits().max_viewers,
+          "Most WatchSession streams per session.");
+ABSL_FLAG(int, max_total_viewers, eddy::service::ServerLimits().max_total_viewers,
+          "Most WatchSession streams over all sessions of this eddyd.");
+ABSL_FLAG(int64_t, max_samples, eddy::service::ServerLimits().max_samples,
           "Most samples (points or grid cells, or LIC pixels) in one Fields request.");
-ABSL_FLAG(int64_t, max_lic_steps, 16777216,
+ABSL_FLAG(int64_t, max_lic_steps, eddy::service::ServerLimits().max_lic_steps,
           "Most streamline steps in one RenderLic (width * height * 2 * floor(length / step); "
           "4 field evaluations each).");
-ABSL_FLAG(int64_t, max_study_steps, 50000000, "Most integration steps in one convergence study.");
-ABSL_FLAG(int, max_message_bytes, 64 * 1024 * 1024, "Largest gRPC message sent or received.");
+ABSL_FLAG(int64_t, max_study_steps, eddy::service::ServerLimits().max_study_steps, "Most integration steps in one convergence study.");
+ABSL_FLAG(int, max_message_bytes, eddy::service::ServerLimits().max_message_bytes, "Largest gRPC message sent or received.");
 ABSL_FLAG(std::string, state_dir, "",
           "Directory that keeps every session durable: checkpointed there and restored at start "
           "(bit-identical continuation). Empty = sessions live only in memory.");
@@ -109,6 +113,7 @@ int main(int argc, char** argv) {
   options.limits.max_sessions = absl::GetFlag(FLAGS_max_sessions);
   options.limits.max_particles = absl::GetFlag(FLAGS_max_particles);
   options.limits.max_viewers = absl::GetFlag(FLAGS_max_viewers);
+  options.limits.max_total_viewers = absl::GetFlag(FLAGS_max_total_viewers);
   options.limits.max_samples = absl::GetFlag(FLAGS_max_samples);
   options.limits.max_lic_steps = absl::GetFlag(FLAGS_max_lic_steps);
   options.limits.max_study_steps = absl::GetFlag(FLAGS_max_study_steps);
@@ -122,7 +127,8 @@ int main(int argc, char** argv) {
   const double grace = absl::GetFlag(FLAGS_shutdown_grace);
   if (options.workers < 0) return Fail("--threads must be >= 0");
   if (options.limits.max_sessions < 1 || options.limits.max_particles < 1 ||
-      options.limits.max_viewers < 1 || options.limits.max_samples < 1 ||
+      options.limits.max_viewers < 1 || options.limits.max_total_viewers < 1 ||
+      options.limits.max_samples < 1 ||
       options.limits.max_lic_steps < 1 || options.limits.max_study_steps < 1 ||
       options.limits.max_study_steps > 1000000000000 || options.limits.max_message_bytes < 1024) {
     return Fail(

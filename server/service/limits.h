@@ -17,7 +17,8 @@ namespace eddy::service {
 struct ServerLimits {
   int max_sessions = 64;                     // --max_sessions
   int64_t max_particles = 2'000'000;         // --max_particles (per session)
-  int max_viewers = 64;                      // --max_viewers (per session)
+  int max_viewers = 256;                     // --max_viewers (per session)
+  int max_total_viewers = 2048;              // --max_total_viewers (all sessions)
   int64_t max_samples = 4'194'304;           // --max_samples (per sampling/LIC request)
   int64_t max_lic_steps = 16'777'216;        // --max_lic_steps (per RenderLic)
   int64_t max_study_steps = 50'000'000;      // --max_study_steps (per study)

@@ -25,7 +25,9 @@ absl::Status UnknownSession(const std::string& id) {
 
 SessionManager::SessionManager(const ServerLimits& limits, int workers, std::string owner,
                                std::string replica)
-    : limits_(limits), replica_(std::move(replica)), scheduler_(workers), owner_(std::move(owner)) {
+    : limits_(limits),
+      viewer_budget_(std::make_shared<ViewerBudget>(limits.max_total_viewers)),
+      replica_(std::move(replica)), scheduler_(workers), owner_(std::move(owner)) {
   std::random_device rd;
   id_state_ = (static_cast<uint64_t>(rd()) << 32) ^ rd();
 }

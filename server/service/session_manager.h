@@ -35,6 +35,8 @@ class SessionManager {
   ~SessionManager();
 
   const ServerLimits& limits() const { return limits_; }
+  // Open WatchSession streams over all sessions (--max_total_viewers).
+  const std::shared_ptr<ViewerBudget>& viewer_budget() const { return viewer_budget_; }
   // Sets the owner reported by sessions created from now on (at start-up,
   // once the port is known).
   void set_owner(const std::string& owner) ABSL_LOCKS_EXCLUDED(mu_);
@@ -71,6 +73,7 @@ class SessionManager {
   absl::Status Restore(const store::SessionCheckpoint& checkpoint) ABSL_LOCKS_EXCLUDED(mu_);
 
   const ServerLimits limits_;
+  const std::shared_ptr<ViewerBudget> viewer_budget_;
   const std::string replica_;
   Scheduler scheduler_;
 

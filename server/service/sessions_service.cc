@@ -104,7 +104,7 @@ grpc::ServerWriteReactor<grpc::ByteBuffer>* SessionsService::WatchSession(
   // is written, per viewer (the shared bodies cannot be compressed once).
   if (options->gzip) context->set_compression_algorithm(GRPC_COMPRESS_GZIP);
   auto* reactor = new WatchReactor((*session)->hub(), *options);
-  reactor->Start(manager_->limits().max_viewers);
+  reactor->Start(manager_->limits().max_viewers, manager_->viewer_budget());
   return reactor;
 }
 

@@ -15,8 +15,9 @@ WatchReactor::WatchReactor(std::shared_ptr<StreamHub> hub, const ViewerOptions& 
       options_(options),
       min_interval_(absl::Seconds(1.0 / options.max_rate_hz)) {}
 
-void WatchReactor::Start(int max_viewers) {
-  const absl::Status added = hub_->Add(this, max_viewers);
+void WatchReactor::Start(int max_viewers, std::shared_ptr<ViewerBudget> budget) {
+  const absl::Status added = hub_->Add(this, max_viewers, budget.get());
+  if (added.ok()) budget_ = std::move(budget);
   if (!added.ok()) {
     {
       absl::MutexLock lock(&mu_);
@@ -180,6 +181,7 @@ void WatchReactor::OnCancel() {
 
 void WatchReactor::OnDone() {
   hub_->Remove(this);
+  if (budget_ != nullptr) budget_->Give();
   bool armed;
   grpc::Alarm* alarm;
   {
@@ -205,13 +207,18 @@ void WatchReactor::OnDone() {
   if (alarm_finished) delete this;
 }
 
-absl::Status StreamHub::Add(WatchReactor* viewer, int max_viewers) {
+absl::Status StreamHub::Add(WatchReactor* viewer, int max_viewers, ViewerBudget* budget) {
   absl::MutexLock lock(&mu_);
   if (closed_) return close_status_;
   if (static_cast<int>(viewers_.size()) >= max_viewers) {
     return absl::ResourceExhaustedError(absl::StrCat("session ", session_id_, " already has ",
                                                      viewers_.size(),
                                                      " viewers, the limit (eddyd --max_viewers)"));
+  }
+  if (budget != nullptr && !budget->TryTake()) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("this eddyd already serves ", budget->limit(),
+                     " viewers over all sessions, the limit (eddyd --max_total_viewers)"));
   }
   viewers_.insert(viewer);
   return absl::OkStatus();

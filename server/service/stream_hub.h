@@ -21,6 +21,7 @@
 #ifndef EDDY_SERVER_SERVICE_STREAM_HUB_H_
 #define EDDY_SERVER_SERVICE_STREAM_HUB_H_
 
+#include <atomic>
 #include <memory>
 #include <set>
 #include <string>
@@ -38,12 +39,36 @@ namespace eddy::service {
 
 class StreamHub;
 
+// The replica-wide count of open WatchSession streams, against eddyd
+// --max_total_viewers. Shared by every session's hub.
+class ViewerBudget {
+ public:
+  explicit ViewerBudget(int limit) : limit_(limit) {}
+  int limit() const { return limit_; }
+  int open() const { return open_.load(std::memory_order_relaxed); }
+  // Takes one stream from the budget; false when all are taken.
+  bool TryTake() {
+    int n = open_.load(std::memory_order_relaxed);
+    while (n < limit_) {
+      if (open_.compare_exchange_weak(n, n + 1, std::memory_order_relaxed)) return true;
+    }
+    return false;
+  }
+  void Give() { open_.fetch_sub(1, std::memory_order_relaxed); }
+
+ private:
+  const int limit_;
+  std::atomic<int> open_{0};
+};
+
 class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
   WatchReactor(std::shared_ptr<StreamHub> hub, const ViewerOptions& options);
 
-  // Registers with the hub; finishes at once with `status` if that fails.
-  void Start(int max_viewers);
+  // Registers with the hub (within max_viewers for the session and, when
+  // given, the replica's budget); finishes at once with the refusal if
+  // that fails.
+  void Start(int max_viewers, std::shared_ptr<ViewerBudget> budget = nullptr);
 
   // A new frame (from the publishing thread). Never blocks on the network.
   void Offer(const std::shared_ptr<const Frame>& frame);
@@ -68,6 +93,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   void OnAlarm() ABSL_LOCKS_EXCLUDED(mu_);
 
   const std::shared_ptr<StreamHub> hub_;
+  std::shared_ptr<ViewerBudget> budget_;  // the one this stream took from, given back at OnDone
   const ViewerOptions options_;
   const absl::Duration min_interval_;
 
@@ -108,8 +134,9 @@ class StreamHub {
 
   const std::string& session_id() const { return session_id_; }
 
-  // RESOURCE_EXHAUSTED at max_viewers; the close status once closed.
-  absl::Status Add(WatchReactor* viewer, int max_viewers);
+  // RESOURCE_EXHAUSTED at max_viewers or when `budget` (if any) has none
+  // left (then nothing is taken from it); the close status once closed.
+  absl::Status Add(WatchReactor* viewer, int max_viewers, ViewerBudget* budget);
   void Remove(WatchReactor* viewer);
 
   // What current viewers need from the next frame.

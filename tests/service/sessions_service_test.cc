@@ -375,6 +375,63 @@ TEST(SessionsService, SessionAndViewerLimitsNameTheirFlags) {
   c1->TryCancel();
 }
 
+// --max_total_viewers counts streams over all sessions; a stream refused
+// by a session's own limit takes nothing from it, and a stream that ends
+// gives its place back.
+TEST(SessionsService, TheTotalViewerLimitSpansSessionsAndFreesOnLeaving) {
+  ServerLimits limits;
+  limits.max_viewers = 2;
+  limits.max_total_viewers = 3;
+  TestServer t(1, limits);
+  const v1::Session a = Create(t, PausedConfig(10)), b = Create(t, PausedConfig(10));
+  struct Stream {
+    std::unique_ptr<grpc::ClientContext> context = Context();
+    std::unique_ptr<grpc::ClientReader<v1::Snapshot>> reader;
+  };
+  auto open = [&](const std::string& id) {
+    auto s = std::make_unique<Stream>();
+    v1::WatchSessionRequest w;
+    w.set_id(id);
+    s->reader = t.stub().WatchSession(s->context.get(), w);
+    return s;
+  };
+  auto refusal = [](Stream& s) {
+    v1::Snapshot snap;
+    EXPECT_FALSE(s.reader->Read(&snap));
+    return s.reader->Finish();
+  };
+  auto a1 = open(a.id()), a2 = open(a.id());
+  WaitForViewers(t, a.id(), 2);
+  auto a3 = open(a.id());  // over the session's limit
+  const grpc::Status per_session = refusal(*a3);
+  EXPECT_EQ(per_session.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(per_session.error_message().find("--max_viewers"), std::string::npos);
+  auto b1 = open(b.id());  // the third of three: a3 took nothing
+  WaitForViewers(t, b.id(), 1);
+  auto b2 = open(b.id());  // within b's limit, over the total
+  const grpc::Status total = refusal(*b2);
+  EXPECT_EQ(total.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(total.error_message().find("--max_total_viewers"), std::string::npos)
+      << total.error_message();
+  EXPECT_EQ(Get(t, b.id()).viewers(), 1);
+  a1->context->TryCancel();
+  a1->reader->Finish();
+  WaitForViewers(t, a.id(), 1);
+  // The place a1 held is free again (its OnDone may lag its removal from
+  // the session's count by a moment).
+  bool joined = false;
+  for (int attempt = 0; attempt < 50 && !joined; ++attempt) {
+    auto again = open(b.id());
+    joined = WaitFor([&] { return Get(t, b.id()).viewers() == 2; },
+                     std::chrono::milliseconds(200));
+    again->context->TryCancel();
+    again->reader->Finish();
+  }
+  EXPECT_TRUE(joined);
+  a2->context->TryCancel();
+  b1->context->TryCancel();
+}
+
 TEST(WatchSession, SnapshotsCarryTheStateInBothEncodings) {
   TestServer t;
   v1::SessionConfig config = PausedConfig(500);
