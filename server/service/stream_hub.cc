@@ -30,18 +30,25 @@ void WatchReactor::Start(int max_viewers, std::shared_ptr<ViewerBudget> budget) 
            options_.max_rate_hz, options_.stride);
 }
 
-void WatchReactor::Offer(const std::shared_ptr<const Frame>& frame) {
+bool WatchReactor::Offer(const std::shared_ptr<const Frame>& frame) {
   Action action;
   {
     absl::MutexLock lock(&mu_);
-    if (finished_ || close_requested_) return;
+    if (finished_ || close_requested_) return false;
     pending_ = frame;  // latest wins; a replaced frame shows up in `skipped`
-    // Not on the publishing (simulation) thread: the alarm's callback runs
-    // on a gRPC thread and starts the write there, so the kernel's send of
-    // a large snapshot is never charged to the simulation.
+    // Not on the publishing (simulation) thread: the hub's dispatch runs on
+    // a gRPC thread and starts the write there, so the kernel's send of a
+    // large snapshot is never charged to the simulation.
     action = NextActionLocked(/*defer_write=*/true);
   }
+  if (action == Action::kDispatch) return true;
   Perform(action);
+  return false;
+}
+
+WatchReactor::Action WatchReactor::ClaimDispatch() {
+  absl::MutexLock lock(&mu_);
+  return NextActionLocked();
 }
 
 void WatchReactor::Close(const grpc::Status& status) {
@@ -73,13 +80,15 @@ WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
   if (pending_ == nullptr) return Action::kNone;
   const absl::Time now = absl::Now();
   const absl::Time allowed = last_write_ + min_interval_;
-  if (now < allowed || defer_write) {  // above this viewer's rate, or deferred
+  if (now < allowed) {  // above this viewer's rate
     if (alarm_armed_) return Action::kNone;
     alarm_armed_ = true;
     alarm_time_ = std::max(now, allowed);
     alarm_ = std::make_unique<grpc::Alarm>();  // never Set() an alarm twice
     return Action::kArm;
   }
+  // A viewer alarm armed earlier will send it; otherwise the hub's dispatch.
+  if (defer_write) return alarm_armed_ ? Action::kNone : Action::kDispatch;
   const EncodingKey key = EncodingKey::For(options_, pending_->total_particles);
   if (pending_->bodies.count(key) == 0) {
     // Published before this viewer joined: wait for the next frame.
@@ -104,6 +113,7 @@ WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
 void WatchReactor::Perform(Action action) {
   switch (action) {
     case Action::kNone:
+    case Action::kDispatch:
       return;
     case Action::kWrite:
       StartWrite(&buffer_);
@@ -243,7 +253,34 @@ StreamHub::Demand StreamHub::CurrentDemand(uint64_t total_particles) const {
 
 void StreamHub::Publish(const std::shared_ptr<const Frame>& frame) {
   absl::MutexLock lock(&mu_);
-  for (WatchReactor* v : viewers_) v->Offer(frame);
+  bool dispatch = false;
+  for (WatchReactor* v : viewers_) dispatch = v->Offer(frame) || dispatch;
+  if (!dispatch || dispatch_armed_) return;
+  dispatch_armed_ = true;
+  // A fresh alarm (the previous one's callback has started: it cleared
+  // dispatch_armed_). Its callback owns a reference to the hub until it
+  // has run, and drops it then, so the hub never keeps itself alive.
+  dispatch_alarm_ = std::make_unique<grpc::Alarm>();
+  dispatch_alarm_->Set(absl::ToChronoTime(absl::Now()),
+                       [self = shared_from_this()](bool /*fired*/) mutable {
+                         std::shared_ptr<StreamHub> hub = std::move(self);
+                         hub->OnDispatchAlarm();
+                       });
+}
+
+void StreamHub::OnDispatchAlarm() {
+  std::vector<std::pair<WatchReactor*, WatchReactor::Action>> claimed;
+  {
+    absl::MutexLock lock(&mu_);
+    dispatch_armed_ = false;
+    // Viewers leave under mu_ (Remove) before they are deleted, so each
+    // one is alive here; what it claims keeps it alive after.
+    for (WatchReactor* v : viewers_) {
+      const WatchReactor::Action action = v->ClaimDispatch();
+      if (action != WatchReactor::Action::kNone) claimed.emplace_back(v, action);
+    }
+  }
+  for (const auto& [viewer, action] : claimed) viewer->Perform(action);
 }
 
 void StreamHub::CloseAll(const absl::Status& status) {

@@ -11,10 +11,11 @@
 // gRPC operations (StartWrite, Finish, Alarm::Set) are claimed under the
 // reactor's lock and started after it is released (gRPC never runs a
 // reaction such as OnWriteDone inline from the call that started it). The
-// publisher never writes: it arms the reactor's alarm, whose callback starts
-// the write on a gRPC thread. The same alarm holds back frames above the
-// viewer's rate and sends the latest one when allowed, so the last state
-// always arrives.
+// publisher never writes: it hands the frame to every viewer and arms one
+// alarm of the hub, whose callback starts the writes of all viewers ready
+// for it on a gRPC thread (one thread hop per publication, not one per
+// viewer). A viewer's own alarm holds back frames above its rate and sends
+// the latest one when allowed, so the last state always arrives.
 //
 // Lock order: StreamHub::mu_ before WatchReactor::mu_.
 
@@ -70,8 +71,22 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   // that fails.
   void Start(int max_viewers, std::shared_ptr<ViewerBudget> budget = nullptr);
 
-  // A new frame (from the publishing thread). Never blocks on the network.
-  void Offer(const std::shared_ptr<const Frame>& frame);
+  // What to do once mu_ is released. kDispatch: a write that could start
+  // now, left to the hub's dispatch (nothing is claimed).
+  enum class Action { kNone, kWrite, kFinish, kArm, kDispatch };
+
+  // A new frame (from the publishing thread, under the hub's lock). Never
+  // blocks on the network. True when the viewer could write it now: the
+  // hub's dispatch then claims the write.
+  bool Offer(const std::shared_ptr<const Frame>& frame);
+  // The hub's dispatch, in two halves: under the hub's lock, claims the
+  // next operation (a claimed operation keeps the reactor alive: OnDone
+  // cannot run before it is performed); then, with no lock held, performs
+  // it — so no network send ever runs under the hub's lock, which the
+  // publisher takes.
+  Action ClaimDispatch() ABSL_LOCKS_EXCLUDED(mu_);
+  // Starts the claimed operation. REQUIRES: mu_ not held.
+  void Perform(Action action) ABSL_LOCKS_EXCLUDED(mu_);
   // Ends the stream with `status` once the write in flight (if any) is done.
   void Close(const grpc::Status& status);
 
@@ -82,14 +97,10 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   void OnDone() override;
 
  private:
-  // What to do once mu_ is released.
-  enum class Action { kNone, kWrite, kFinish, kArm };
   // Decides the next operation and claims it (sets writing_, finished_ or
   // alarm_armed_ with alarm_time_). With `defer_write`, a write that could
-  // start now is handed to the alarm instead.
+  // start now is kDispatch instead.
   Action NextActionLocked(bool defer_write = false) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  // Starts the claimed operation. REQUIRES: mu_ not held.
-  void Perform(Action action) ABSL_LOCKS_EXCLUDED(mu_);
   void OnAlarm() ABSL_LOCKS_EXCLUDED(mu_);
 
   const std::shared_ptr<StreamHub> hub_;
@@ -128,7 +139,8 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   absl::Time last_write_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
 };
 
-class StreamHub {
+// Created with std::make_shared (its dispatch alarm keeps it alive).
+class StreamHub : public std::enable_shared_from_this<StreamHub> {
  public:
   explicit StreamHub(std::string session_id) : session_id_(std::move(session_id)) {}
 
@@ -148,7 +160,8 @@ class StreamHub {
   };
   Demand CurrentDemand(uint64_t total_particles) const;
 
-  // Offers `frame` (bodies encoded for every key of CurrentDemand) to all.
+  // Offers `frame` (bodies encoded for every key of CurrentDemand) to all;
+  // the writes start on a gRPC thread (see the file comment).
   void Publish(const std::shared_ptr<const Frame>& frame);
 
   // Ends every stream with `status` and refuses new viewers with it.
@@ -159,7 +172,13 @@ class StreamHub {
  private:
   const std::string session_id_;
   mutable absl::Mutex mu_;
+  void OnDispatchAlarm() ABSL_LOCKS_EXCLUDED(mu_);
+
   std::set<WatchReactor*> viewers_ ABSL_GUARDED_BY(mu_);
+  // One alarm per arming, as for WatchReactor::alarm_; armed while a
+  // publication waits for its writes to be started.
+  std::unique_ptr<grpc::Alarm> dispatch_alarm_ ABSL_GUARDED_BY(mu_);
+  bool dispatch_armed_ ABSL_GUARDED_BY(mu_) = false;
   bool closed_ ABSL_GUARDED_BY(mu_) = false;
   absl::Status close_status_ ABSL_GUARDED_BY(mu_);
 };
