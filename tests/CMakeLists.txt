@@ -9,6 +9,14 @@ eddy_add_library(eddy_test_support
     support/test_pki.cc
   PRIVATE_LIBS absl::strings GTest::gtest)
 
+# Many WatchSession streams (callback client API), a health prober and
+# /proc readings of a server process: the load benchmark (bench/load_bench.cc)
+# and its bounded test share it. No GoogleTest, so the benchmark links it too.
+eddy_add_library(eddy_stream_load
+  SOURCES support/stream_load.cc
+  PUBLIC_LIBS eddy_proto gRPC::grpc++ absl::synchronization
+  PRIVATE_LIBS absl::strings)
+
 add_subdirectory(util)
 add_subdirectory(field)
 add_subdirectory(integrate)
