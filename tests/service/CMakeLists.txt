@@ -45,3 +45,11 @@ eddy_add_test(eddyd_security_test SOURCES eddyd_security_test.cc
               LIBS eddy_proto eddy_test_support gRPC::grpc++ absl::strings)
 add_dependencies(eddyd_security_test eddyd)
 target_compile_definitions(eddyd_security_test PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
+
+# Issue 12: 200 WatchSession streams against the real eddyd, each checked for
+# order and for ending only when cancelled, with health probed meanwhile (a
+# bounded bench/load_bench.cc; correctness only, no timing).
+eddy_add_test(stream_load_test SOURCES stream_load_test.cc
+              LIBS eddy_stream_load eddy_test_support gRPC::grpc++ absl::strings)
+add_dependencies(stream_load_test eddyd)
+target_compile_definitions(stream_load_test PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
