@@ -35,3 +35,17 @@ target_link_libraries(eddy_service_bench PRIVATE
 add_executable(eddy_checkpoint_bench checkpoint_bench.cc)
 target_link_libraries(eddy_checkpoint_bench PRIVATE
   eddy_service benchmark::benchmark eddy_warnings)
+
+# eddy_load: 1000 WatchSession streams on one real eddyd (a child process):
+# stream order, health latency, RSS, CPU and step rate under load.
+#   ./build/bench/eddy_load [--particles=10000] [--seconds=20]
+# It reuses the tests' eddyd child process and the stream load library
+# (tests/support), so it is built only with the tests.
+if(TARGET eddy_test_support)
+  add_executable(eddy_load load_bench.cc)
+  target_link_libraries(eddy_load PRIVATE
+    eddy_stream_load eddy_test_support absl::flags absl::flags_parse absl::flags_usage
+    absl::str_format eddy_warnings)
+  add_dependencies(eddy_load eddyd)
+  target_compile_definitions(eddy_load PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
+endif()
