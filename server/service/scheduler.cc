@@ -1,13 +1,24 @@
 #include "server/service/scheduler.h"
 
+#include <pthread.h>
+
 #include <algorithm>
+#include <string>
 
 #include "absl/time/clock.h"
 
 namespace eddy::service {
 
 Scheduler::Scheduler(int workers) : workers_(std::max(1, workers)) {
-  for (int i = 0; i < workers_; ++i) threads_.emplace_back([this] { WorkerLoop(); });
+  for (int i = 0; i < workers_; ++i) {
+    threads_.emplace_back([this, i] {
+      // Named, so /proc/PID/task/*/comm, top -H and eddy_load tell the
+      // simulation's CPU from gRPC's (unnamed threads show as "eddyd").
+      const std::string name = "eddy-sim-" + std::to_string(i);
+      pthread_setname_np(pthread_self(), name.c_str());
+      WorkerLoop();
+    });
+  }
 }
 
 Scheduler::~Scheduler() { Stop(); }
