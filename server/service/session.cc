@@ -257,7 +257,7 @@ void Session::MaybePublish(bool force) {
   const int64_t step = sim_->step();
   if (step == last_published_step_) return;
   const absl::Time now = absl::Now();
-  if (!force && now - last_publish_ < absl::Seconds(1.0 / demand.max_rate_hz)) return;
+  if (!force && now < next_publish_) return;
 
   auto frame = std::make_shared<Frame>();
   frame->session_id = id_;
@@ -284,7 +284,14 @@ void Session::MaybePublish(bool force) {
   frame->positions.swap(scratch_positions_);
   if (demand.velocities) frame->velocities.swap(scratch_velocities_);
   last_published_step_ = step;
-  last_publish_ = now;
+  // The next one is due an interval after this one was due, not after it
+  // happened. Steps come on their own grid (every 16.7 ms at 60 steps/s),
+  // so measuring from the previous publication made a 30 Hz viewer wait a
+  // third step whenever the second came a little early: ~23 Hz delivered,
+  // not 30 (eddy_load). A session behind its schedule (slow steps, a pause)
+  // restarts it from now instead of publishing a burst to catch up.
+  const absl::Duration interval = absl::Seconds(1.0 / demand.max_rate_hz);
+  next_publish_ = std::max(next_publish_ + interval, now);
   hub_->Publish(frame);
 }
 

@@ -133,7 +133,8 @@ class Session {
   int64_t newton_failures_ = 0;
   uint64_t published_ = 0;
   int64_t last_published_step_ = -1;
-  absl::Time last_publish_ = absl::InfinitePast();
+  // When the next publication is due at the fastest viewer's rate.
+  absl::Time next_publish_ = absl::InfinitePast();
   std::vector<float> scratch_positions_;
   std::vector<float> scratch_velocities_;
 
