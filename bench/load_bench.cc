@@ -28,6 +28,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -55,6 +56,9 @@ ABSL_FLAG(int, channels, 16, "Client channels (separate HTTP/2 connections) for 
 ABSL_FLAG(int64_t, particles, 256, "Particles per session (every snapshot carries all).");
 ABSL_FLAG(double, rate_hz, 30, "Each viewer's max_rate_hz.");
 ABSL_FLAG(double, session_rate, 60, "Each session's target steps/s.");
+ABSL_FLAG(std::string, field, "curl",
+          "Session field: curl (the default session: 3D curl noise, RK4) or rotation (a cheap "
+          "analytic field, to measure streaming without the simulation's CPU).");
 ABSL_FLAG(int, snapshot_every, 1, "Sessions publish a snapshot every this many steps.");
 ABSL_FLAG(std::string, encoding, "float32", "Snapshot encoding: float32 or quantized16.");
 ABSL_FLAG(double, seconds, 20, "Length of the measured window once every stream receives.");
@@ -87,6 +91,7 @@ struct SessionReading {
   bool ok = false;
   int64_t step = 0;
   double measured_rate = 0;
+  uint64_t published = 0;  // snapshots_published
   Clock::time_point at;
 };
 
@@ -102,6 +107,7 @@ std::vector<SessionReading> ReadSessions(v1::Sessions::Stub* stub,
     r.at = Clock::now();
     r.step = session.step();
     r.measured_rate = session.measured_rate();
+    r.published = session.snapshots_published();
     readings.push_back(r);
   }
   return readings;
@@ -112,6 +118,7 @@ struct RunConfig {
   int64_t particles;
   double rate_hz, session_rate, seconds;
   int snapshot_every;
+  bool rotation_field;
   v1::Encoding encoding;
 };
 
@@ -141,6 +148,9 @@ int Run(const RunConfig& config) {
     request.mutable_config()->set_target_rate(config.session_rate);
     request.mutable_config()->set_snapshot_every(config.snapshot_every);
     request.mutable_config()->mutable_emitter()->set_seed(i + 1);
+    if (config.rotation_field) {
+      request.mutable_config()->mutable_field()->add_terms()->set_kind(v1::FIELD_KIND_ROTATION);
+    }
     v1::Session session;
     const grpc::Status status =
         control->CreateSession(Context(kSetupDeadline).get(), request, &session);
@@ -179,6 +189,7 @@ int Run(const RunConfig& config) {
   const load::FleetCounters c0 = fleet.Counters();
   const std::vector<SessionReading> sessions0 = ReadSessions(control.get(), ids);
   const load::ProcessUsage u0 = load::ReadProcessUsage(pid);
+  const std::map<std::string, load::ThreadTimes> threads0 = load::ThreadTimesByName(pid);
   const double self0 = load::SelfCpuSeconds();
   const auto t0 = Clock::now();
 
@@ -207,6 +218,7 @@ int Run(const RunConfig& config) {
   const auto t1 = Clock::now();
   const double self1 = load::SelfCpuSeconds();
   const load::ProcessUsage u1 = load::ReadProcessUsage(pid);
+  const std::map<std::string, load::ThreadTimes> threads1 = load::ThreadTimesByName(pid);
   const std::vector<SessionReading> sessions1 = ReadSessions(control.get(), ids);
   const load::FleetCounters c1 = fleet.Counters();
   const std::vector<uint64_t> frames1 = fleet.FramesPerStream();
@@ -234,9 +246,7 @@ int Run(const RunConfig& config) {
     min_stream_frames = std::min(min_stream_frames, frames1[i] - frames0[i]);
   }
   const double publish_hz = config.session_rate / config.snapshot_every;
-  // Skipped because of the viewer's max rate alone, by design.
-  const double expected_skip = std::max(0.0, 1.0 - config.rate_hz / publish_hz);
-  double rate_min = 1e300, rate_sum = 0, measured_min = 1e300;
+  double rate_min = 1e300, rate_sum = 0, measured_min = 1e300, published_sum = 0;
   int rate_n = 0;
   for (size_t i = 0; i < ids.size(); ++i) {
     if (!sessions0[i].ok || !sessions1[i].ok) continue;
@@ -244,10 +254,43 @@ int Run(const RunConfig& config) {
     const double rate = (sessions1[i].step - sessions0[i].step) / dt;
     rate_min = std::min(rate_min, rate);
     rate_sum += rate;
+    published_sum += (sessions1[i].published - sessions0[i].published) / dt;
     ++rate_n;
     measured_min = std::min(measured_min, min_measured[i]);
   }
   const double rate_mean = rate_n > 0 ? rate_sum / rate_n : 0;
+  // Snapshots a session published per second: at most the fastest viewer's
+  // rate (the session does not encode what no viewer may receive).
+  const double published_hz = rate_n > 0 ? published_sum / rate_n : 0;
+  // A stream's share of its session's publications.
+  const double delivered =
+      published_hz > 0 ? frames_window / wall / fleet.size() / published_hz : 0;
+  // Server threads by name over the window, busiest first: cores running,
+  // and cores' worth of time spent runnable but waiting for a CPU.
+  struct ThreadUse {
+    double running, waiting;
+    int threads;
+    std::string name;
+  };
+  std::vector<ThreadUse> thread_use;
+  for (const auto& [name, t] : threads1) {
+    const auto before = threads0.find(name);
+    const load::ThreadTimes t0 = before == threads0.end() ? load::ThreadTimes{} : before->second;
+    thread_use.push_back(
+        {(t.running - t0.running) / wall, (t.waiting - t0.waiting) / wall, t.threads, name});
+  }
+  std::sort(thread_use.begin(), thread_use.end(),
+            [](const ThreadUse& a, const ThreadUse& b) { return a.running > b.running; });
+  std::string threads_text, threads_json;
+  for (const ThreadUse& t : thread_use) {
+    if (t.running < 0.005 && t.waiting < 0.005) continue;
+    absl::StrAppend(&threads_text, threads_text.empty() ? "" : "\n                  ",
+                    absl::StrFormat("%-16s x%-2d running %.2f, waiting for a CPU %.2f", t.name,
+                                    t.threads, t.running, t.waiting));
+    absl::StrAppend(
+        &threads_json, threads_json.empty() ? "" : ",",
+        absl::StrFormat("\"%s\":[%d,%.3f,%.3f]", t.name, t.threads, t.running, t.waiting));
+  }
   if (rate_n == 0) rate_min = 0;
   if (measured_min > 1e299) measured_min = 0;
   const double server_cores = (u1.cpu_seconds - u0.cpu_seconds) / wall;
@@ -258,10 +301,11 @@ int Run(const RunConfig& config) {
       rate_min >= config.session_rate * (1 - absl::GetFlag(FLAGS_rate_tolerance));
 
   std::printf(
-      "eddy_load: %d sessions x %d particles at %.0f steps/s, %d streams at %.0f Hz over %d "
+      "eddy_load: %d sessions x %d particles (%s) at %.0f steps/s, %d streams at %.0f Hz over %d "
       "channels, %.1f s window (all streams open after %.2f s)\n",
-      config.sessions, static_cast<int>(config.particles), config.session_rate, fleet.size(),
-      config.rate_hz, config.channels, wall, open_seconds);
+      config.sessions, static_cast<int>(config.particles),
+      config.rotation_field ? "rotation field" : "curl noise, rk4", config.session_rate,
+      fleet.size(), config.rate_hz, config.channels, wall, open_seconds);
   std::printf("  load average    %s before, %s after (%u cores)\n", load_before.c_str(),
               load_after.c_str(), std::thread::hardware_concurrency());
   std::printf(
@@ -276,9 +320,12 @@ int Run(const RunConfig& config) {
       frames_window / wall, frames_window / wall / fleet.size(),
       std::min(config.rate_hz, publish_hz), static_cast<unsigned long long>(min_stream_frames),
       bytes_window / wall / 1e6);
-  std::printf("  skipped         %.1f%% of publications (%.1f%% by the viewers' rate alone)\n",
-              100 * skipped_window / std::max(1.0, frames_window + skipped_window),
-              100 * expected_skip);
+  std::printf("  published       %.2f snapshots/s per session; a stream received %.1f%% of them\n",
+              published_hz, 100 * delivered);
+  std::printf(
+      "  skipped         %.1f%% of what streams could have received (Snapshot.skipped: "
+      "replaced while pending or held above the rate)\n",
+      100 * skipped_window / std::max(1.0, frames_window + skipped_window));
   std::printf(
       "  health          %d calls, %d failed, p50 %.2f ms, p99 %.2f ms, max %.2f ms  "
       "[target p99 <= %.0f ms: %s]\n",
@@ -296,28 +343,32 @@ int Run(const RunConfig& config) {
       u_end.hwm_kb / 1024.0, threads_max);
   std::printf("  CPU             server %.2f cores, client %.2f cores\n", server_cores,
               client_cores);
+  std::printf("  server threads  (cores, by name)\n                  %s\n", threads_text.c_str());
   std::printf(
-      "JSON {\"sessions\":%d,\"particles\":%lld,\"session_rate\":%.1f,\"streams\":%d,"
+      "JSON "
+      "{\"sessions\":%d,\"particles\":%lld,\"field\":\"%s\",\"session_rate\":%.1f,\"streams\":%d,"
       "\"rate_hz\":%.1f,\"channels\":%d,\"window_s\":%.2f,\"open_s\":%.3f,"
       "\"load_before\":\"%s\",\"load_after\":\"%s\","
       "\"streams_ok\":%d,\"ended_by_server\":%d,\"order_violations\":%d,"
       "\"frames_per_s\":%.1f,\"frames_per_s_per_stream\":%.3f,\"min_stream_frames\":%llu,"
-      "\"mb_per_s\":%.2f,\"skipped_pct\":%.2f,\"skipped_pct_by_rate\":%.2f,"
+      "\"mb_per_s\":%.2f,\"published_hz\":%.2f,\"skipped_pct\":%.2f,"
       "\"health_calls\":%d,\"health_failures\":%d,\"health_p50_ms\":%.3f,"
       "\"health_p99_ms\":%.3f,\"health_max_ms\":%.3f,"
       "\"step_rate_min\":%.3f,\"step_rate_mean\":%.3f,\"measured_rate_min\":%.3f,"
       "\"rss_before_streams_mb\":%.1f,\"rss_start_mb\":%.1f,\"rss_max_mb\":%.1f,"
       "\"rss_hwm_mb\":%.1f,\"server_threads_max\":%d,"
-      "\"server_cores\":%.3f,\"client_cores\":%.3f,\"correct\":%s}\n",
-      config.sessions, static_cast<long long>(config.particles), config.session_rate, fleet.size(),
+      "\"server_cores\":%.3f,\"client_cores\":%.3f,\"server_threads\":{%s},"
+      "\"correct\":%s}\n",
+      config.sessions, static_cast<long long>(config.particles),
+      config.rotation_field ? "rotation" : "curl", config.session_rate, fleet.size(),
       config.rate_hz, config.channels, wall, open_seconds, load_before.c_str(), load_after.c_str(),
       totals.ok, totals.ended_by_server, totals.with_order_violations, frames_window / wall,
       frames_window / wall / fleet.size(), static_cast<unsigned long long>(min_stream_frames),
-      bytes_window / wall / 1e6,
-      100 * skipped_window / std::max(1.0, frames_window + skipped_window), 100 * expected_skip,
-      probes.calls, probes.failures, probes.p50_ms, probes.p99_ms, probes.max_ms, rate_min,
-      rate_mean, measured_min, before_streams.rss_kb / 1024.0, u0.rss_kb / 1024.0,
-      rss_max_kb / 1024.0, u_end.hwm_kb / 1024.0, threads_max, server_cores, client_cores,
+      bytes_window / wall / 1e6, published_hz,
+      100 * skipped_window / std::max(1.0, frames_window + skipped_window), probes.calls,
+      probes.failures, probes.p50_ms, probes.p99_ms, probes.max_ms, rate_min, rate_mean,
+      measured_min, before_streams.rss_kb / 1024.0, u0.rss_kb / 1024.0, rss_max_kb / 1024.0,
+      u_end.hwm_kb / 1024.0, threads_max, server_cores, client_cores, threads_json.c_str(),
       correct ? "true" : "false");
   std::fflush(stdout);
   return correct ? 0 : 1;
@@ -340,6 +391,12 @@ int main(int argc, char** argv) {
   config.session_rate = absl::GetFlag(FLAGS_session_rate);
   config.seconds = absl::GetFlag(FLAGS_seconds);
   config.snapshot_every = absl::GetFlag(FLAGS_snapshot_every);
+  const std::string field = absl::GetFlag(FLAGS_field);
+  if (field != "curl" && field != "rotation") {
+    std::fprintf(stderr, "eddy_load: --field must be curl or rotation\n");
+    return 2;
+  }
+  config.rotation_field = field == "rotation";
   const std::string encoding = absl::GetFlag(FLAGS_encoding);
   if (encoding != "float32" && encoding != "quantized16") {
     std::fprintf(stderr, "eddy_load: --encoding must be float32 or quantized16\n");

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -294,6 +295,49 @@ double Quantile(std::vector<double> values, double q) {
   return values[std::min(index, values.size() - 1)];
 }
 
+namespace {
+
+// utime + stime in seconds from a /proc/.../stat text; -1 if unreadable.
+double StatCpuSeconds(const std::string& text) {
+  const size_t paren = text.rfind(')');
+  if (paren == std::string::npos || paren + 2 > text.size()) return -1;
+  // After "pid (comm) ": state is field 3, utime 14, stime 15 (proc(5)).
+  std::istringstream rest(text.substr(paren + 2));
+  std::string field;
+  double ticks = 0;
+  for (int i = 3; i <= 15 && rest >> field; ++i) {
+    if (i >= 14) ticks += std::stod(field);
+  }
+  return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+std::string ReadWhole(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+std::map<std::string, ThreadTimes> ThreadTimesByName(pid_t pid) {
+  std::map<std::string, ThreadTimes> by_name;
+  const std::string dir = absl::StrCat("/proc/", pid, "/task");
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, error)) {
+    std::string name = ReadWhole(entry.path() / "comm");
+    while (!name.empty() && name.back() == '\n') name.pop_back();
+    // schedstat: nanoseconds on a CPU, nanoseconds runnable on a run queue,
+    // time slices (sched-stats.rst).
+    std::istringstream schedstat(ReadWhole(entry.path() / "schedstat"));
+    double running_ns = 0, waiting_ns = 0;
+    if (!(schedstat >> running_ns >> waiting_ns)) continue;
+    ThreadTimes& t = by_name[name];
+    t.running += running_ns / 1e9;
+    t.waiting += waiting_ns / 1e9;
+    ++t.threads;
+  }
+  return by_name;
+}
+
 ProcessUsage ReadProcessUsage(pid_t pid) {
   ProcessUsage u;
   std::ifstream status(absl::StrCat("/proc/", pid, "/status"));
@@ -310,17 +354,8 @@ ProcessUsage ReadProcessUsage(pid_t pid) {
     if (key == "Threads:") u.threads = static_cast<int>(value);
   }
   const std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
-  const size_t paren = text.rfind(')');
-  if (paren == std::string::npos) return u;
-  // After "pid (comm) ": state is field 3, utime 14, stime 15 (proc(5)).
-  std::istringstream rest(text.substr(paren + 2));
-  std::string field;
-  double ticks = 0;
-  for (int i = 3; i <= 15 && rest >> field; ++i) {
-    if (i >= 14) ticks += std::stod(field);
-  }
-  u.cpu_seconds = ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
-  u.ok = true;
+  u.cpu_seconds = StatCpuSeconds(text);
+  u.ok = u.cpu_seconds >= 0;
   return u;
 }
 

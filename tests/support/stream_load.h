@@ -22,6 +22,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <thread>
@@ -205,6 +206,17 @@ struct ProcessUsage {
   int threads = 0;
 };
 ProcessUsage ReadProcessUsage(pid_t pid);
+// Seconds a process's threads ran and waited for a CPU while runnable
+// (/proc/PID/task/TID/schedstat), summed by thread name (.../comm): which
+// threads are busy (gRPC's "default-executo", "nexting_thread", eddyd's
+// "eddy-sim-N") and whether a slow one is starved of CPU (long waits) or
+// blocked (neither running nor waiting).
+struct ThreadTimes {
+  double running = 0;
+  double waiting = 0;
+  int threads = 0;
+};
+std::map<std::string, ThreadTimes> ThreadTimesByName(pid_t pid);
 // This process's user + system CPU seconds (getrusage).
 double SelfCpuSeconds();
 
