@@ -31,6 +31,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -40,8 +41,10 @@
 #include "absl/flags/usage.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/strip.h"
 #include "eddy/v1/sessions.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
+#include "tests/support/child_process.h"
 #include "tests/support/eddyd_process.h"
 #include "tests/support/stream_load.h"
 
@@ -64,6 +67,13 @@ ABSL_FLAG(std::string, encoding, "float32", "Snapshot encoding: float32 or quant
 ABSL_FLAG(double, seconds, 20, "Length of the measured window once every stream receives.");
 ABSL_FLAG(int, health_interval_ms, 20, "Health Check period.");
 ABSL_FLAG(int, health_deadline_ms, 5000, "Health Check deadline (a miss counts as a failure).");
+ABSL_FLAG(bool, health_in_process, false,
+          "Probe health from this process instead of a child process. The child is the default: "
+          "in this process the probe's answer is read by gRPC threads that also carry the 1000 "
+          "streams, so it measures the client's backlog as much as the server's.");
+ABSL_FLAG(std::string, probe_only, "",
+          "Internal: be the health probe child: probe this HOST:PORT for --seconds, print one "
+          "PROBE line.");
 ABSL_FLAG(double, health_p99_target_ms, 50, "Target for the health p99 (reported).");
 ABSL_FLAG(double, rate_tolerance, 0.10, "Target: every session within this of its rate.");
 
@@ -112,6 +122,67 @@ std::vector<SessionReading> ReadSessions(v1::Sessions::Stub* stub,
   }
   return readings;
 }
+
+std::chrono::milliseconds HealthInterval() {
+  return std::chrono::milliseconds(absl::GetFlag(FLAGS_health_interval_ms));
+}
+std::chrono::milliseconds HealthDeadline() {
+  return std::chrono::milliseconds(absl::GetFlag(FLAGS_health_deadline_ms));
+}
+
+// The health probe child (--probe_only): probes for `seconds`, then prints
+// "PROBE calls failures p50 p99 max" (milliseconds) and the first failure.
+int RunProbe(const std::string& address, double seconds) {
+  load::HealthProber prober(address, HealthInterval(), HealthDeadline());
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  prober.Stop();
+  const load::HealthProber::Stats s = prober.stats();
+  std::printf("PROBE %d %d %.4f %.4f %.4f %s\n", s.calls, s.failures, s.p50_ms, s.p99_ms, s.max_ms,
+              s.first_failure.c_str());
+  return 0;
+}
+
+// Health probes over the window, in a child process (the default) or here.
+class HealthProbe {
+ public:
+  HealthProbe(const std::string& address, double seconds) {
+    if (absl::GetFlag(FLAGS_health_in_process)) {
+      in_process_.emplace(address, HealthInterval(), HealthDeadline());
+      return;
+    }
+    child_.emplace(std::vector<std::string>{
+        "/proc/self/exe", absl::StrCat("--probe_only=", address),
+        absl::StrCat("--seconds=", seconds),
+        absl::StrCat("--health_interval_ms=", absl::GetFlag(FLAGS_health_interval_ms)),
+        absl::StrCat("--health_deadline_ms=", absl::GetFlag(FLAGS_health_deadline_ms))});
+  }
+
+  // Waits for the probes to end; their figures (failures = -1 if the child
+  // printed none).
+  load::HealthProber::Stats Finish() {
+    if (in_process_) {
+      in_process_->Stop();
+      return in_process_->stats();
+    }
+    load::HealthProber::Stats s;
+    s.failures = -1;
+    child_->Wait(HealthDeadline() + std::chrono::seconds(30));
+    std::istringstream out(child_->Stdout());
+    std::string tag;
+    if (out >> tag >> s.calls >> s.failures >> s.p50_ms >> s.p99_ms >> s.max_ms && tag == "PROBE") {
+      std::getline(out, s.first_failure);
+      s.first_failure = std::string(absl::StripAsciiWhitespace(s.first_failure));
+    } else {
+      s.failures = -1;
+      s.first_failure = "the probe child printed no result: " + child_->Stderr();
+    }
+    return s;
+  }
+
+ private:
+  std::optional<load::HealthProber> in_process_;
+  std::optional<testing::Child> child_;
+};
 
 struct RunConfig {
   int sessions, viewers, channels;
@@ -182,9 +253,7 @@ int Run(const RunConfig& config) {
 
   // --- The measured window ---
   const std::string load_before = LoadAverage();
-  load::HealthProber health(address,
-                            std::chrono::milliseconds(absl::GetFlag(FLAGS_health_interval_ms)),
-                            std::chrono::milliseconds(absl::GetFlag(FLAGS_health_deadline_ms)));
+  HealthProbe health(address, config.seconds);
   const std::vector<uint64_t> frames0 = fleet.FramesPerStream();
   const load::FleetCounters c0 = fleet.Counters();
   const std::vector<SessionReading> sessions0 = ReadSessions(control.get(), ids);
@@ -222,7 +291,7 @@ int Run(const RunConfig& config) {
   const std::vector<SessionReading> sessions1 = ReadSessions(control.get(), ids);
   const load::FleetCounters c1 = fleet.Counters();
   const std::vector<uint64_t> frames1 = fleet.FramesPerStream();
-  health.Stop();
+  const load::HealthProber::Stats probes = health.Finish();
   const std::string load_after = LoadAverage();
   const double wall = std::chrono::duration<double>(t1 - t0).count();
 
@@ -235,7 +304,6 @@ int Run(const RunConfig& config) {
     return 2;
   }
   const load::FleetTotals totals = load::Summarize(fleet.Results());
-  const load::HealthProber::Stats probes = health.stats();
 
   // --- Figures ---
   const double frames_window = static_cast<double>(c1.frames - c0.frames);
@@ -296,6 +364,7 @@ int Run(const RunConfig& config) {
   const double server_cores = (u1.cpu_seconds - u0.cpu_seconds) / wall;
   const double client_cores = (self1 - self0) / wall;
   const bool correct = totals.ok == totals.streams && probes.failures == 0;
+  const char* probe_where = absl::GetFlag(FLAGS_health_in_process) ? "in-process" : "child";
   const bool health_target = probes.p99_ms <= absl::GetFlag(FLAGS_health_p99_target_ms);
   const bool rate_target =
       rate_min >= config.session_rate * (1 - absl::GetFlag(FLAGS_rate_tolerance));
@@ -327,10 +396,11 @@ int Run(const RunConfig& config) {
       "replaced while pending or held above the rate)\n",
       100 * skipped_window / std::max(1.0, frames_window + skipped_window));
   std::printf(
-      "  health          %d calls, %d failed, p50 %.2f ms, p99 %.2f ms, max %.2f ms  "
-      "[target p99 <= %.0f ms: %s]\n",
-      probes.calls, probes.failures, probes.p50_ms, probes.p99_ms, probes.max_ms,
-      absl::GetFlag(FLAGS_health_p99_target_ms), health_target ? "met" : "MISSED");
+      "  health          %d calls (%s), %d failed, p50 %.2f ms, p99 %.2f ms, max %.2f ms  "
+      "[target p99 <= %.0f ms: %s]%s%s\n",
+      probes.calls, probe_where, probes.failures, probes.p50_ms, probes.p99_ms, probes.max_ms,
+      absl::GetFlag(FLAGS_health_p99_target_ms), health_target ? "met" : "MISSED",
+      probes.first_failure.empty() ? "" : "; first failure: ", probes.first_failure.c_str());
   std::printf(
       "  step rate       min %.2f, mean %.2f steps/s (target %.0f); measured_rate min "
       "%.2f  [target within %.0f%%: %s]\n",
@@ -352,7 +422,7 @@ int Run(const RunConfig& config) {
       "\"streams_ok\":%d,\"ended_by_server\":%d,\"order_violations\":%d,"
       "\"frames_per_s\":%.1f,\"frames_per_s_per_stream\":%.3f,\"min_stream_frames\":%llu,"
       "\"mb_per_s\":%.2f,\"published_hz\":%.2f,\"skipped_pct\":%.2f,"
-      "\"health_calls\":%d,\"health_failures\":%d,\"health_p50_ms\":%.3f,"
+      "\"health_probe\":\"%s\",\"health_calls\":%d,\"health_failures\":%d,\"health_p50_ms\":%.3f,"
       "\"health_p99_ms\":%.3f,\"health_max_ms\":%.3f,"
       "\"step_rate_min\":%.3f,\"step_rate_mean\":%.3f,\"measured_rate_min\":%.3f,"
       "\"rss_before_streams_mb\":%.1f,\"rss_start_mb\":%.1f,\"rss_max_mb\":%.1f,"
@@ -365,11 +435,11 @@ int Run(const RunConfig& config) {
       totals.ok, totals.ended_by_server, totals.with_order_violations, frames_window / wall,
       frames_window / wall / fleet.size(), static_cast<unsigned long long>(min_stream_frames),
       bytes_window / wall / 1e6, published_hz,
-      100 * skipped_window / std::max(1.0, frames_window + skipped_window), probes.calls,
-      probes.failures, probes.p50_ms, probes.p99_ms, probes.max_ms, rate_min, rate_mean,
-      measured_min, before_streams.rss_kb / 1024.0, u0.rss_kb / 1024.0, rss_max_kb / 1024.0,
-      u_end.hwm_kb / 1024.0, threads_max, server_cores, client_cores, threads_json.c_str(),
-      correct ? "true" : "false");
+      100 * skipped_window / std::max(1.0, frames_window + skipped_window), probe_where,
+      probes.calls, probes.failures, probes.p50_ms, probes.p99_ms, probes.max_ms, rate_min,
+      rate_mean, measured_min, before_streams.rss_kb / 1024.0, u0.rss_kb / 1024.0,
+      rss_max_kb / 1024.0, u_end.hwm_kb / 1024.0, threads_max, server_cores, client_cores,
+      threads_json.c_str(), correct ? "true" : "false");
   std::fflush(stdout);
   return correct ? 0 : 1;
 }
@@ -382,6 +452,9 @@ int main(int argc, char** argv) {
       "Many WatchSession streams on one eddyd: order, health latency, RSS, step rate.\n"
       "Usage: eddy_load [--sessions=16] [--viewers=1000] [--particles=256] [--seconds=20] ...");
   absl::ParseCommandLine(argc, argv);
+  if (!absl::GetFlag(FLAGS_probe_only).empty()) {
+    return eddy::RunProbe(absl::GetFlag(FLAGS_probe_only), absl::GetFlag(FLAGS_seconds));
+  }
   eddy::RunConfig config;
   config.sessions = absl::GetFlag(FLAGS_sessions);
   config.viewers = absl::GetFlag(FLAGS_viewers);
