@@ -53,6 +53,10 @@ ABSL_FLAG(int, server_pid, 0, "With --server: its process id, for RSS and CPU (0
 ABSL_FLAG(std::string, eddyd, EDDYD_PATH, "The eddyd binary to start.");
 ABSL_FLAG(std::vector<std::string>, eddyd_args, {},
           "Extra eddyd flags, comma-separated (e.g. --threads=2,--max_viewers=128).");
+ABSL_FLAG(
+    std::vector<std::string>, eddyd_wrapper, {},
+    "A command eddyd runs under, comma-separated (a path: /usr/bin/env,MALLOC_ARENA_MAX=1); it "
+    "must exec eddyd in its own process, as env does, so RSS and CPU are eddyd's.");
 ABSL_FLAG(int, sessions, 16, "Sessions to create.");
 ABSL_FLAG(int, viewers, 1000, "WatchSession streams in total, spread evenly over the sessions.");
 ABSL_FLAG(int, channels, 16, "Client channels (separate HTTP/2 connections) for the streams.");
@@ -199,7 +203,8 @@ int Run(const RunConfig& config) {
   std::string address = absl::GetFlag(FLAGS_server);
   pid_t pid = absl::GetFlag(FLAGS_server_pid);
   if (address.empty()) {
-    child.emplace(absl::GetFlag(FLAGS_eddyd), absl::GetFlag(FLAGS_eddyd_args));
+    child.emplace(absl::GetFlag(FLAGS_eddyd), absl::GetFlag(FLAGS_eddyd_args),
+                  absl::GetFlag(FLAGS_eddyd_wrapper));
     if (child->address().empty()) {
       std::fprintf(stderr, "eddy_load: eddyd did not start:\n%s\n", child->log().c_str());
       return 2;
