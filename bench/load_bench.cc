@@ -42,6 +42,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/strip.h"
+#include "absl/synchronization/mutex.h"
 #include "eddy/v1/sessions.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "tests/support/child_process.h"
@@ -109,20 +110,44 @@ struct SessionReading {
   Clock::time_point at;
 };
 
+// Reads every session at once (asynchronous calls): GetSession answers
+// between two steps of its session, so on a starved machine sequential
+// calls add up to seconds and would stretch the sampling ticks.
 std::vector<SessionReading> ReadSessions(v1::Sessions::Stub* stub,
                                          const std::vector<std::string>& ids) {
-  std::vector<SessionReading> readings;
-  for (const std::string& id : ids) {
+  struct Call {
+    std::unique_ptr<grpc::ClientContext> context = Context(std::chrono::seconds(5));
     v1::GetSessionRequest request;
-    request.set_id(id);
     v1::Session session;
-    SessionReading r;
-    r.ok = stub->GetSession(Context(std::chrono::seconds(5)).get(), request, &session).ok();
-    r.at = Clock::now();
-    r.step = session.step();
-    r.measured_rate = session.measured_rate();
-    r.published = session.snapshots_published();
-    readings.push_back(r);
+    SessionReading reading;
+  };
+  std::vector<Call> calls(ids.size());
+  absl::Mutex mu;
+  size_t pending = ids.size();
+  for (size_t i = 0; i < ids.size(); ++i) {
+    Call& call = calls[i];
+    call.request.set_id(ids[i]);
+    stub->async()->GetSession(call.context.get(), &call.request, &call.session,
+                              [&call, &mu, &pending](grpc::Status status) {
+                                call.reading.ok = status.ok();
+                                call.reading.at = Clock::now();
+                                absl::MutexLock lock(&mu);
+                                --pending;
+                              });
+  }
+  {
+    // Every call ends by its deadline; the callbacks touch `calls` and `mu`,
+    // so this waits for all of them.
+    absl::MutexLock lock(&mu);
+    mu.Await(absl::Condition(
+        +[](size_t* n) { return *n == 0; }, &pending));
+  }
+  std::vector<SessionReading> readings;
+  for (Call& call : calls) {
+    call.reading.step = call.session.step();
+    call.reading.measured_rate = call.session.measured_rate();
+    call.reading.published = call.session.snapshots_published();
+    readings.push_back(call.reading);
   }
   return readings;
 }
@@ -280,7 +305,8 @@ int Run(const RunConfig& config) {
     threads_max = std::max(threads_max, u.threads);
     const std::vector<SessionReading> now = ReadSessions(control.get(), ids);
     // measured_rate covers "the last few seconds": skip the first samples.
-    for (size_t i = 0; i < ids.size() && tick >= 3; ++i) {
+    const bool rate_settled = Clock::now() - t0 >= std::chrono::seconds(3);
+    for (size_t i = 0; i < ids.size() && rate_settled; ++i) {
       if (now[i].ok) min_measured[i] = std::min(min_measured[i], now[i].measured_rate);
     }
     const load::FleetCounters c = fleet.Counters();
