@@ -81,7 +81,6 @@ eddy_add_library(eddy_service
     service/sessions_service.cc
     service/server.cc
     service/fields_service.cc
-    service/health.cc
     service/studies_service.cc
     service/tls.cc
   PUBLIC_LIBS eddy_proto eddy_store eddy_sim eddy_analysis eddy_field eddy_integrate eddy_util gRPC::grpc++

@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
+#include "grpcpp/health_check_service_interface.h"
 #include "grpcpp/security/server_credentials.h"
 #include "grpcpp/server_builder.h"
 #include "server/field/simd.h"
@@ -32,6 +33,7 @@ bool IsLoopbackListenAddress(const std::string& listen) {
 }
 
 absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& options) {
+  grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
 
   std::unique_ptr<EddyServer> s(new EddyServer());
@@ -92,9 +94,6 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
   builder.RegisterService(s->sessions_service_.get());
   builder.RegisterService(s->fields_service_.get());
   builder.RegisterService(s->studies_service_.get());
-  // Our own health service rather than gRPC's default (health.h says why).
-  s->health_ = std::make_unique<HealthService>();
-  builder.RegisterService(s->health_.get());
   s->server_ = builder.BuildAndStart();
   if (s->server_ == nullptr || s->port_ == 0) {
     s->manager_->Shutdown();
@@ -107,7 +106,7 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
   } else {
     s->owner_ = options.advertise;
   }
-  s->health_->SetServing(true);
+  s->server_->GetHealthCheckService()->SetServingStatus(true);
   LogEvent("listening on %s (port %d), %d simulation workers, owner %s, simd=%s", options.listen,
            s->port_, workers, s->owner_, SimdTargetName(CurrentSimdTarget()));
   if (!IsLoopbackListenAddress(options.listen)) {
@@ -160,7 +159,7 @@ void EddyServer::Shutdown(absl::Duration grace) {
     return;
   }
   LogEvent("shutting down (grace %s)", absl::FormatDuration(grace));
-  health_->SetServing(false);
+  server_->GetHealthCheckService()->SetServingStatus(false);
   const absl::Time deadline = absl::Now() + grace;
   // Streams first, so they end with UNAVAILABLE rather than being cut at
   // the deadline; then the calls in flight get until the deadline to finish.

@@ -1,6 +1,6 @@
 // EddyServer: one eddyd replica — the gRPC server with the Sessions,
 // Fields and Studies services, the standard health service
-// (grpc.health.v1, health.h) and server reflection, over a SessionManager;
+// (grpc.health.v1) and server reflection, over a SessionManager;
 // optionally TLS (tls.h) and bearer tokens with roles (auth.h), both
 // reloadable while it serves (ReloadSecurity, on SIGHUP).
 //
@@ -24,7 +24,6 @@
 #include "server/service/auth.h"
 #include "server/service/call_tracker.h"
 #include "server/service/fields_service.h"
-#include "server/service/health.h"
 #include "server/service/limits.h"
 #include "server/service/session_manager.h"
 #include "server/service/sessions_service.h"
@@ -102,7 +101,6 @@ class EddyServer {
   std::unique_ptr<SessionsService> sessions_service_;
   std::unique_ptr<FieldsService> fields_service_;
   std::unique_ptr<StudiesService> studies_service_;
-  std::unique_ptr<HealthService> health_;  // outlives server_ (its Watch streams)
   std::unique_ptr<grpc::Server> server_;
 };
 

@@ -21,9 +21,6 @@ target_compile_definitions(eddyd_simd_test PRIVATE EDDYD_PATH="$<TARGET_FILE:edd
 # The service's conversions, without a server.
 eddy_add_test(convert_test SOURCES convert_test.cc LIBS eddy_service)
 
-# grpc.health.v1 (server/service/health.h): Check and Watch.
-eddy_add_test(health_test SOURCES health_test.cc LIBS eddy_service)
-
 # The whole EddyServer: rules shared by every RPC.
 eddy_add_test(server_test SOURCES server_test.cc LIBS eddy_service)
 
