@@ -7,22 +7,27 @@
 // --channels HTTP/2 connections (gRPC's callback client API, one
 // ClientReadReactor per stream), and once every stream has its first frame
 // measures for --seconds: frames and bytes received, skipped snapshots,
-// grpc.health.v1 Check latency every --health_interval_ms on its own
-// connection, the server's RSS (VmRSS sampled every second, VmHWM at the
-// end) and CPU (/proc/PID/stat), this process's CPU, and each session's
-// step rate (step delta over the window, and GetSession's measured_rate).
-// Every stream is checked: strictly increasing sequences, well-formed
-// snapshots, open until we cancel it.
+// snapshots published per session, grpc.health.v1 Check latency every
+// --health_interval_ms from a child process on its own connection, the
+// server's RSS (VmRSS sampled every second, VmHWM at the end) and CPU
+// (/proc/PID/stat), each server thread's running and run-queue time by
+// name (/proc/PID/task/*/schedstat), this process's CPU, and each
+// session's step rate (step delta over the window, and GetSession's
+// measured_rate). Every stream is checked: strictly increasing sequences,
+// well-formed snapshots, open until we cancel it.
 //
 //   eddy_load                                  # 16 sessions x 62-63 viewers
 //   eddy_load --particles=10000
+//   eddy_load --particles=10000 --field=rotation   # cheap simulation
 //   eddy_load --server=127.0.0.1:50051 --server_pid=1234
 //   eddy_load --eddyd_args=--threads=2,--max_viewers=128
 //
 // Prints a summary for people and one line starting with "JSON " for
-// scripts. Exit status: 0 when every stream and every health probe was
-// correct, 1 otherwise (the timing targets are reported, not enforced:
-// they depend on the machine), 2 on a setup failure.
+// scripts; its "server_threads" maps a thread name to [threads, cores
+// running, cores' worth of time waiting for a CPU]. Exit status: 0 when
+// every stream and every health probe was correct, 1 otherwise (the timing
+// targets are reported, not enforced: they depend on the machine), 2 on a
+// setup failure.
 
 #include <algorithm>
 #include <chrono>
