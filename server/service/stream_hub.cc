@@ -79,7 +79,7 @@ WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
   }
   if (pending_ == nullptr) return Action::kNone;
   const absl::Time now = absl::Now();
-  const absl::Time allowed = last_write_ + min_interval_;
+  const absl::Time allowed = next_write_;
   if (now < allowed) {  // above this viewer's rate
     if (alarm_armed_) return Action::kNone;
     alarm_armed_ = true;
@@ -105,7 +105,14 @@ WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
   in_flight_skipped_ = skipped;
   next_chunk_ = 1;
   writing_ = true;
-  last_write_ = now;
+  // The viewer's rate as a schedule, not an interval after the last write:
+  // a write that starts a little late (alarm or network jitter) does not
+  // push the next one back, so a 30 Hz viewer of a 30 Hz session gets
+  // every snapshot. After a longer delay the schedule restarts, never
+  // allowing two writes closer than half an interval.
+  next_write_ = next_write_ == absl::InfinitePast()
+                    ? now + min_interval_
+                    : std::max(next_write_ + min_interval_, now + min_interval_ / 2);
   ++sent_;
   return Action::kWrite;
 }

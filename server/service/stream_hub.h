@@ -136,7 +136,8 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   uint64_t last_sequence_ ABSL_GUARDED_BY(mu_) = 0;
   uint64_t skipped_total_ ABSL_GUARDED_BY(mu_) = 0;
   uint64_t sent_ ABSL_GUARDED_BY(mu_) = 0;
-  absl::Time last_write_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
+  // When the next snapshot may start (the viewer's max_rate_hz).
+  absl::Time next_write_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
 };
 
 // Created with std::make_shared (its dispatch alarm keeps it alive).
