@@ -1,5 +1,7 @@
-# eddy-web: the browser gateway (gRPC client of eddyd). The page's files in
-# assets/ are compiled in, so the binary serves them with nothing beside it.
+# eddy-web: the browser gateway (HTTP and WebSocket via Boost.Beast,
+# header-only; gRPC client of eddyd). The page's files in assets/ are
+# compiled in, so the binary serves them with nothing beside it.
+find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
 
 set(eddy_web_assets
@@ -24,7 +26,11 @@ eddy_add_library(eddy_web
     eddyd_channels.cc
     watch_hub.cc
     http_api.cc
+    gateway_server.cc
     ${eddy_web_assets_cc}
   PUBLIC_LIBS eddy_proto eddy_client_common gRPC::grpc++ protobuf::libprotobuf
               absl::status absl::statusor absl::strings absl::synchronization absl::time
-  PRIVATE_LIBS Threads::Threads absl::str_format)
+  PRIVATE_LIBS Boost::headers Threads::Threads absl::str_format)
+
+add_executable(eddy-web main.cc)
+target_link_libraries(eddy-web PRIVATE eddy_web eddy_cli eddy_warnings)
