@@ -103,14 +103,15 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
 
   void OnFrame(Frame frame) {
     if (closing_) return;
+    // Counted here rather than when the next write starts: a browser that
+    // has stopped reading never starts one.
+    if (queue_.has_pending()) ++shared_.counters->frames_skipped;
     if (std::optional<Frame> now = queue_.Push(std::move(frame))) StartWrite(std::move(*now));
   }
 
   void StartWrite(Frame frame) {
     FrameHeader header = frame->header;
-    const uint64_t skipped = queue_.TakeSkipped();
-    header.skipped += skipped;
-    shared_.counters->frames_skipped += skipped;
+    header.skipped += queue_.TakeSkipped();
     header_bytes_ = EncodeFrameHeader(header);
     in_flight_ = std::move(frame);
     ws_.binary(true);
