@@ -1,0 +1,18 @@
+# eddy-web without a browser: the frame format, the latest-wins queue and
+# JSON (pure); HttpApi's routes; WatchHub and the WebSocket against a real
+# eddyd (tests/support/eddyd_process.h) with Beast's WebSocket client.
+# browser_test.py drives the real page in headless Chromium (Selenium).
+find_package(Boost 1.74 REQUIRED)
+
+eddy_add_library(eddy_web_test_support
+  SOURCES web_test_support.cc
+  PUBLIC_LIBS eddy_web eddy_test_support eddy_proto gRPC::grpc++
+  PRIVATE_LIBS Boost::headers absl::strings)
+
+eddy_add_test(web_frame_format_test SOURCES frame_format_test.cc LIBS eddy_web)
+eddy_add_test(web_http_api_test SOURCES http_api_test.cc LIBS eddy_web_test_support)
+eddy_add_test(web_gateway_test SOURCES gateway_test.cc LIBS eddy_web_test_support)
+foreach(t web_http_api_test web_gateway_test)
+  add_dependencies(${t} eddyd)
+  target_compile_definitions(${t} PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
+endforeach()
