@@ -267,8 +267,6 @@ void main() { colour = u_colour; }`;
     gl.bindVertexArray(outline.vao);
     gl.uniform4f(lines.u.u_colour, 0.55, 0.6, 0.68, 0.6);
     gl.drawArrays(gl.LINES, 0, outline.domain);
-    gl.uniform4f(lines.u.u_colour, 1.0, 0.45, 0.35, 0.95);
-    if (outline.obstacles > 0) gl.drawArrays(gl.LINES, outline.domain, outline.obstacles);
 
     gl.useProgram(points.p);
     gl.uniformMatrix4fv(points.u.u_mvp, false, mvp);
@@ -286,6 +284,11 @@ void main() { colour = u_colour; }`;
       gl.bindVertexArray(f.vao);
       gl.drawArrays(gl.POINTS, 0, f.count);
     }
+    // Obstacles last, over the particles: they are what the flow goes around.
+    gl.useProgram(lines.p);
+    gl.bindVertexArray(outline.vao);
+    gl.uniform4f(lines.u.u_colour, 1.0, 0.45, 0.35, 0.95);
+    if (outline.obstacles > 0) gl.drawArrays(gl.LINES, outline.domain, outline.obstacles);
     gl.bindVertexArray(null);
     ++stats.draws;
     requestAnimationFrame(draw);
