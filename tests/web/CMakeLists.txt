@@ -16,3 +16,24 @@ foreach(t web_http_api_test web_gateway_test)
   add_dependencies(${t} eddyd)
   target_compile_definitions(${t} PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
 endforeach()
+
+# The page in headless Chromium (tests/web/browser_test.py): particles drawn
+# and moving, the pause/step buttons acting on eddyd, a stalled WebSocket
+# peer not slowing the browser, the screenshot button. Debian's python3 for
+# its selenium module; skipped (77) without selenium or chromium. Serial:
+# a browser on SwiftShader uses whole cores, and the stalled-peer case
+# compares two rates measured in one run.
+set(eddy_browser_cases
+  PageShowsMovingParticles page
+  PauseAndStepButtonsActOnTheSession pause
+  StalledPeerDoesNotSlowTheBrowser stalled
+  ScreenshotButtonDownloadsAPng screenshot)
+while(eddy_browser_cases)
+  list(POP_FRONT eddy_browser_cases name case)
+  add_test(NAME WebBrowser.${name}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py
+                   --eddyd $<TARGET_FILE:eddyd> --eddy $<TARGET_FILE:eddy>
+                   --eddy-web $<TARGET_FILE:eddy-web> ${case})
+  set_tests_properties(WebBrowser.${name} PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+endwhile()
