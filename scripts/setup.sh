@@ -19,6 +19,10 @@ packages=(
   # eddy-view: SDL2 window, OpenGL via Mesa (EGL surfaceless offscreen), and
   # Xvfb + xdotool for its windowed-mode test.
   libsdl2-dev libgl-dev libegl-dev libgl1-mesa-dri libegl-mesa0 libglx-mesa0 xvfb xdotool
+  # eddy-web: Boost.Beast (header-only) for HTTP and WebSocket; its browser
+  # tests run the page in headless Chromium through Selenium (Debian's
+  # python3 module, so /usr/bin/python3 runs them).
+  libboost-dev chromium chromium-driver python3-selenium
 )
 scripts/install-packages.sh "${packages[@]}"
 
