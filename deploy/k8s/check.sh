@@ -13,7 +13,9 @@
 #      --replica/--advertise use the downward-API POD_NAME/NAMESPACE, and
 #      terminationGracePeriodSeconds > preStop sleep + --shutdown_grace,
 #      --threads = the CPU limit, and --max_sessions x --max_particles x
-#      ~100 B per particle fits the memory limit.
+#      ~100 B per particle fits the memory limit; eddy-web's Deployment has
+#      a Service, /healthz probes on its http port, and reaches eddyd through
+#      the headless Service over TLS with mounted files.
 # Not checked: admission (quotas, policies, webhooks), the image's existence,
 # scheduling, and anything that needs an API server.
 set -euo pipefail
@@ -57,6 +59,7 @@ const models = {
   "v1/Namespace": (await import("kubernetes-models/v1")).Namespace,
   "v1/Service": (await import("kubernetes-models/v1")).Service,
   "apps/v1/StatefulSet": (await import("kubernetes-models/apps/v1")).StatefulSet,
+  "apps/v1/Deployment": (await import("kubernetes-models/apps/v1")).Deployment,
   "policy/v1/PodDisruptionBudget": (await import("kubernetes-models/policy/v1")).PodDisruptionBudget,
 };
 for (const d of docs) {
@@ -101,6 +104,7 @@ const decls = {
   "v1/Namespace": "kubernetes-models/v1/Namespace.d.ts",
   "v1/Service": "kubernetes-models/v1/Service.d.ts",
   "apps/v1/StatefulSet": "kubernetes-models/apps/v1/StatefulSet.d.ts",
+  "apps/v1/Deployment": "kubernetes-models/apps/v1/Deployment.d.ts",
   "policy/v1/PodDisruptionBudget": "kubernetes-models/policy/v1/PodDisruptionBudget.d.ts",
 };
 for (const d of docs) {
@@ -121,7 +125,7 @@ for (const sts of byKind("StatefulSet")) {
   if (!headless) fail(`serviceName ${sts.spec.serviceName} is not a Service here`);
   else if (headless.spec.clusterIP !== "None") fail(`Service ${headless.metadata.name} is not headless`);
   if (!subset(sts.spec.selector.matchLabels, labels)) fail("StatefulSet selector does not match its pods");
-  for (const s of byKind("Service"))
+  for (const s of byKind("Service").filter((s) => s.metadata.labels["app.kubernetes.io/name"] === "eddyd"))
     if (!subset(s.spec.selector, labels)) fail(`Service ${s.metadata.name} selects no eddyd pod`);
   for (const p of byKind("PodDisruptionBudget"))
     if (!subset(p.spec.selector.matchLabels, labels)) fail(`PDB ${p.metadata.name} selects no eddyd pod`);
@@ -167,7 +171,42 @@ for (const sts of byKind("StatefulSet")) {
   const threads = Number(arg("threads") || 0);
   if (threads && String(c.resources.limits.cpu) !== String(threads)) fail(`--threads ${threads} != cpu limit ${c.resources.limits.cpu}`);
 }
+// eddy-web: a Service selecting its pods, HTTP probes on its port, --server
+// naming the headless eddyd Service (so session ids route to pod names) with
+// TLS trusting the mounted CA and a mounted token.
+for (const dep of byKind("Deployment")) {
+  const pod = dep.spec.template;
+  const labels = pod.metadata.labels;
+  if (!subset(dep.spec.selector.matchLabels, labels)) fail(`Deployment ${dep.metadata.name} selector does not match its pods`);
+  if (!byKind("Service").some((s) => subset(s.spec.selector, labels) && Object.keys(s.spec.selector || {}).length))
+    fail(`no Service selects the ${dep.metadata.name} pods`);
+  const c = pod.spec.containers[0];
+  const arg = (f) => { const a = (c.args || []).find((a) => a.startsWith(`--${f}=`)); return a && a.slice(f.length + 3); };
+  const http = (c.ports || []).find((p) => p.name === "http");
+  if (!http) fail(`${dep.metadata.name}: no port named http`);
+  if (arg("listen") !== `0.0.0.0:${http && http.containerPort}`) fail(`${dep.metadata.name}: --listen is not 0.0.0.0:${http && http.containerPort}`);
+  for (const probe of ["readinessProbe", "livenessProbe"]) {
+    const p = c[probe];
+    if (!(p && p.httpGet && p.httpGet.path === "/healthz" && (p.httpGet.port === "http" || p.httpGet.port === (http && http.containerPort))))
+      fail(`${dep.metadata.name}: ${probe} is not GET /healthz on the http port`);
+  }
+  const headless = byKind("Service").find((s) => s.spec.clusterIP === "None");
+  const server = arg("server") || "";
+  if (!headless || !server.startsWith(`${headless.metadata.name}.$(NAMESPACE).svc.cluster.local:`))
+    fail(`${dep.metadata.name}: --server=${server} is not the headless eddyd Service`);
+  const env = Object.fromEntries((c.env || []).map((e) => [e.name, e.valueFrom && e.valueFrom.fieldRef && e.valueFrom.fieldRef.fieldPath]));
+  if (env.NAMESPACE !== "metadata.namespace") fail(`${dep.metadata.name}: NAMESPACE is not from the downward API`);
+  for (const f of ["tls-ca", "tls-cert", "tls-key", "token-file"]) {
+    const v = arg(f);
+    if (v && !(c.volumeMounts || []).some((m) => v.startsWith(m.mountPath + "/")))
+      fail(`${dep.metadata.name}: --${f}=${v} is not on a mounted volume`);
+  }
+  if (!arg("tls-ca")) fail(`${dep.metadata.name}: no --tls-ca (eddyd serves TLS only)`);
+  if (!c.resources || !c.resources.limits) fail(`${dep.metadata.name}: no resource limits`);
+  else console.log(`check: Deployment ${dep.metadata.name} ok`);
+}
 if (!byKind("StatefulSet").length) fail("no StatefulSet");
+if (!byKind("Deployment").length) fail("no Deployment (eddy-web)");
 if (!byKind("PodDisruptionBudget").length) fail("no PodDisruptionBudget");
 if (bad) process.exit(1);
 console.log("check: all ok");

@@ -7,6 +7,7 @@ resources:
   - service.yaml
   - statefulset.yaml
   - pdb.yaml
+  - eddy-web.yaml
 images:
   - name: eddy
     newName: registry.example.com/eddy/eddy   # where CI pushes the image
