@@ -1,7 +1,8 @@
-# One host: eddyd plus an example client run.
+# One host: eddyd, the browser gateway, and an example client run.
 #   docker compose -f deploy/compose.yaml up --build      (or podman compose)
 # The client waits until eddyd's health check passes, runs a few eddy
-# commands and exits; eddyd keeps serving on localhost:50051.
+# commands and exits; eddyd keeps serving on localhost:50051 and eddy-web
+# on http://localhost:8080/ (the session list; create one there).
 services:
   eddyd:
     image: eddy:latest
@@ -22,6 +23,28 @@ services:
       timeout: 3s
       retries: 3
       start_period: 5s
+    read_only: true
+    cap_drop: [ALL]
+    security_opt: ["no-new-privileges:true"]
+    restart: unless-stopped
+
+  eddy-web:
+    image: eddy:latest          # the same image ships eddy-web
+    depends_on:
+      eddyd:
+        condition: service_healthy
+    entrypoint: ["eddy-web"]
+    command: ["--listen=0.0.0.0:8080", "--server=eddyd:50051"]
+    ports:
+      - "127.0.0.1:8080:8080"
+    init: false                 # eddy-web handles SIGTERM itself (exits 0)
+    stop_signal: SIGTERM
+    healthcheck:                # GET /healthz with bash's /dev/tcp (no curl in the image)
+      test: ["CMD", "bash", "-c",
+             "exec 3<>/dev/tcp/127.0.0.1/8080 && printf 'GET /healthz HTTP/1.0\\r\\n\\r\\n' >&3 && grep -q '^ok' <&3"]
+      interval: 10s
+      timeout: 3s
+      retries: 3
     read_only: true
     cap_drop: [ALL]
     security_opt: ["no-new-privileges:true"]

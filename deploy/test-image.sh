@@ -14,6 +14,8 @@
 #      (its id names the replica), a few frames are watched; the image's own
 #      CLI (the HEALTHCHECK command) answers too; then SIGTERM with a stream
 #      open: eddyd must exit 0 within --shutdown_grace (plus slack);
+#      the image's eddy-web in front of it serves its page and a JSON
+#      endpoint to the host, and exits 0 on SIGTERM;
 #   5. the state volume: eddyd runs with --state_dir on a host directory
 #      mounted at /var/lib/eddy; a second container run on the same volume
 #      restores the session at the step of its final checkpoint.
@@ -50,12 +52,13 @@ replica=eddyci$$                          # unique: also finds the eddyd pid
 work=$(mktemp -d /tmp/eddy-test-image.XXXXXX)
 
 # ---- cleanup (containers, images, tags we made; never the cached tarball)
-base_ctr="" run_ctr="" run_pid="" server_pid="" watch_pid="" tagged_base=0
+base_ctr="" run_ctr="" run_pid="" server_pid="" watch_pid="" web_pid="" tagged_base=0
 images_before=""
 cleanup() {
   local rc=$?
   set +e
   [ -n "$watch_pid" ] && kill "$watch_pid" 2>/dev/null
+  [ -n "$web_pid" ] && kill "$web_pid" 2>/dev/null
   [ -n "$server_pid" ] && kill -KILL "$server_pid" 2>/dev/null
   if [ -n "$run_pid" ] && kill -0 "$run_pid" 2>/dev/null; then
     kill "$run_pid" 2>/dev/null
@@ -161,6 +164,7 @@ checks = {
     "non-root user": c.get("User") not in (None, "", "root", "0", "0:0"),
     "ENTRYPOINT [eddyd]": c.get("Entrypoint") == ["eddyd"],
     "EXPOSE 50051": bool({"50051", "50051/tcp"} & set(c.get("ExposedPorts") or {})),
+    "EXPOSE 8080 (eddy-web)": bool({"8080", "8080/tcp"} & set(c.get("ExposedPorts") or {})),
     "STOPSIGNAL SIGTERM": c.get("StopSignal") == "SIGTERM",
     "HEALTHCHECK eddy health": "health" in " ".join((c.get("Healthcheck") or {}).get("Test") or []),
 }
@@ -244,6 +248,39 @@ eddy watch "$id" --frames 3 >"$work/watch.out" 2>&1 || { cat "$work/watch.out" >
 [ -s "$work/watch.out" ] || fail "watch printed nothing"
 log "watched 3 frames ($(wc -l <"$work/watch.out") lines)"
 phase "served health, session, watch"
+
+# ---- 4b. the image's eddy-web in front of that eddyd: its page and a JSON
+# endpoint from the host (the binary frames are tests/web's business).
+web_port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+timeout 300 buildah run --isolation chroot --network host "$run_ctr" -- \
+  eddy-web --listen=127.0.0.1:"$web_port" --server="$server" </dev/null >"$work/web.log" 2>&1 &
+web_pid=$!
+python3 - "$web_port" "$id" <<'EOF' || { cat "$work/web.log" >&2; fail "eddy-web from the image"; }
+import json, sys, time, urllib.parse, urllib.request
+port, sid = sys.argv[1], sys.argv[2]
+base = "http://127.0.0.1:" + port
+for _ in range(150):  # <= 30 s
+    try:
+        if urllib.request.urlopen(base + "/healthz", timeout=2).read() == b"ok\n":
+            break
+    except OSError:
+        time.sleep(0.2)
+else:
+    sys.exit("eddy-web never answered /healthz")
+page = urllib.request.urlopen(base + "/", timeout=5).read().decode()
+assert "eddy sessions" in page, page[:200]
+s = json.load(urllib.request.urlopen(base + "/api/session?id=" + urllib.parse.quote(sid), timeout=10))
+assert s["id"] == sid, s
+print("test-image:   eddy-web served / and /api/session (step %s)" % s["step"], file=sys.stderr)
+EOF
+# The gateway's own pid (buildah run's child), found by its unique port.
+web_server_pid=$(pgrep -f -- "^[^ ]*eddy-web --listen=127.0.0.1:$web_port " | head -n1 || true)
+[ -n "$web_server_pid" ] || fail "no eddy-web process"
+kill -TERM "$web_server_pid"
+timeout 10 tail --pid="$web_pid" -f /dev/null || fail "eddy-web did not stop on SIGTERM"
+wait "$web_pid" || fail "eddy-web exited $? after SIGTERM"
+web_pid=""
+phase "eddy-web from the image"
 
 # ---- 5. SIGTERM with a stream open: exit 0 within the grace period
 "$cli" --server="$server" watch "$id" --frames 0 >/dev/null 2>&1 &
