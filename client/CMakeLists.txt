@@ -51,7 +51,9 @@ eddy_add_library(eddy_cli
 
 add_executable(eddy cli/main.cc)
 target_link_libraries(eddy PRIVATE eddy_cli eddy_warnings)
-add_subdirectory(web)
+if(EDDY_BUILD_WEB)
+  add_subdirectory(web)
+endif()
 if(EDDY_BUILD_VIEWER)
   add_subdirectory(view)
 endif()
