@@ -21,7 +21,8 @@ std::shared_ptr<grpc::Channel> EddydChannels::Get(const std::string& target) {
   std::shared_ptr<grpc::Channel>& channel = channels_[target];
   if (channel == nullptr) {
     grpc::ChannelArguments args;
-    args.SetMaxReceiveMessageSize(1 << 30);  // 2M float32 particles with speeds are ~32 MB
+    // gRPC's default receive limit (4 MiB) is enough: streams come in
+    // 1 MiB chunks (watch_hub.cc).
     // gRPC's reconnect backoff would grow to 120 s; browsers retry within 5 s.
     args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 250);
     args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 250);

@@ -7,12 +7,16 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
+#include "client/common/snapshot_assembler.h"
 #include "client/common/status_name.h"
 #include "eddy/v1/sessions.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 
 namespace eddy::web {
 namespace {
+
+// Upstream message size: snapshots above it come as chunks.
+constexpr int64_t kChunkBytes = 1 << 20;
 
 absl::Status FromGrpc(const grpc::Status& s) {
   return absl::Status(static_cast<absl::StatusCode>(s.error_code()), s.error_message());
@@ -27,11 +31,6 @@ void Log(const std::string& text) {
 
 std::string WatchOptions::Key() const {
   return absl::StrFormat("%s|%.17g|%d|%d", session, max_rate_hz, max_particles, quantized ? 1 : 0);
-}
-
-absl::StatusOr<bool> SnapshotReceiver::Add(v1::Snapshot message, v1::Snapshot* whole) {
-  *whole = std::move(message);
-  return true;
 }
 
 // One WatchSession call and its subscribers. Its thread runs a synchronous
@@ -82,6 +81,7 @@ class WatchHub::Upstream : public std::enable_shared_from_this<WatchHub::Upstrea
     if (options_.max_particles > 0) request.set_max_particles(options_.max_particles);
     request.set_encoding(options_.quantized ? v1::ENCODING_QUANTIZED16 : v1::ENCODING_FLOAT32);
     request.set_include_speed(true);
+    request.set_max_message_bytes(kChunkBytes);
 
     std::unique_ptr<v1::Sessions::Stub> stub = v1::Sessions::NewStub(channel);
     grpc::ClientContext context;
@@ -92,18 +92,18 @@ class WatchHub::Upstream : public std::enable_shared_from_this<WatchHub::Upstrea
     }
     Log(absl::StrCat("watching ", options_.Key()));
     std::unique_ptr<grpc::ClientReader<v1::Snapshot>> reader = stub->WatchSession(&context, request);
-    SnapshotReceiver receiver;
+    client::SnapshotAssembler assembler;
     v1::Snapshot message;
-    v1::Snapshot whole;
     absl::Status ended;
     while (reader->Read(&message)) {
-      absl::StatusOr<bool> ready = receiver.Add(std::move(message), &whole);
-      if (ready.ok() && !*ready) continue;
-      absl::StatusOr<SnapshotFrame> frame =
-          ready.ok() ? MakeSnapshotFrame(whole) : absl::StatusOr<SnapshotFrame>(ready.status());
+      absl::StatusOr<bool> whole = assembler.Add(std::move(message));
+      if (whole.ok() && !*whole) continue;  // a chunk; more of this snapshot follow
+      absl::StatusOr<SnapshotFrame> frame = whole.ok()
+                                                ? MakeSnapshotFrame(assembler.snapshot())
+                                                : absl::StatusOr<SnapshotFrame>(whole.status());
       if (!frame.ok()) {
-        // A snapshot that does not decode would do so for every browser:
-        // end the call with the reason rather than stream garbage.
+        // A broken chunk sequence or a snapshot that does not decode would
+        // be so for every browser: end the call with the reason.
         ended = frame.status();
         context.TryCancel();
         break;

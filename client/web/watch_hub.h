@@ -3,7 +3,10 @@
 // — the options being what changes the snapshots: rate, particle cap,
 // encoding — and fans each snapshot out to every browser subscribed with
 // those options. The frame body is made once and shared; the call is
-// cancelled when the last subscriber leaves.
+// cancelled when the last subscriber leaves. Upstream asks for 1 MiB
+// chunks (WatchSessionRequest.max_message_bytes) and joins them
+// (client/common/snapshot_assembler.h), so any snapshot size works within
+// gRPC's default message limit.
 //
 // A subscriber's callbacks run on the stream's thread under its lock, so
 // they must only hand work over (post to the browser's strand) and never
@@ -52,15 +55,6 @@ struct WatchOptions {
 
 // One snapshot as every browser of a stream gets it (header per browser).
 using SharedFrame = SnapshotFrame;
-
-// Turns upstream messages into whole snapshots: true and *whole set when
-// one is complete. Today every message is a whole snapshot; when eddyd
-// sends chunks (WatchSessionRequest.max_message_bytes), this is the one
-// place that reassembles them.
-class SnapshotReceiver {
- public:
-  absl::StatusOr<bool> Add(v1::Snapshot message, v1::Snapshot* whole);
-};
 
 class WatchHub {
  public:

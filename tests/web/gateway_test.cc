@@ -138,6 +138,23 @@ TEST_F(WebGateway, StreamsBinaryFramesInTheDocumentedLayout) {
   }
 }
 
+// 100k float32 particles with speeds are 1.6 MB: the gateway's upstream
+// asks for 1 MiB chunks and joins them, so a browser still gets one frame.
+TEST_F(WebGateway, JoinsChunkedSnapshotsIntoWholeFrames) {
+  const std::string id = CreateSession(eddyd_.address(), 100000, 20).id();
+  WsClient ws(gateway_->port(), "/ws?id=" + id + "&encoding=float32&rate=10");
+  ASSERT_TRUE(ws.ok()) << ws.error();
+  for (int i = 0; i < 2; ++i) {
+    std::optional<WsClient::Message> m = ws.Read();
+    ASSERT_TRUE(m.has_value()) << ws.error();
+    absl::StatusOr<FrameHeader> h = DecodeFrameHeader(m->data);
+    ASSERT_TRUE(h.ok()) << h.status();
+    EXPECT_EQ(h->particle_count, 100000u);
+    EXPECT_EQ(h->positions_bytes, 1200000u);
+    EXPECT_EQ(m->data.size(), kFrameHeaderBytes + 1200000 + 400000);
+  }
+}
+
 TEST_F(WebGateway, BrowsersWithTheSameOptionsShareOneWatchSession) {
   const std::string id = CreateSession(eddyd_.address(), 500).id();
   std::vector<std::unique_ptr<WsClient>> browsers;
