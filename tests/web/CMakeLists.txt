@@ -19,7 +19,8 @@ endforeach()
 
 # The page in headless Chromium (tests/web/browser_test.py): particles drawn
 # and moving, the pause/step buttons acting on eddyd, a stalled WebSocket
-# peer not slowing the browser, the screenshot button. Debian's python3 for
+# peer not slowing the browser, showing an eddyd outage and streaming again
+# by itself when eddyd is back, the screenshot button. Debian's python3 for
 # its selenium module; skipped (77) without selenium or chromium. Serial:
 # a browser on SwiftShader uses whole cores, and the stalled-peer case
 # compares two rates measured in one run.
@@ -27,6 +28,7 @@ set(eddy_browser_cases
   PageShowsMovingParticles page
   PauseAndStepButtonsActOnTheSession pause
   StalledPeerDoesNotSlowTheBrowser stalled
+  ReconnectsWhenEddydComesBack reconnect
   ScreenshotButtonDownloadsAPng screenshot)
 while(eddy_browser_cases)
   list(POP_FRONT eddy_browser_cases name case)

@@ -10,7 +10,7 @@ control, never against an absolute threshold.
 
   browser_test.py --eddyd PATH --eddy PATH --eddy-web PATH CASE [--save-screenshot FILE]
 
-CASE: page | pause | stalled | screenshot. Exit 0 = passed, 77 = skipped
+CASE: page | pause | stalled | reconnect | screenshot. Exit 0 = passed, 77 = skipped
 (no Selenium or Chromium here), anything else = failed.
 Needs Debian's python3-selenium, chromium and chromium-driver, hence
 /usr/bin/python3 (another python3 first on PATH may not see Debian modules).
@@ -101,17 +101,24 @@ class Process:
 class Stack:
     """eddyd + eddy-web + a headless Chromium, torn down in reverse."""
 
-    def __init__(self, args, download_dir=None):
+    def __init__(self, args, download_dir=None, state_dir=None):
         self.args = args
         self.children = []
         self.driver = None
-        eddyd = self._start([args.eddyd, "--listen=127.0.0.1:0", "--threads=1"])
-        port = eddyd.wait_line(r"listening on .*\(port (\d+)\)").group(1)
+        self.state_dir = state_dir
+        self.eddyd = self.start_eddyd("127.0.0.1:0")
+        port = self.eddyd.wait_line(r"listening on .*\(port (\d+)\)").group(1)
         self.eddyd_address = "127.0.0.1:" + port
         web = self._start([args.eddy_web, "--listen=127.0.0.1:0", "--server=" + self.eddyd_address])
         self.web = "http://" + web.wait_line(r"eddy-web listening on (127\.0\.0\.1:\d+)").group(1)
         self.web_port = int(self.web.rsplit(":", 1)[1])
         self.driver = make_driver(download_dir)
+
+    def start_eddyd(self, listen):
+        argv = [self.args.eddyd, "--listen=" + listen, "--threads=1"]
+        if self.state_dir:
+            argv.append("--state_dir=" + self.state_dir)
+        return self._start(argv)
 
     def _start(self, argv):
         p = Process(argv)
@@ -278,6 +285,28 @@ def case_stalled(stack):
           (beside, alone))
 
 
+def case_reconnect(stack):
+    """eddyd goes away: the page says so and retries; eddyd comes back on
+    the same port and state directory: the page streams the restored
+    session again by itself."""
+    session = stack.create_session(particles=2000)
+    stack.open_viewer(session)
+    stack.eddyd.stop()  # SIGTERM: streams end UNAVAILABLE, a final checkpoint
+    wait_for(lambda: stack.stats()["link"] != "streaming", 30, "the page to notice")
+    status = wait_for(lambda: stack.driver.find_element("id", "status").text, 30,
+                      "the page to show why")
+    check("reconnecting" in status, "status: %r" % status)
+    down_at, frames = time.monotonic(), stack.stats()["frames"]
+    time.sleep(2)  # a few failed attempts (backoff grows)
+    check(stack.stats()["frames"] == frames, "frames arrived with eddyd down")
+    stack.eddyd = stack.start_eddyd(stack.eddyd_address)
+    stack.eddyd.wait_line(r"listening on", 30)
+    wait_for(lambda: stack.stats()["frames"] > frames + 3 and stack.stats()["link"] == "streaming",
+             60, "the page to stream again after eddyd came back")
+    print("reconnect: the page said %r; streaming again %.1f s after eddyd went down" %
+          (status, time.monotonic() - down_at))
+
+
 def case_screenshot(stack, download_dir, save):
     session = stack.create_session(particles=12000, obstacle="sphere", seed=7)
     stack.open_viewer(session)
@@ -301,7 +330,7 @@ def main():
     parser.add_argument("--eddy", required=True)
     parser.add_argument("--eddy-web", required=True)
     parser.add_argument("--save-screenshot", default="")
-    parser.add_argument("case", choices=["page", "pause", "stalled", "screenshot"])
+    parser.add_argument("case", choices=["page", "pause", "stalled", "reconnect", "screenshot"])
     args = parser.parse_args()
     try:
         import selenium  # noqa: F401
@@ -316,13 +345,17 @@ def main():
     download_dir = tempfile.mkdtemp(prefix="eddy-web-download-")
     stack = None
     try:
-        stack = Stack(args, download_dir if args.case == "screenshot" else None)
+        stack = Stack(args, download_dir if args.case == "screenshot" else None,
+                      tempfile.mkdtemp(prefix="eddy-web-state-", dir=download_dir)
+                      if args.case == "reconnect" else None)
         if args.case == "page":
             case_page(stack)
         elif args.case == "pause":
             case_pause(stack)
         elif args.case == "stalled":
             case_stalled(stack)
+        elif args.case == "reconnect":
+            case_reconnect(stack)
         else:
             case_screenshot(stack, download_dir, args.save_screenshot)
         return 0
