@@ -34,7 +34,8 @@ v1::Snapshot QuantizedSnapshot(uint32_t n) {
 
 uint64_t ReadLe(const char* p, int bytes) {
   uint64_t v = 0;
-  for (int i = 0; i < bytes; ++i) v |= static_cast<uint64_t>(static_cast<unsigned char>(p[i])) << (8 * i);
+  for (int i = 0; i < bytes; ++i)
+    v |= static_cast<uint64_t>(static_cast<unsigned char>(p[i])) << (8 * i);
   return v;
 }
 
@@ -134,7 +135,7 @@ TEST(WebLatestWinsQueue, WritesAtOnceWhenIdle) {
 
 TEST(WebLatestWinsQueue, NewerFrameReplacesThePendingOneAndCountsIt) {
   LatestWinsQueue<int> q;
-  ASSERT_EQ(q.Push(1), 1);       // in flight
+  ASSERT_EQ(q.Push(1), 1);             // in flight
   EXPECT_EQ(q.Push(2), std::nullopt);  // pending
   EXPECT_EQ(q.Push(3), std::nullopt);  // replaces 2
   EXPECT_EQ(q.Push(4), std::nullopt);  // replaces 3

@@ -60,7 +60,8 @@ TEST(WebWatchHub, OneUpstreamCallPerOptionSetClosedWithTheLastSubscriber) {
   auto sc = hub.Subscribe(quantized, c.Subscriber());
   auto sd = hub.Subscribe(floats, d.Subscriber());
   EXPECT_EQ(hub.upstreams(), 2);
-  ASSERT_TRUE(WaitFor([&] { return a.frames >= 3 && b.frames >= 3 && c.frames >= 3 && d.frames >= 3; }));
+  ASSERT_TRUE(
+      WaitFor([&] { return a.frames >= 3 && b.frames >= 3 && c.frames >= 3 && d.frames >= 3; }));
   // eddyd sees two viewers, not four.
   ASSERT_TRUE(WaitFor([&] { return Viewers(eddyd.address(), id) == 2; }));
 
@@ -209,8 +210,8 @@ TEST_F(WebGateway, AnswersHttpWithJsonErrorsAndKeepsServing) {
   testing::HttpResult missing = testing::HttpRequest(gateway_->port(), "GET", "/no/such/page");
   EXPECT_EQ(missing.status, 404) << missing.error;
   EXPECT_EQ(missing.body, "{\"error\":\"no such page: /no/such/page\",\"code\":\"NOT_FOUND\"}");
-  testing::HttpResult bad = testing::HttpRequest(gateway_->port(), "POST", "/api/session/step",
-                                                 "id=s-1&steps=-1");
+  testing::HttpResult bad =
+      testing::HttpRequest(gateway_->port(), "POST", "/api/session/step", "id=s-1&steps=-1");
   EXPECT_EQ(bad.status, 400) << bad.body;
   testing::HttpResult unknown =
       testing::HttpRequest(gateway_->port(), "GET", "/api/session?id=s-000000000000");
@@ -224,6 +225,32 @@ TEST_F(WebGateway, AnswersHttpWithJsonErrorsAndKeepsServing) {
   testing::HttpResult page = testing::HttpRequest(gateway_->port(), "GET", "/sessions/" + id);
   EXPECT_EQ(page.status, 200);
   EXPECT_EQ(page.content_type, "text/html; charset=utf-8");
+}
+
+// Whatever arrives on the socket, the gateway answers or closes and keeps
+// serving.
+TEST_F(WebGateway, MalformedRequestsGet400AndTheGatewayKeepsServing) {
+  const std::string garbage = testing::RawExchange(gateway_->port(), "NOT HTTP AT ALL\r\n\r\n");
+  EXPECT_EQ(garbage.rfind("HTTP/1.1 400", 0), 0u) << garbage;
+  EXPECT_NE(garbage.find("\"code\":\"INVALID_ARGUMENT\""), std::string::npos) << garbage;
+  const std::string huge_body = testing::RawExchange(
+      gateway_->port(),
+      "POST /api/sessions HTTP/1.1\r\nHost: x\r\nContent-Length: 100000000\r\n\r\n" +
+          std::string(70000, 'a'));
+  EXPECT_EQ(huge_body.rfind("HTTP/1.1 400", 0), 0u) << huge_body.substr(0, 200);
+  const std::string binary =
+      testing::RawExchange(gateway_->port(), std::string("\0\xff\x01\r\n\r\n", 7));
+  EXPECT_EQ(binary.rfind("HTTP/1.1 400", 0), 0u) << binary;
+  const std::string bad_escape = testing::RawExchange(
+      gateway_->port(), "GET /api/session?id=%G0 HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(bad_escape.rfind("HTTP/1.1 400", 0), 0u) << bad_escape;
+  // A WebSocket frame sent without a handshake is just bad HTTP.
+  const std::string ws_frame =
+      testing::RawExchange(gateway_->port(), "\x81\x85\x37\xfa\x21\x3d\x7f\x9f\x4d\x51\x58");
+  EXPECT_TRUE(ws_frame.empty() || ws_frame.rfind("HTTP/1.1 400", 0) == 0) << ws_frame;
+  testing::HttpResult health = testing::HttpRequest(gateway_->port(), "GET", "/healthz");
+  EXPECT_EQ(health.status, 200) << health.error;
+  EXPECT_EQ(health.body, "ok\n");
 }
 
 // A browser that stops reading fills its socket and then only skips: the
@@ -240,7 +267,8 @@ TEST_F(WebGateway, StalledBrowserDoesNotSlowAnother) {
     for (int i = 0; i < kFrames; ++i) {
       if (!ws.Read().has_value()) return 0.0;
     }
-    return kFrames / std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return kFrames /
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
 
   WsClient control(gateway_->port(), target);

@@ -126,8 +126,8 @@ TEST(WebHttpApi, CallsEddydAndMapsItsErrors) {
   EddydChannels channels(eddyd.address(), client::ChannelSecurity());
   HttpApi api(&channels, [] { return std::string("{}"); });
 
-  HttpReply created = api.Handle("POST", "/api/sessions",
-                                 "particles=300&dimension=2&target_rate=50&obstacle=box");
+  HttpReply created =
+      api.Handle("POST", "/api/sessions", "particles=300&dimension=2&target_rate=50&obstacle=box");
   ASSERT_EQ(created.status, 200) << created.body;
   const size_t at = created.body.find("\"id\":\"");
   ASSERT_NE(at, std::string::npos);

@@ -34,8 +34,8 @@ Gateway::Gateway(const std::string& eddyd_address)
     : channels_(eddyd_address, client::ChannelSecurity()) {
   hub_ = std::make_unique<WatchHub>(&channels_);
   api_ = std::make_unique<HttpApi>(&channels_, [this] { return StatsJson(counters_, *hub_); });
-  server_ = std::make_unique<GatewayServer>(GatewayServer::Options{"127.0.0.1:0", 2, 2},
-                                            api_.get(), hub_.get(), &counters_);
+  server_ = std::make_unique<GatewayServer>(GatewayServer::Options{"127.0.0.1:0", 2, 2}, api_.get(),
+                                            hub_.get(), &counters_);
   absl::StatusOr<std::string> address = server_->Start();
   if (address.ok()) address_ = *address;
 }
@@ -119,6 +119,26 @@ HttpResult HttpRequest(int port, const std::string& method, const std::string& t
   return result;
 }
 
+std::string RawExchange(int port, const std::string& bytes) {
+  net::io_context io;
+  tcp::socket socket(io);
+  beast::error_code ec;
+  socket.connect(
+      tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)), ec);
+  if (ec) return "connect: " + ec.message();
+  timeval tv{10, 0};
+  setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+  net::write(socket, net::buffer(bytes), ec);
+  std::string received;
+  char buffer[4096];
+  for (int i = 0; i < 10000; ++i) {  // bounded: 40 MB at most
+    const size_t n = socket.read_some(net::buffer(buffer), ec);
+    received.append(buffer, n);
+    if (ec) break;
+  }
+  return received;
+}
+
 struct WsClient::Impl {
   net::io_context io;
   websocket::stream<tcp::socket> ws{io};
@@ -128,9 +148,8 @@ struct WsClient::Impl {
 WsClient::WsClient(int port, const std::string& target, std::chrono::milliseconds timeout)
     : impl_(std::make_unique<Impl>()) {
   beast::error_code ec;
-  impl_->ws.next_layer().connect(tcp::endpoint(net::ip::make_address("127.0.0.1"),
-                                               static_cast<unsigned short>(port)),
-                                 ec);
+  impl_->ws.next_layer().connect(
+      tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)), ec);
   if (ec) {
     error_ = "connect: " + ec.message();
     return;

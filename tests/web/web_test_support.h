@@ -56,6 +56,11 @@ struct HttpResult {
 HttpResult HttpRequest(int port, const std::string& method, const std::string& target,
                        const std::string& body = "", bool websocket_upgrade = false);
 
+// Sends `bytes` on a fresh connection and returns everything the server
+// sends back until it closes (or 10 s pass): for requests no HTTP client
+// would make.
+std::string RawExchange(int port, const std::string& bytes);
+
 // A blocking WebSocket client. Every read gives up after `timeout`.
 class WsClient {
  public:
