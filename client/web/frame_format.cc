@@ -77,9 +77,11 @@ absl::StatusOr<SnapshotFrame> MakeSnapshotFrame(const v1::Snapshot& s) {
   h.encoding = quantized ? 2 : 1;
   h.dimension = static_cast<uint8_t>(s.dimension());
   h.has_speed = !s.speed().empty();
-  h.bounds_min = {static_cast<float>(s.bounds().min().x()), static_cast<float>(s.bounds().min().y()),
+  h.bounds_min = {static_cast<float>(s.bounds().min().x()),
+                  static_cast<float>(s.bounds().min().y()),
                   static_cast<float>(s.bounds().min().z())};
-  h.bounds_max = {static_cast<float>(s.bounds().max().x()), static_cast<float>(s.bounds().max().y()),
+  h.bounds_max = {static_cast<float>(s.bounds().max().x()),
+                  static_cast<float>(s.bounds().max().y()),
                   static_cast<float>(s.bounds().max().z())};
   h.max_speed = static_cast<float>(s.max_speed());
   h.positions_bytes = static_cast<uint32_t>(s.positions().size());

@@ -148,12 +148,12 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
 
   void SendEnd() {
     ws_.text(true);
-    ws_.async_write(net::buffer(end_text_), [self = shared_from_this()](beast::error_code ec,
-                                                                        size_t) {
-      if (ec) return;
-      self->ws_.async_close(websocket::close_reason(websocket::close_code::try_again_later),
-                            [self](beast::error_code) {});
-    });
+    ws_.async_write(
+        net::buffer(end_text_), [self = shared_from_this()](beast::error_code ec, size_t) {
+          if (ec) return;
+          self->ws_.async_close(websocket::close_reason(websocket::close_code::try_again_later),
+                                [self](beast::error_code) {});
+        });
   }
 
   websocket::stream<beast::tcp_stream> ws_;
@@ -199,8 +199,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       // A request Beast could not parse (or too large) gets a 400 when the
       // connection still works; timeouts and resets just close.
       if (ec.category() == http::make_error_code(http::error::bad_target).category()) {
-        Write(ErrorReply(absl::InvalidArgumentError(absl::StrCat("bad HTTP request: ",
-                                                                 ec.message()))),
+        Write(ErrorReply(
+                  absl::InvalidArgumentError(absl::StrCat("bad HTTP request: ", ec.message()))),
               11, false);
       }
       return;
@@ -213,14 +213,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
     // eddyd calls block: run them on the API pool, write on this strand.
-    net::post(*shared_.api_pool, [self = shared_from_this(), request = std::move(request),
-                                  version, keep_alive] {
+    net::post(*shared_.api_pool, [self = shared_from_this(), request = std::move(request), version,
+                                  keep_alive] {
       HttpReply reply = self->shared_.api->Handle(std::string(request.method_string()),
                                                   std::string(request.target()), request.body());
-      net::post(self->stream_.get_executor(), [self, reply = std::move(reply), version,
-                                               keep_alive]() mutable {
-        self->Write(std::move(reply), version, keep_alive);
-      });
+      net::post(self->stream_.get_executor(),
+                [self, reply = std::move(reply), version, keep_alive]() mutable {
+                  self->Write(std::move(reply), version, keep_alive);
+                });
     });
   }
 
@@ -251,16 +251,16 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     response->keep_alive(keep_alive);
     response->body() = std::move(reply.body);
     response->prepare_payload();
-    http::async_write(stream_, *response,
-                      [self = shared_from_this(), response, keep_alive](beast::error_code ec,
-                                                                        size_t) {
-                        if (ec) return;
-                        if (!keep_alive) {
-                          self->stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
-                          return;
-                        }
-                        self->DoRead();
-                      });
+    http::async_write(
+        stream_, *response,
+        [self = shared_from_this(), response, keep_alive](beast::error_code ec, size_t) {
+          if (ec) return;
+          if (!keep_alive) {
+            self->stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+            return;
+          }
+          self->DoRead();
+        });
   }
 
   beast::tcp_stream stream_;
@@ -303,8 +303,7 @@ class Listener : public std::enable_shared_from_this<Listener> {
     }
     const tcp::endpoint bound = acceptor_.local_endpoint();
     const std::string address = bound.address().to_string();
-    return absl::StrCat(bound.address().is_v6() ? "[" + address + "]" : address, ":",
-                        bound.port());
+    return absl::StrCat(bound.address().is_v6() ? "[" + address + "]" : address, ":", bound.port());
   }
 
   void DoAccept() {
@@ -377,11 +376,10 @@ void GatewayServer::Stop() {
 }
 
 std::string StatsJson(const GatewayCounters& counters, const WatchHub& hub) {
-  return absl::StrCat("{\"browsers\":", counters.browsers.load(),
-                      ",\"frames_sent\":", counters.frames_sent.load(),
-                      ",\"frames_skipped\":", counters.frames_skipped.load(),
-                      ",\"upstreams\":", hub.upstreams(),
-                      ",\"snapshots_received\":", hub.snapshots_received(), "}");
+  return absl::StrCat(
+      "{\"browsers\":", counters.browsers.load(), ",\"frames_sent\":", counters.frames_sent.load(),
+      ",\"frames_skipped\":", counters.frames_skipped.load(), ",\"upstreams\":", hub.upstreams(),
+      ",\"snapshots_received\":", hub.snapshots_received(), "}");
 }
 
 }  // namespace eddy::web

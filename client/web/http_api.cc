@@ -94,8 +94,7 @@ absl::StatusOr<double> NumberParam(const Params& params, const std::string& name
   auto it = params.find(name);
   if (it == params.end() || it->second.empty()) return fallback;
   double value = 0;
-  if (!absl::SimpleAtod(it->second, &value) || !std::isfinite(value) || value < lo ||
-      value > hi) {
+  if (!absl::SimpleAtod(it->second, &value) || !std::isfinite(value) || value < lo || value > hi) {
     return absl::InvalidArgumentError(absl::StrCat("parameter ", name, "=\"", it->second,
                                                    "\": want a number in [", lo, ", ", hi, "]"));
   }
@@ -114,8 +113,8 @@ absl::StatusOr<int64_t> IntParam(const Params& params, const std::string& name, 
   return value;
 }
 
-#define EDDY_WEB_ASSIGN_OR_REPLY(lhs, expr) \
-  auto lhs##_or = (expr);                   \
+#define EDDY_WEB_ASSIGN_OR_REPLY(lhs, expr)                 \
+  auto lhs##_or = (expr);                                   \
   if (!lhs##_or.ok()) return ErrorReply(lhs##_or.status()); \
   auto lhs = *std::move(lhs##_or)
 
@@ -162,7 +161,8 @@ absl::StatusOr<WatchOptions> ParseWatchOptions(const Params& params) {
   options.session = *std::move(id);
   absl::StatusOr<double> rate = NumberParam(params, "rate", 0, 1000, 30);
   if (!rate.ok()) return rate.status();
-  if (*rate <= 0) return absl::InvalidArgumentError("parameter rate=\"0\": want a number in (0, 1000]");
+  if (*rate <= 0)
+    return absl::InvalidArgumentError("parameter rate=\"0\": want a number in (0, 1000]");
   options.max_rate_hz = *rate;
   absl::StatusOr<int64_t> cap = IntParam(params, "max_particles", 0, 1000000000, 0);
   if (!cap.ok()) return cap.status();
@@ -234,8 +234,8 @@ HttpReply HttpApi::Handle(absl::string_view method, absl::string_view target,
   }
   auto only = [&](bool allowed, auto&& handler) -> HttpReply {
     if (!allowed) {
-      HttpReply reply = ErrorReply(absl::InvalidArgumentError(
-          absl::StrCat(method, " is not allowed on ", path)));
+      HttpReply reply =
+          ErrorReply(absl::InvalidArgumentError(absl::StrCat(method, " is not allowed on ", path)));
       reply.status = 405;
       return reply;
     }
@@ -269,7 +269,8 @@ HttpReply HttpApi::Handle(absl::string_view method, absl::string_view target,
 
 HttpReply HttpApi::Asset(absl::string_view name) {
   const EmbeddedAsset* asset = FindAsset(name);
-  if (asset == nullptr) return ErrorReply(absl::NotFoundError(absl::StrCat("no such file: ", name)));
+  if (asset == nullptr)
+    return ErrorReply(absl::NotFoundError(absl::StrCat("no such file: ", name)));
   HttpReply reply;
   reply.content_type = ContentType(name);
   reply.body.assign(reinterpret_cast<const char*>(asset->data), asset->size);
@@ -296,8 +297,8 @@ HttpReply HttpApi::CreateSession(const Params& params) {
     obstacle = it->second;
   }
   if (obstacle != "none" && obstacle != "sphere" && obstacle != "box") {
-    return ErrorReply(absl::InvalidArgumentError(absl::StrCat(
-        "parameter obstacle=", JsonString(obstacle), ": want none, sphere or box")));
+    return ErrorReply(absl::InvalidArgumentError(
+        absl::StrCat("parameter obstacle=", JsonString(obstacle), ": want none, sphere or box")));
   }
   v1::CreateSessionRequest request;
   v1::SessionConfig* config = request.mutable_config();

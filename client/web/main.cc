@@ -56,8 +56,8 @@ int main(int argc, char** argv) {
   flags.AddString("token-file", &security_flags.token_file,
                   "bearer token for eddyd (default: $EDDY_TOKEN, else $EDDY_TOKEN_FILE)", "FILE");
   std::vector<std::string> positional;
-  if (absl::Status parsed = flags.Parse(std::vector<std::string>(argv + 1, argv + argc),
-                                        &positional);
+  if (absl::Status parsed =
+          flags.Parse(std::vector<std::string>(argv + 1, argv + argc), &positional);
       !parsed.ok()) {
     return Fail(parsed, 2);
   }
@@ -66,15 +66,15 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (!positional.empty()) {
-    return Fail(absl::InvalidArgumentError(absl::StrCat("unexpected argument ", positional[0])),
-                2);
+    return Fail(absl::InvalidArgumentError(absl::StrCat("unexpected argument ", positional[0])), 2);
   }
   if (io_threads < 1 || io_threads > 64 || api_threads < 1 || api_threads > 64) {
     return Fail(absl::InvalidArgumentError("--io-threads and --api-threads want [1, 64]"), 2);
   }
   absl::StatusOr<eddy::client::ChannelSecurity> security =
       eddy::client::LoadChannelSecurity(security_flags);
-  if (!security.ok()) return Fail(security.status(), absl::IsInvalidArgument(security.status()) ? 2 : 1);
+  if (!security.ok())
+    return Fail(security.status(), absl::IsInvalidArgument(security.status()) ? 2 : 1);
 
   // Block the stop signals before any thread starts, so that only sigwait
   // below receives them.
@@ -91,7 +91,8 @@ int main(int argc, char** argv) {
   eddy::web::HttpApi api(&channels, [&] { return eddy::web::StatsJson(counters, hub); });
   eddy::web::GatewayServer gateway({listen, io_threads, api_threads}, &api, &hub, &counters);
   absl::StatusOr<std::string> address = gateway.Start();
-  if (!address.ok()) return Fail(address.status(), absl::IsInvalidArgument(address.status()) ? 2 : 1);
+  if (!address.ok())
+    return Fail(address.status(), absl::IsInvalidArgument(address.status()) ? 2 : 1);
   std::fprintf(stderr, "eddy-web listening on %s (eddyd %s)\n", address->c_str(), server.c_str());
   std::fflush(stderr);
 

@@ -91,7 +91,8 @@ class WatchHub::Upstream : public std::enable_shared_from_this<WatchHub::Upstrea
       context_ = &context;
     }
     Log(absl::StrCat("watching ", options_.Key()));
-    std::unique_ptr<grpc::ClientReader<v1::Snapshot>> reader = stub->WatchSession(&context, request);
+    std::unique_ptr<grpc::ClientReader<v1::Snapshot>> reader =
+        stub->WatchSession(&context, request);
     client::SnapshotAssembler assembler;
     v1::Snapshot message;
     absl::Status ended;
@@ -120,8 +121,8 @@ class WatchHub::Upstream : public std::enable_shared_from_this<WatchHub::Upstrea
     if (ended.ok()) {
       ended = finished.ok() ? absl::UnavailableError("the stream ended") : FromGrpc(finished);
     }
-    Log(absl::StrCat("stream ", options_.Key(), " ended: ",
-                     client::StatusCodeName(static_cast<int>(ended.code())), ": ",
+    Log(absl::StrCat("stream ", options_.Key(),
+                     " ended: ", client::StatusCodeName(static_cast<int>(ended.code())), ": ",
                      ended.message()));
     {
       absl::MutexLock lock(&mu_);
