@@ -17,7 +17,8 @@ foreach(t web_http_api_test web_gateway_test)
   target_compile_definitions(${t} PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
 endforeach()
 
-# The page in headless Chromium (tests/web/browser_test.py): particles drawn
+# The page in headless Chromium (tests/web/browser_test.py): the session
+# list and its create form, particles drawn
 # and moving, the pause/step buttons acting on eddyd, a stalled WebSocket
 # peer not slowing the browser, showing an eddyd outage and streaming again
 # by itself when eddyd is back, the screenshot button. Debian's python3 for
@@ -25,6 +26,7 @@ endforeach()
 # a browser on SwiftShader uses whole cores, and the stalled-peer case
 # compares two rates measured in one run.
 set(eddy_browser_cases
+  SessionListAndCreateForm index
   PageShowsMovingParticles page
   PauseAndStepButtonsActOnTheSession pause
   StalledPeerDoesNotSlowTheBrowser stalled

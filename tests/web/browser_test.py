@@ -10,7 +10,7 @@ control, never against an absolute threshold.
 
   browser_test.py --eddyd PATH --eddy PATH --eddy-web PATH CASE [--save-screenshot FILE]
 
-CASE: page | pause | stalled | reconnect | screenshot. Exit 0 = passed, 77 = skipped
+CASE: index | page | pause | stalled | reconnect | screenshot. Exit 0 = passed, 77 = skipped
 (no Selenium or Chromium here), anything else = failed.
 Needs Debian's python3-selenium, chromium and chromium-driver, hence
 /usr/bin/python3 (another python3 first on PATH may not see Debian modules).
@@ -219,6 +219,30 @@ def case_page(stack):
           (lit, changed, stats["frames"], stats["fps"]))
 
 
+def case_index(stack):
+    """The session list shows a session; the form creates one and opens it."""
+    listed = stack.create_session(particles=1000)
+    stack.driver.get(stack.web + "/")
+    rows = wait_for(lambda: stack.driver.find_elements("css selector", "#sessions tbody tr"), 30,
+                    "the session list")
+    cells = [c.text for c in rows[0].find_elements("tag name", "td")]
+    check(cells[0] == listed and cells[1] == "running" and cells[3] == "1000",
+          "list row: %s" % cells)
+    form = stack.driver.find_element("id", "create")
+    particles = form.find_element("name", "particles")
+    particles.clear()
+    particles.send_keys("3000")
+    form.find_element("name", "dimension").send_keys("2")
+    stack.driver.find_element("id", "create-button").click()
+    wait_for(lambda: "/sessions/" in stack.driver.current_url, 30, "the viewer to open")
+    wait_for(lambda: stack.stats() and stack.stats()["frames"] >= 3, 60, "the new session's frames")
+    created = urllib.parse.unquote(stack.driver.current_url.split("/sessions/", 1)[1])
+    check(created != listed, "the form opened the old session")
+    out = stack.eddy("session", "get", created)
+    check("3000 advection" in out and "2D" in out, "the created session: %s" % out)
+    print("index: listed %s, created %s (2D, 3000 particles) from the form" % (listed, created))
+
+
 def case_pause(stack):
     session = stack.create_session(particles=2000)
     stack.open_viewer(session)
@@ -330,7 +354,8 @@ def main():
     parser.add_argument("--eddy", required=True)
     parser.add_argument("--eddy-web", required=True)
     parser.add_argument("--save-screenshot", default="")
-    parser.add_argument("case", choices=["page", "pause", "stalled", "reconnect", "screenshot"])
+    parser.add_argument("case", choices=["index", "page", "pause", "stalled", "reconnect",
+                                         "screenshot"])
     args = parser.parse_args()
     try:
         import selenium  # noqa: F401
@@ -348,7 +373,9 @@ def main():
         stack = Stack(args, download_dir if args.case == "screenshot" else None,
                       tempfile.mkdtemp(prefix="eddy-web-state-", dir=download_dir)
                       if args.case == "reconnect" else None)
-        if args.case == "page":
+        if args.case == "index":
+            case_index(stack)
+        elif args.case == "page":
             case_page(stack)
         elif args.case == "pause":
             case_pause(stack)
