@@ -220,7 +220,8 @@ def case_page(stack):
 
 
 def case_index(stack):
-    """The session list shows a session; the form creates one and opens it."""
+    """The session list shows a session; the form creates one and opens it;
+    the viewer of an unknown session says NOT_FOUND."""
     listed = stack.create_session(particles=1000)
     stack.driver.get(stack.web + "/")
     rows = wait_for(lambda: stack.driver.find_elements("css selector", "#sessions tbody tr"), 30,
@@ -240,7 +241,13 @@ def case_index(stack):
     check(created != listed, "the form opened the old session")
     out = stack.eddy("session", "get", created)
     check("3000 advection" in out and "2D" in out, "the created session: %s" % out)
-    print("index: listed %s, created %s (2D, 3000 particles) from the form" % (listed, created))
+    # An unknown id: the viewer says what eddyd said, and keeps retrying.
+    stack.driver.get(stack.web + "/sessions/s-000000000000")
+    status = wait_for(lambda: stack.driver.find_element("id", "status").text, 30,
+                      "the viewer of an unknown session to say why")
+    check("NOT_FOUND" in status and "s-000000000000" in status, "status: %r" % status)
+    print("index: listed %s, created %s (2D, 3000 particles) from the form; unknown id: %r" %
+          (listed, created, status))
 
 
 def case_pause(stack):
