@@ -198,18 +198,32 @@ def frame_rate(stack, seconds):
     return (stack.stats()["frames"] - start) / (time.monotonic() - t0)
 
 
+def lit_pixels(sample):
+    background = min(sample)
+    return sum(1 for v in sample if v > background + 60)
+
+
+def changed_pixels(a, b):
+    return sum(1 for x, y in zip(a, b) if abs(x - y) > 30)
+
+
+def sample_until(stack, good, what):
+    """Samples the canvas until good(sample) holds (30 s at most)."""
+    def attempt():
+        sample = stack.driver.execute_script(SAMPLE_JS)
+        return sample if good(sample) else None
+    return wait_for(attempt, 30, what)
+
+
 def case_page(stack):
     session = stack.create_session(particles=20000, obstacle="sphere")
     stack.open_viewer(session)
-    first = stack.driver.execute_script(SAMPLE_JS)
-    background = min(first)
-    lit = sum(1 for v in first if v > background + 60)
-    check(lit > 40, "the canvas looks blank: %d of 4096 sampled pixels lit" % lit)
+    # Frames can arrive before an animation frame draws them (SwiftShader
+    # draws a few times a second here), so wait for the pixels themselves.
+    first = sample_until(stack, lambda s: lit_pixels(s) > 40, "particles on the canvas")
     frames_before = stack.stats()["frames"]
-    time.sleep(1.5)
-    second = stack.driver.execute_script(SAMPLE_JS)
-    changed = sum(1 for a, b in zip(first, second) if abs(a - b) > 30)
-    check(changed > 20, "the picture did not change between samples (%d pixels)" % changed)
+    second = sample_until(stack, lambda s: changed_pixels(first, s) > 20, "the picture to change")
+    lit, changed = lit_pixels(first), changed_pixels(first, second)
     stats = stack.stats()
     check(stats["frames"] > frames_before, "the frame counter did not rise: %s" % stats)
     check(stats["shown"] == 20000 and stats["total"] == 20000, "particle counts: %s" % stats)
