@@ -105,13 +105,18 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
     if (closing_) return;
     // Counted here rather than when the next write starts: a browser that
     // has stopped reading never starts one.
-    if (queue_.has_pending()) ++shared_.counters->frames_skipped;
+    if (queue_.has_pending()) {
+      ++shared_.counters->frames_skipped;
+      // The replaced frame's own skipped count (eddyd's, for the gateway's
+      // stream) is carried over, so that the browser's sum stays exact.
+      carried_skips_ += queue_.pending()->header.skipped;
+    }
     if (std::optional<Frame> now = queue_.Push(std::move(frame))) StartWrite(std::move(*now));
   }
 
   void StartWrite(Frame frame) {
     FrameHeader header = frame->header;
-    header.skipped += queue_.TakeSkipped();
+    header.skipped += queue_.TakeSkipped() + std::exchange(carried_skips_, 0);
     header_bytes_ = EncodeFrameHeader(header);
     in_flight_ = std::move(frame);
     ws_.binary(true);
@@ -165,6 +170,7 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   Frame in_flight_;  // keeps the body alive while it is written
   beast::flat_buffer read_buffer_;
   std::string end_text_;
+  uint64_t carried_skips_ = 0;  // upstream skips of frames replaced while pending
   bool closing_ = false;
   bool counted_ = false;
 };

@@ -52,6 +52,8 @@ class LatestWinsQueue {
 
   bool in_flight() const { return in_flight_; }
   bool has_pending() const { return pending_.has_value(); }
+  // The pending item. REQUIRES: has_pending().
+  const T& pending() const { return *pending_; }
 
  private:
   bool in_flight_ = false;

@@ -139,6 +139,7 @@ TEST(WebLatestWinsQueue, NewerFrameReplacesThePendingOneAndCountsIt) {
   EXPECT_EQ(q.Push(2), std::nullopt);  // pending
   EXPECT_EQ(q.Push(3), std::nullopt);  // replaces 2
   EXPECT_EQ(q.Push(4), std::nullopt);  // replaces 3
+  EXPECT_EQ(q.pending(), 4);
   EXPECT_EQ(q.TakeSkipped(), 2u);
   EXPECT_EQ(q.TakeSkipped(), 0u);
   EXPECT_EQ(q.WriteDone(), 4);  // the newest goes next, still in flight
