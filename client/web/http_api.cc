@@ -225,7 +225,7 @@ HttpReply HttpApi::Handle(absl::string_view method, absl::string_view target,
   if (absl::Status split = SplitTarget(target, &path, &params); !split.ok()) {
     return ErrorReply(split);
   }
-  const bool get = method == "GET" || method == "HEAD";
+  const bool get = method == "GET";
   const bool post = method == "POST";
   if (post && !body.empty()) {
     absl::StatusOr<Params> form = ParseParams(body);
