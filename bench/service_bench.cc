@@ -309,14 +309,19 @@ void ReadLoop(benchmark::State& state, grpc::ClientReader<grpc::ByteBuffer>* rea
       state.iterations() > 0 ? static_cast<double>(bytes) / state.iterations() : 0;
 }
 
+// A server of one callback generic service on 127.0.0.1 (the raw peers).
+std::unique_ptr<grpc::Server> StartGenericServer(grpc::CallbackGenericService* service, int* port) {
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), port);
+  builder.SetMaxSendMessageSize(64 << 20);
+  builder.RegisterCallbackGenericService(service);
+  return builder.BuildAndStart();
+}
+
 void BM_RawStreamSameSize(benchmark::State& state) {
   RawStreamService service;
-  grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
-  builder.SetMaxSendMessageSize(64 << 20);
-  builder.RegisterCallbackGenericService(&service);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  std::unique_ptr<grpc::Server> server = StartGenericServer(&service, &port);
   {
     auto channel = NewChannel(absl::StrCat("127.0.0.1:", port), 0);
     grpc::ClientContext context;
@@ -385,12 +390,8 @@ BENCHMARK(BM_StreamSnapshots100k)
 // drains what flow control let the idle stream buffer.
 void BM_StreamVsRawPaired(benchmark::State& state) {
   RawStreamService service;
-  grpc::ServerBuilder builder;
   int raw_port = 0;
-  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &raw_port);
-  builder.SetMaxSendMessageSize(64 << 20);
-  builder.RegisterCallbackGenericService(&service);
-  std::unique_ptr<grpc::Server> raw_server = builder.BuildAndStart();
+  std::unique_ptr<grpc::Server> raw_server = StartGenericServer(&service, &raw_port);
   std::unique_ptr<EddyServer> server = StartEddy(/*workers=*/1);
   const std::string id = CreateSession(*server, StreamConfig(v1::RUN_STATE_PAUSED, 0));
   auto set_state = [&](v1::RunState run_state) {
@@ -790,12 +791,8 @@ void BM_FanOutVsRaw(benchmark::State& state) {
   const std::string id = CreateSession(*server, StreamConfig(v1::RUN_STATE_PAUSED, 0));
   const std::string alone = CreateSession(*server, StreamConfig(v1::RUN_STATE_PAUSED, 0));
   RawFanOutService raw;
-  grpc::ServerBuilder builder;
   int raw_port = 0;
-  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &raw_port);
-  builder.SetMaxSendMessageSize(64 << 20);
-  builder.RegisterCallbackGenericService(&raw);
-  std::unique_ptr<grpc::Server> raw_server = builder.BuildAndStart();
+  std::unique_ptr<grpc::Server> raw_server = StartGenericServer(&raw, &raw_port);
   raw.StartPublisher(kFanOutRateHz);
 
   const Child eddy_viewers =
