@@ -16,22 +16,26 @@
 namespace eddy::service {
 namespace {
 
-// uint16 quantisation of v in [lo, hi] (clamped; NaN to lo): round(s *
-// 65535) for s = (v - lo) / (hi - lo). floor(x + 0.5) is lround's value for
-// these x in [0, 65535], without the library call, so loops of it
-// vectorise.
-inline uint16_t Quantize(float v, double lo, double hi) {
-  double s = hi > lo ? (v - lo) / (hi - lo) : 0.0;
-  s = s >= 0 ? s : 0;  // NaN too
-  s = s <= 1 ? s : 1;
-  return static_cast<uint16_t>(s * 65535.0 + 0.5);
-}
+// uint16 quantisation to [lo, hi] (clamped; NaN to lo): round((v - lo) *
+// 65535 / (hi - lo)), the scale computed once. floor(x + 0.5) is lround's
+// value for x in [0, 65535]; without the library call (and converting
+// through int32, which SSE2 has in vector form) loops of it vectorise.
+struct Quantizer {
+  Quantizer(double lo, double hi) : offset(lo), scale(hi > lo ? 65535.0 / (hi - lo) : 0.0) {}
+  uint16_t operator()(float v) const {
+    double x = (static_cast<double>(v) - offset) * scale;
+    x = x >= 0 ? x : 0;  // NaN too
+    x = x <= 65535.0 ? x : 65535.0;
+    return static_cast<uint16_t>(static_cast<int32_t>(x + 0.5));
+  }
+  double offset, scale;
+};
 
-// Little-endian uint16 quantisation of v (see Quantize), at out.
-inline uint8_t* PutQuantized(float v, double lo, double hi, uint8_t* out) {
-  const uint16_t q = Quantize(v, lo, hi);
-  out[0] = static_cast<uint8_t>(q & 0xFF);
-  out[1] = static_cast<uint8_t>(q >> 8);
+// Little-endian uint16 quantisation of v, at out (the host is
+// little-endian, so memcpy writes the bytes in wire order).
+inline uint8_t* PutQuantized(float v, const Quantizer& q, uint8_t* out) {
+  const uint16_t value = q(v);
+  std::memcpy(out, &value, 2);
   return out + 2;
 }
 
@@ -48,33 +52,17 @@ uint8_t* PutTriples(const float* xyz, size_t count, size_t stride, bool quantize
     std::memcpy(out, xyz, count * 12);
     return out + count * 12;
   }
-  if (quantized && stride == 1) {
-    // The common quantised case: the scale per component once, then a
-    // branch-free loop (clamps compile to min/max) the compiler vectorises.
-    // A product with the reciprocal instead of Quantize's quotient differs
-    // in the last bit at most, which moves a value across a rounding
-    // boundary rarely and by one step (within the encoding's resolution).
-    double offset[3], scale[3];
-    for (int k = 0; k < 3; ++k) {
-      offset[k] = lo[k];
-      scale[k] = hi[k] > lo[k] ? 65535.0 / (hi[k] - lo[k]) : 0.0;
-    }
+  const Quantizer q[3] = {{lo[0], hi[0]}, {lo[1], hi[1]}, {lo[2], hi[2]}};
+  if (quantized && stride == 1) {  // the common quantised case, one plain loop
     for (size_t i = 0; i < count; ++i) {
-      for (int k = 0; k < 3; ++k) {
-        double x = (static_cast<double>(xyz[3 * i + k]) - offset[k]) * scale[k];
-        x = x >= 0 ? x : 0;  // NaN too
-        x = x <= 65535.0 ? x : 65535.0;
-        // (through int32: the conversion SSE2 has in vector form)
-        const uint16_t q = static_cast<uint16_t>(static_cast<int32_t>(x + 0.5));
-        std::memcpy(out + 6 * i + 2 * k, &q, 2);
-      }
+      for (int k = 0; k < 3; ++k) PutQuantized(xyz[3 * i + k], q[k], out + 6 * i + 2 * k);
     }
     return out + 6 * count;
   }
   for (size_t i = 0; i < count; ++i) {
     const float* p = &xyz[3 * i * stride];
     for (int k = 0; k < 3; ++k) {
-      out = quantized ? PutQuantized(p[k], lo[k], hi[k], out) : PutFloat(p[k], out);
+      out = quantized ? PutQuantized(p[k], q[k], out) : PutFloat(p[k], out);
     }
   }
   return out;
@@ -299,7 +287,7 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
   const double vmax = velocity_scale.velocity_scale();
   const double v_lo[3] = {-vmax, -vmax, -vmax};
   const double v_hi[3] = {vmax, vmax, vmax};
-  const double smax = max_speed.max_speed();
+  const Quantizer speed_q(0, max_speed.max_speed());
 
   const size_t per_chunk = key.chunk_particles > 0 ? static_cast<size_t>(key.chunk_particles)
                                                     : std::max<size_t>(count, 1);
@@ -337,7 +325,7 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
       for (size_t i = 0; i < n; ++i) {
         const float* v = f->velocities.data() + at + 3 * i * stride;
         const float speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        out = quantized ? PutQuantized(speed, 0, smax, out) : PutFloat(speed, out);
+        out = quantized ? PutQuantized(speed, speed_q, out) : PutFloat(speed, out);
       }
     }
     out = PutMessage(max_speed, out);
