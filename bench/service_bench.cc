@@ -201,6 +201,15 @@ v1::Session GetSession(EddyServer& server, const std::string& id) {
   return *s;
 }
 
+// Sets a session's run state (at kFanOutRateHz when running), in-process.
+void SetRunState(EddyServer& server, const std::string& id, v1::RunState run_state) {
+  v1::UpdateSessionRequest u;
+  u.set_id(id);
+  u.set_run_state(run_state);
+  u.set_target_rate(kFanOutRateHz);
+  if (!server.sessions().Update(u).ok()) std::abort();
+}
+
 // 100k tracers in a uniform flow, forward Euler, publishing every step: the
 // cheapest possible step, so that the snapshot path dominates.
 v1::SessionConfig StreamConfig(v1::RunState run_state, double target_rate) {
@@ -804,11 +813,7 @@ void BM_FanOutVsRaw(benchmark::State& state) {
   }
   if (hub->size() < viewers || raw.size() < viewers) state.SkipWithError("viewers did not join");
   auto set_state = [&](const std::string& session, v1::RunState run_state) {
-    v1::UpdateSessionRequest u;
-    u.set_id(session);
-    u.set_run_state(run_state);
-    u.set_target_rate(kFanOutRateHz);
-    if (!server->sessions().Update(u).ok()) std::abort();
+    SetRunState(*server, session, run_state);
   };
   const auto window = std::chrono::milliseconds(1500), settle = std::chrono::milliseconds(200);
   // CPU and snapshots over one window of the running side.
@@ -889,11 +894,7 @@ void BM_SnapshotEncodingCost(benchmark::State& state) {
   }
   if (hub->size() < 1) state.SkipWithError("the viewer did not join");
   auto set_state = [&](const std::string& session, v1::RunState run_state) {
-    v1::UpdateSessionRequest u;
-    u.set_id(session);
-    u.set_run_state(run_state);
-    u.set_target_rate(kFanOutRateHz);
-    if (!server->sessions().Update(u).ok()) std::abort();
+    SetRunState(*server, session, run_state);
   };
   auto window = [&](const std::string& session) {
     set_state(session, v1::RUN_STATE_RUNNING);
