@@ -135,23 +135,21 @@ class SimulationImpl final : public Simulation {
     return absl::OkStatus();
   }
 
-  void CopyPositions(size_t stride, size_t max_count, std::vector<float>* xyz) const override {
+  void WritePositions(size_t stride, size_t max_count, float* out) const override {
     EDDY_DCHECK_GE(stride, 1u);
-    Copy(stride, max_count, xyz,
-         [this](size_t i, int k) { return static_cast<float>(system_.positions(k)[i]); });
+    Interleave([this](int k) { return system_.positions(k).data(); }, stride, max_count, out);
   }
 
-  void CopyVelocities(size_t stride, size_t max_count, std::vector<float>* xyz) const override {
+  void WriteVelocities(size_t stride, size_t max_count, float* out) const override {
     EDDY_DCHECK_GE(stride, 1u);
     if (system_.inertial()) {
-      Copy(stride, max_count, xyz,
-           [this](size_t i, int k) { return static_cast<float>(system_.velocities(k)[i]); });
+      Interleave([this](int k) { return system_.velocities(k).data(); }, stride, max_count, out);
       return;
     }
     const T t = static_cast<T>(system_.time());
     glm::vec<D, T> u(0);
     size_t last = SIZE_MAX;
-    Copy(stride, max_count, xyz, [&](size_t i, int k) {
+    Write(stride, max_count, out, [&](size_t i, int k) {
       if (i != last) {
         glm::vec<D, T> x;
         for (int a = 0; a < D; ++a) x[a] = system_.positions(a)[i];
@@ -182,16 +180,34 @@ class SimulationImpl final : public Simulation {
     if (!to->empty()) std::memcpy(to->data(), from.data(), from.size());
   }
 
-  // Appends up to max_count particles' triples (i = 0, stride, ...) to
-  // xyz: sized once and written through a pointer, so the common case (a
-  // publication of every particle) is a plain interleaving loop.
+  // Interleaves the selected particles' components of the D arrays
+  // array(0), ... into out (z = 0 in 2D). Publications copy every particle
+  // (stride 1) with every snapshot: that case is a loop of its own over
+  // restrict pointers, which the compiler vectorises
+  // (BM_StreamSessionFixedCost/encode:1).
+  template <typename Array>
+  void Interleave(Array array, size_t stride, size_t max_count, float* __restrict out) const {
+    const size_t n = SelectedCount(stride, max_count);
+    const T* __restrict x = array(0);
+    const T* __restrict y = array(1);
+    const T* __restrict z = D == 3 ? array(D - 1) : nullptr;
+    auto put = [&](size_t j, size_t i) {
+      out[3 * j] = static_cast<float>(x[i]);
+      out[3 * j + 1] = static_cast<float>(y[i]);
+      out[3 * j + 2] = D == 3 ? static_cast<float>(z[i]) : 0.0f;
+    };
+    if (stride == 1) {
+      for (size_t j = 0; j < n; ++j) put(j, j);
+    } else {
+      for (size_t j = 0; j < n; ++j) put(j, j * stride);
+    }
+  }
+
+  // Writes the selected particles' triples (i = 0, stride, ...) to out,
+  // each component from get(i, k).
   template <typename Get>
-  void Copy(size_t stride, size_t max_count, std::vector<float>* xyz, Get get) const {
-    const size_t size = system_.size();
-    const size_t n = size == 0 ? 0 : std::min(max_count, (size - 1) / stride + 1);
-    const size_t base = xyz->size();
-    xyz->resize(base + 3 * n);
-    float* out = xyz->data() + base;
+  void Write(size_t stride, size_t max_count, float* out, Get get) const {
+    const size_t n = SelectedCount(stride, max_count);
     for (size_t j = 0; j < n; ++j) {
       const size_t i = j * stride;
       for (int k = 0; k < 3; ++k) out[3 * j + k] = k < D ? get(i, k) : 0.0f;

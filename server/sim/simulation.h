@@ -16,6 +16,7 @@
 #ifndef EDDY_SERVER_SIM_SIMULATION_H_
 #define EDDY_SERVER_SIM_SIMULATION_H_
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -101,12 +102,27 @@ class Simulation {
   // step < 0 or time is not finite.
   virtual absl::Status RestoreState(const SimState& state) = 0;
 
-  // Appends 3 floats per selected particle (z = 0 in 2D) to *xyz: particles
-  // 0, stride, 2 stride, ... at most max_count of them. Velocities are the
-  // stored ones for inertial particles and u(x, t) for tracers.
+  // The particles a copy selects: 0, stride, 2 stride, ... at most
+  // max_count of them. REQUIRES: stride >= 1.
+  size_t SelectedCount(size_t stride, size_t max_count) const {
+    const size_t n = size();
+    return n == 0 ? 0 : std::min(max_count, (n - 1) / stride + 1);
+  }
+
+  // Writes 3 floats per selected particle (z = 0 in 2D) to
+  // out[0, 3 SelectedCount(stride, max_count)). Velocities are the stored
+  // ones for inertial particles and u(x, t) for tracers.
   // REQUIRES: stride >= 1.
-  virtual void CopyPositions(size_t stride, size_t max_count, std::vector<float>* xyz) const = 0;
-  virtual void CopyVelocities(size_t stride, size_t max_count, std::vector<float>* xyz) const = 0;
+  virtual void WritePositions(size_t stride, size_t max_count, float* out) const = 0;
+  virtual void WriteVelocities(size_t stride, size_t max_count, float* out) const = 0;
+
+  // The same, appended to *xyz.
+  void CopyPositions(size_t stride, size_t max_count, std::vector<float>* xyz) const {
+    WritePositions(stride, max_count, Grow(stride, max_count, xyz));
+  }
+  void CopyVelocities(size_t stride, size_t max_count, std::vector<float>* xyz) const {
+    WriteVelocities(stride, max_count, Grow(stride, max_count, xyz));
+  }
 
   // Replace the field from the next step on. REQUIRES: the new config's
   // field validated and of the same dimension.
@@ -117,6 +133,14 @@ class Simulation {
  protected:
   explicit Simulation(const SimulationConfig& config) : config_(config) {}
   SimulationConfig config_;
+
+ private:
+  // Extends *xyz by the selection's floats; returns where they go.
+  float* Grow(size_t stride, size_t max_count, std::vector<float>* xyz) const {
+    const size_t base = xyz->size();
+    xyz->resize(base + 3 * SelectedCount(stride, max_count));
+    return xyz->data() + base;
+  }
 };
 
 }  // namespace eddy
