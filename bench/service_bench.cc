@@ -244,7 +244,7 @@ grpc::Slice SnapshotSizedBody() {
   f.positions.assign(3 * kStreamParticles, 0.5f);
   const EncodingKey key;
   EncodeBody(key, &f);
-  return f.bodies.at(key).at(0);
+  return grpc::Slice(f.bodies.at(key).at(0).Flatten());
 }
 
 class RawStreamReactor final : public grpc::ServerGenericBidiReactor {
@@ -466,7 +466,7 @@ BENCHMARK(BM_StreamVsRawPaired)->Iterations(6)->UseManualTime()->Unit(benchmark:
 
 // The fixed, per-snapshot work of the stream benchmarks' session without
 // any network: one step of the 100k-particle uniform-flow Euler session,
-// then the publication copy (CopyPositions) and the body encode.
+// then the publication copy (WritePositions) and the body encode.
 // Arg 0: step only; 1: copy + float32 encode; 2: copy + quantized16 encode.
 void BM_StreamSessionFixedCost(benchmark::State& state) {
   RunSettings run;
@@ -486,8 +486,8 @@ void BM_StreamSessionFixedCost(benchmark::State& state) {
       f.total_particles = sim->size();
       f.bounds_min = {-2, -2, -2};
       f.bounds_max = {2, 2, 2};
-      f.positions.reserve(3 * sim->size());
-      sim->CopyPositions(1, sim->size(), &f.positions);
+      f.positions.resize(3 * sim->size());
+      sim->WritePositions(1, sim->size(), f.positions.data());
       EncodeBody(key, &f);
       benchmark::DoNotOptimize(f.bodies.at(key).at(0).size());
     }
@@ -927,7 +927,8 @@ void BM_SnapshotEncodingCost(benchmark::State& state) {
     auto core = SimulationConfigFromProto(config, ServerLimits(), &run);
     auto sim = Simulation::Create(*core);
     for (int i = 0; i < 10; ++i) sim->Step();
-    sim->CopyPositions(1, sim->size(), &f.positions);
+    f.positions.resize(3 * sim->size());
+    sim->WritePositions(1, sim->size(), f.positions.data());
   }
   f.bounds_min = {-2, -2, -2};
   f.bounds_max = {2, 2, 2};

@@ -270,19 +270,18 @@ void Session::MaybePublish(bool force) {
   frame->bounds_min = p.domain_min;
   frame->bounds_max = p.domain_max;
   if (frame->dimension == 2) frame->bounds_min[2] = frame->bounds_max[2] = 0;
-  // The raw copies live in per-session scratch buffers, reused from one
-  // publication to the next; a published frame keeps only its encodings.
-  scratch_positions_.clear();
-  sim_->CopyPositions(1, sim_->size(), &scratch_positions_);
-  frame->positions.swap(scratch_positions_);
+  // The one copy out of the simulation, into pooled buffers (recycled from
+  // earlier publications) that float32 bodies send as they are; a
+  // published frame keeps only its encodings.
+  frame->positions.resize(3 * sim_->size());
+  sim_->WritePositions(1, sim_->size(), frame->positions.data());
   if (demand.velocities) {
-    scratch_velocities_.clear();
-    sim_->CopyVelocities(1, sim_->size(), &scratch_velocities_);
-    frame->velocities.swap(scratch_velocities_);
+    frame->velocities.resize(3 * sim_->size());
+    sim_->WriteVelocities(1, sim_->size(), frame->velocities.data());
   }
   for (const EncodingKey& key : demand.keys) EncodeBody(key, frame.get());
-  frame->positions.swap(scratch_positions_);
-  if (demand.velocities) frame->velocities.swap(scratch_velocities_);
+  frame->positions.clear();
+  frame->velocities.clear();
   last_published_step_ = step;
   // The next one is due an interval after this one was due, not after it
   // happened. Steps come on their own grid (every 16.7 ms at 60 steps/s),

@@ -135,8 +135,6 @@ class Session {
   int64_t last_published_step_ = -1;
   // When the next publication is due at the fastest viewer's rate.
   absl::Time next_publish_ = absl::InfinitePast();
-  std::vector<float> scratch_positions_;
-  std::vector<float> scratch_velocities_;
 
   // Guarded by the Scheduler's mutex (see scheduler.h).
   int chunks_left_ = 0;

@@ -88,8 +88,11 @@ class BodyPool {
     return *pool;
   }
 
-  grpc::Slice Take(size_t size) {
-    if (size < kMinPooled) return grpc::Slice(size);
+  // A buffer of `size` bytes. Small ones are plain gRPC slices unless
+  // `aligned` asks for one of our blocks (whose data is aligned for any
+  // scalar; a small gRPC slice keeps its bytes inline, unaligned).
+  grpc::Slice Take(size_t size, bool aligned = false) {
+    if (size < kMinPooled && !aligned) return grpc::Slice(size);
     Block* block = nullptr;
     {
       absl::MutexLock lock(&mu_);
@@ -108,7 +111,7 @@ class BodyPool {
       }
     }
     if (block == nullptr) {
-      const size_t capacity = (size + kPage - 1) / kPage * kPage;
+      const size_t capacity = std::max<size_t>(1, (size + kPage - 1) / kPage * kPage);
       // Not value-initialised: every byte is written by EncodeBody.
       block = new Block{this, capacity, std::unique_ptr<uint8_t[]>(new uint8_t[capacity])};
     }
@@ -131,7 +134,8 @@ class BodyPool {
     BodyPool* pool = block->pool;
     {
       absl::MutexLock lock(&pool->mu_);
-      if (pool->free_bytes_ + block->capacity <= kMaxFreeBytes) {
+      if (block->capacity >= kMinPooled &&
+          pool->free_bytes_ + block->capacity <= kMaxFreeBytes) {
         pool->free_bytes_ += block->capacity;
         pool->free_.push_back(block);
         return;
@@ -164,6 +168,41 @@ uint8_t* PutMessage(const google::protobuf::MessageLite& m, uint8_t* out) {
 }
 
 }  // namespace
+
+void FloatArray::resize(size_t n) {
+  if (n != size_ || buffer_.size() == 0) {
+    buffer_ = n == 0 ? grpc::Slice() : BodyPool::Instance().Take(n * sizeof(float), /*aligned=*/true);
+  }
+  size_ = n;
+}
+
+void FloatArray::assign(size_t n, float value) {
+  resize(n);
+  std::fill_n(data(), n, value);
+}
+
+void FloatArray::clear() {
+  buffer_ = grpc::Slice();
+  size_ = 0;
+}
+
+grpc::Slice FloatArray::Share(size_t first, size_t count) const {
+  assert(first + count <= size_);
+  return buffer_.sub(first * sizeof(float), (first + count) * sizeof(float));
+}
+
+size_t Body::size() const {
+  size_t n = 0;
+  for (const grpc::Slice& s : slices) n += s.size();
+  return n;
+}
+
+std::string Body::Flatten() const {
+  std::string bytes;
+  bytes.reserve(size());
+  for (const grpc::Slice& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+  return bytes;
+}
 
 absl::StatusOr<ViewerOptions> ViewerOptionsFromProto(const v1::WatchSessionRequest& r,
                                                      int64_t server_max_message_bytes) {
@@ -291,7 +330,10 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
 
   const size_t per_chunk = key.chunk_particles > 0 ? static_cast<size_t>(key.chunk_particles)
                                                     : std::max<size_t>(count, 1);
-  std::vector<grpc::Slice>& chunks = f->bodies[key];
+  // Float32 arrays of every particle are the frame's bytes unchanged: the
+  // body references them, and only the pieces around them are written.
+  const bool share = !quantized && stride == 1;
+  std::vector<Body>& chunks = f->bodies[key];
   chunks.clear();
   size_t first = 0;
   do {
@@ -307,17 +349,35 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
                         BytesFieldSize(velocities_bytes) + velocity_scale.ByteSizeLong() +
                         BytesFieldSize(speed_bytes) + max_speed.ByteSizeLong() +
                         tail.ByteSizeLong();
-    grpc::Slice body = BodyPool::Instance().Take(size);
-    uint8_t* out = const_cast<uint8_t*>(body.begin());
+    const size_t shared = share ? triples_bytes + velocities_bytes : 0;
+    const grpc::Slice owned = BodyPool::Instance().Take(size - shared);
+    uint8_t* const begin = const_cast<uint8_t*>(owned.begin());
+    uint8_t* out = begin;
+    Body body;
+    size_t cut = 0;  // owned bytes before `cut` are in body.slices already
+    auto put_shared = [&](const FloatArray& array, size_t from, size_t floats) {
+      const size_t at = static_cast<size_t>(out - begin);
+      if (at > cut) body.slices.push_back(owned.sub(cut, at));
+      body.slices.push_back(array.Share(from, floats));
+      cut = at;
+    };
     out = PutMessage(head, out);
     const size_t at = 3 * first * stride;  // float index of the chunk's first particle
     if (triples_bytes > 0) {
       out = PutBytesFieldHeader(12, triples_bytes, out);
-      out = PutTriples(f->positions.data() + at, n, stride, quantized, p_lo, p_hi, out);
+      if (share) {
+        put_shared(f->positions, at, 3 * n);
+      } else {
+        out = PutTriples(f->positions.data() + at, n, stride, quantized, p_lo, p_hi, out);
+      }
     }
     if (velocities_bytes > 0) {
       out = PutBytesFieldHeader(13, velocities_bytes, out);
-      out = PutTriples(f->velocities.data() + at, n, stride, quantized, v_lo, v_hi, out);
+      if (share) {
+        put_shared(f->velocities, at, 3 * n);
+      } else {
+        out = PutTriples(f->velocities.data() + at, n, stride, quantized, v_lo, v_hi, out);
+      }
     }
     out = PutMessage(velocity_scale, out);
     if (speed_bytes > 0) {
@@ -330,7 +390,9 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
     }
     out = PutMessage(max_speed, out);
     out = PutMessage(tail, out);
-    assert(out == body.end());
+    const size_t end = static_cast<size_t>(out - begin);
+    assert(end == owned.size());
+    if (end > cut) body.slices.push_back(owned.sub(cut, end));
     chunks.push_back(std::move(body));
     first += n;
   } while (first < count);
@@ -340,8 +402,12 @@ grpc::ByteBuffer ViewerMessage(const Frame& frame, const EncodingKey& key, size_
                                uint64_t skipped) {
   v1::Snapshot header;
   header.set_skipped(skipped);
-  const grpc::Slice slices[2] = {SerializeToSlice(header), frame.bodies.at(key).at(chunk)};
-  return grpc::ByteBuffer(slices, 2);
+  const Body& body = frame.bodies.at(key).at(chunk);
+  std::vector<grpc::Slice> slices;
+  slices.reserve(1 + body.slices.size());
+  slices.push_back(SerializeToSlice(header));
+  slices.insert(slices.end(), body.slices.begin(), body.slices.end());
+  return grpc::ByteBuffer(slices.data(), slices.size());
 }
 
 }  // namespace eddy::service

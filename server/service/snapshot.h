@@ -71,6 +71,42 @@ struct EncodingKey {
 // to 256 bytes and the byte fields' tags and lengths.
 inline constexpr int64_t kMessageOverheadBytes = 1024;
 
+// A float array in a pooled, ref-counted buffer. A body that carries the
+// array's bytes unchanged (float32, every particle) references them rather
+// than copying them; the buffer goes back to the pool when the frame and
+// the last such body are gone. Contents are unspecified after resize (a
+// recycled buffer is not cleared: every float is written by its filler).
+class FloatArray {
+ public:
+  size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  float* data() { return reinterpret_cast<float*>(const_cast<uint8_t*>(buffer_.begin())); }
+  const float* data() const { return reinterpret_cast<const float*>(buffer_.begin()); }
+  float& operator[](size_t i) { return data()[i]; }
+  float operator[](size_t i) const { return data()[i]; }
+
+  void resize(size_t n);
+  void assign(size_t n, float value);
+  void clear();
+  // floats [first, first + count) as a slice sharing the buffer.
+  grpc::Slice Share(size_t first, size_t count) const;
+
+ private:
+  grpc::Slice buffer_;  // from the body pool: 16-byte aligned, never inlined
+  size_t size_ = 0;
+};
+
+// One message's shared part: the serialization of a Snapshot without
+// `skipped`, as the slices that make it up (pieces written by EncodeBody
+// and, for arrays sent unchanged, references to the frame's arrays).
+struct Body {
+  std::vector<grpc::Slice> slices;
+
+  size_t size() const;
+  // Its bytes, contiguous (tests and benchmarks).
+  std::string Flatten() const;
+};
+
 // One published state. Immutable once published (shared by viewers).
 struct Frame {
   std::string session_id;
@@ -81,11 +117,12 @@ struct Frame {
   uint64_t total_particles = 0;
   std::array<double, 3> bounds_min = {0, 0, 0};
   std::array<double, 3> bounds_max = {0, 0, 0};
-  // Raw state, used while encoding and emptied before publication.
-  std::vector<float> positions;               // xyz per particle (all particles)
-  std::vector<float> velocities;              // xyz per particle, when some viewer asked
+  // Raw state, used while encoding and emptied before publication (bodies
+  // that share them keep their buffers alive).
+  FloatArray positions;   // xyz per particle (all particles)
+  FloatArray velocities;  // xyz per particle, when some viewer asked
   // Filled by EncodeBody before publication: the chunks of each encoding.
-  std::map<EncodingKey, std::vector<grpc::Slice>> bodies;
+  std::map<EncodingKey, std::vector<Body>> bodies;
 };
 
 // Encodes `frame` for `key` (REQUIRES: velocities present if the key needs

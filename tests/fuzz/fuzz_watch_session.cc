@@ -98,16 +98,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   if (key.velocities || key.speed) {
     frame.velocities.resize(3 * n);
-    for (float& v : frame.velocities) v = AnyFloat(fdp, rng, -10, 10);
+    for (size_t i = 0; i < 3 * n; ++i) frame.velocities[i] = AnyFloat(fdp, rng, -10, 10);
   }
   service::EncodeBody(key, &frame);
 
   client::SnapshotAssembler assembler;
-  const std::vector<grpc::Slice>& chunks = frame.bodies.at(key);
+  const std::vector<service::Body>& chunks = frame.bodies.at(key);
   FUZZ_CHECK(!chunks.empty());
   for (size_t c = 0; c < chunks.size(); ++c) {
     // Each body is the canonical serialization of what it parses to.
-    const std::string body = Bytes(chunks[c]);
+    const std::string body = chunks[c].Flatten();
     v1::Snapshot parsed_body;
     FUZZ_CHECK(parsed_body.ParseFromString(body));
     FUZZ_CHECK(parsed_body.SerializeAsString() == body);

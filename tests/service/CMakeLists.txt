@@ -3,6 +3,8 @@ eddy_add_test(fields_service_test SOURCES fields_service_test.cc LIBS eddy_servi
 eddy_add_test(studies_service_test SOURCES studies_service_test.cc LIBS eddy_service eddy_test_support)
 eddy_add_test(sessions_service_test SOURCES sessions_service_test.cc
               LIBS eddy_service eddy_client_common eddy_test_support)
+# The snapshot encoder and the frame's pooled arrays.
+eddy_add_test(snapshot_test SOURCES snapshot_test.cc LIBS eddy_service)
 # The viewers of one session, with frames published by the test.
 eddy_add_test(stream_hub_test SOURCES stream_hub_test.cc
               LIBS eddy_service eddy_client_common eddy_test_support)

@@ -134,9 +134,11 @@ std::weak_ptr<const Frame> Publish(StreamHub& hub, uint64_t sequence, size_t par
   frame->total_particles = particles;
   frame->bounds_min = {-2, -2, -2};
   frame->bounds_max = {2, 2, 2};
+  frame->positions.resize(3 * particles);
   for (size_t i = 0; i < particles; ++i) {
-    frame->positions.insert(frame->positions.end(),
-                            {static_cast<float>(i), static_cast<float>(sequence), 0.0f});
+    frame->positions[3 * i] = static_cast<float>(i);
+    frame->positions[3 * i + 1] = static_cast<float>(sequence);
+    frame->positions[3 * i + 2] = 0.0f;
   }
   if (demand.velocities) frame->velocities.assign(3 * particles, 0.5f);
   for (const EncodingKey& key : demand.keys) EncodeBody(key, frame.get());
