@@ -72,6 +72,7 @@ eddy_add_library(eddy_service
     service/read_file.cc
     service/request_checks.cc
     service/log.cc
+    service/dispatcher.cc
     service/snapshot.cc
     service/stream_hub.cc
     service/session.cc

@@ -37,8 +37,8 @@ bool WatchReactor::Offer(const std::shared_ptr<const Frame>& frame) {
     if (finished_ || close_requested_) return false;
     pending_ = frame;  // latest wins; a replaced frame shows up in `skipped`
     // Not on the publishing (simulation) thread: the hub's dispatch runs on
-    // a gRPC thread and starts the write there, so the kernel's send of a
-    // large snapshot is never charged to the simulation.
+    // a dispatcher thread and starts the write there, so the kernel's send
+    // of a large snapshot is never charged to the simulation.
     action = NextActionLocked(/*defer_write=*/true);
   }
   if (action == Action::kDispatch) return true;
@@ -264,18 +264,15 @@ void StreamHub::Publish(const std::shared_ptr<const Frame>& frame) {
   for (WatchReactor* v : viewers_) dispatch = v->Offer(frame) || dispatch;
   if (!dispatch || dispatch_armed_) return;
   dispatch_armed_ = true;
-  // A fresh alarm (the previous one's callback has started: it cleared
-  // dispatch_armed_). Its callback owns a reference to the hub until it
-  // has run, and drops it then, so the hub never keeps itself alive.
-  dispatch_alarm_ = std::make_unique<grpc::Alarm>();
-  dispatch_alarm_->Set(absl::ToChronoTime(absl::Now()),
-                       [self = shared_from_this()](bool /*fired*/) mutable {
-                         std::shared_ptr<StreamHub> hub = std::move(self);
-                         hub->OnDispatchAlarm();
-                       });
+  // The task owns a reference to the hub until it has run, and drops it
+  // then, so the hub never keeps itself alive.
+  Dispatcher::Default().Post([self = shared_from_this()]() mutable {
+    std::shared_ptr<StreamHub> hub = std::move(self);
+    hub->Dispatch();
+  });
 }
 
-void StreamHub::OnDispatchAlarm() {
+void StreamHub::Dispatch() {
   std::vector<std::pair<WatchReactor*, WatchReactor::Action>> claimed;
   {
     absl::MutexLock lock(&mu_);

@@ -11,9 +11,9 @@
 // gRPC operations (StartWrite, Finish, Alarm::Set) are claimed under the
 // reactor's lock and started after it is released (gRPC never runs a
 // reaction such as OnWriteDone inline from the call that started it). The
-// publisher never writes: it hands the frame to every viewer and arms one
-// alarm of the hub, whose callback starts the writes of all viewers ready
-// for it on a gRPC thread (one thread hop per publication, not one per
+// publisher never writes: it hands the frame to every viewer and posts the
+// hub to the Dispatcher (dispatcher.h), whose thread starts the writes of
+// all viewers ready for it (one thread hop per publication, not one per
 // viewer). A viewer's own alarm holds back frames above its rate and sends
 // the latest one when allowed, so the last state always arrives.
 //
@@ -34,6 +34,7 @@
 #include "grpcpp/alarm.h"
 #include "grpcpp/support/byte_buffer.h"
 #include "grpcpp/support/server_callback.h"
+#include "server/service/dispatcher.h"
 #include "server/service/snapshot.h"
 
 namespace eddy::service {
@@ -140,7 +141,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   absl::Time next_write_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
 };
 
-// Created with std::make_shared (its dispatch alarm keeps it alive).
+// Created with std::make_shared (a pending dispatch keeps it alive).
 class StreamHub : public std::enable_shared_from_this<StreamHub> {
  public:
   explicit StreamHub(std::string session_id) : session_id_(std::move(session_id)) {}
@@ -162,7 +163,7 @@ class StreamHub : public std::enable_shared_from_this<StreamHub> {
   Demand CurrentDemand(uint64_t total_particles) const;
 
   // Offers `frame` (bodies encoded for every key of CurrentDemand) to all;
-  // the writes start on a gRPC thread (see the file comment).
+  // the writes start on a dispatcher thread (see the file comment).
   void Publish(const std::shared_ptr<const Frame>& frame);
 
   // Ends every stream with `status` and refuses new viewers with it.
@@ -173,12 +174,11 @@ class StreamHub : public std::enable_shared_from_this<StreamHub> {
  private:
   const std::string session_id_;
   mutable absl::Mutex mu_;
-  void OnDispatchAlarm() ABSL_LOCKS_EXCLUDED(mu_);
+  // On a dispatcher thread: starts the writes of every viewer ready.
+  void Dispatch() ABSL_LOCKS_EXCLUDED(mu_);
 
   std::set<WatchReactor*> viewers_ ABSL_GUARDED_BY(mu_);
-  // One alarm per arming, as for WatchReactor::alarm_; armed while a
-  // publication waits for its writes to be started.
-  std::unique_ptr<grpc::Alarm> dispatch_alarm_ ABSL_GUARDED_BY(mu_);
+  // Set while a publication waits for its writes to be started.
   bool dispatch_armed_ ABSL_GUARDED_BY(mu_) = false;
   bool closed_ ABSL_GUARDED_BY(mu_) = false;
   absl::Status close_status_ ABSL_GUARDED_BY(mu_);
