@@ -865,7 +865,7 @@ void BM_FanOutVsRaw(benchmark::State& state) {
   state.counters["vs_raw"] = r > 0 ? (e - a) / r : 0;
   state.counters["vs_raw_total"] = r > 0 ? e / r : 0;
 }
-BENCHMARK(BM_FanOutVsRaw)->Arg(1)->Arg(8)->Iterations(5)->UseManualTime()->Unit(
+BENCHMARK(BM_FanOutVsRaw)->Arg(1)->Arg(8)->Iterations(9)->UseManualTime()->Unit(
     benchmark::kMillisecond);
 
 // BM_SnapshotEncodingCost/0..2: bytes per snapshot and server CPU per
