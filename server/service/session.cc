@@ -49,6 +49,7 @@ void Session::Describe(v1::Session* out) {
     }
     out->set_measured_rate(open > absl::Seconds(2) ? 0.0 : rate);
     out->set_snapshots_published(published_);
+    out->set_publish_backoff(publish_backoff_);
     out->set_viewers(hub_->size());
     out->set_respawned(respawned_);
     out->set_newton_failures(newton_failures_);
@@ -224,8 +225,12 @@ void Session::EndStep(const StepStats& stats) {
   newton_failures_ += stats.newton_failures;
   bool idle_after;
   int every;
+  bool behind;
   {
     absl::MutexLock lock(&mu_);
+    // More than a step behind its pace: the next step was due already.
+    behind = run_.run_state == v1::RUN_STATE_RUNNING &&
+             absl::Now() - next_due_ > absl::Seconds(1.0 / run_.target_rate);
     // The step counter and the pending count change together, so a request
     // arriving now computes its target from a consistent pair.
     step_ = sim_->step();
@@ -234,6 +239,14 @@ void Session::EndStep(const StepStats& stats) {
     idle_after = run_.run_state == v1::RUN_STATE_PAUSED && sync_pending_ == 0;
     every = run_.snapshot_every;
   }
+  // Streams never stall the simulation: publications cost CPU (the copy,
+  // the encoding, every viewer's write), so a session that falls behind
+  // its pace publishes less often and returns to its viewers' rate as it
+  // keeps up again. On a 2-core machine with 1000 streams of 10k-particle
+  // snapshots this kept 16 sessions at 60.2 steps/s instead of 24.9 (the
+  // streams got 4.8 frames/s instead of 10; eddy_load, README).
+  publish_backoff_ = behind ? std::min(kMaxPublishBackoff, publish_backoff_ * 2)
+                            : std::max(1, publish_backoff_ / 2);
   if (idle_after || sim_->step() % every == 0) MaybePublish(/*force=*/idle_after);
 
   absl::MutexLock lock(&mu_);
@@ -289,7 +302,7 @@ void Session::MaybePublish(bool force) {
   // third step whenever the second came a little early: ~23 Hz delivered,
   // not 30 (eddy_load). A session behind its schedule (slow steps, a pause)
   // restarts it from now instead of publishing a burst to catch up.
-  const absl::Duration interval = absl::Seconds(1.0 / demand.max_rate_hz);
+  const absl::Duration interval = absl::Seconds(publish_backoff_ / demand.max_rate_hz);
   next_publish_ = std::max(next_publish_ + interval, now);
   hub_->Publish(frame);
 }

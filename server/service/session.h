@@ -55,6 +55,9 @@ struct CheckpointStatus {
   std::string last_error;
 };
 
+// The most a session behind its pace stretches its publication interval.
+inline constexpr int kMaxPublishBackoff = 8;
+
 class Session {
  public:
   Session(std::string id, const SimulationConfig& config, const RunSettings& run);
@@ -135,6 +138,9 @@ class Session {
   int64_t last_published_step_ = -1;
   // When the next publication is due at the fastest viewer's rate.
   absl::Time next_publish_ = absl::InfinitePast();
+  // The publication interval's multiple, 1..kMaxPublishBackoff (see
+  // Session.publish_backoff in sessions.proto).
+  int publish_backoff_ = 1;
 
   // Guarded by the Scheduler's mutex (see scheduler.h).
   int chunks_left_ = 0;

@@ -20,6 +20,7 @@
 #include "gtest/gtest.h"
 #include "server/service/convert_sessions.h"
 #include "server/service/server.h"
+#include "server/service/session.h"
 #include "server/sim/simulation.h"
 #include "tests/support/wait_for.h"
 
@@ -561,6 +562,48 @@ TEST(WatchSession, StalledViewerDoesNotSlowItsSessionAndFastViewerKeepsReceiving
   EXPECT_NEAR(double(dw) / double(da), 1.0, 0.2) << dw << " vs " << da;
   stalled_ctx->TryCancel();
   fast_ctx->TryCancel();
+}
+
+TEST(WatchSession, ASessionBehindItsPacePublishesLessOftenAndSaysSo) {
+  TestServer t;
+  // 1e6 steps/s is out of reach: after every step the next one is overdue,
+  // so the session backs its publications off to 1/kMaxPublishBackoff of
+  // its viewer's 1000 Hz. That bounds them from above whatever the load
+  // (without the backoff this session publishes about once a millisecond).
+  v1::SessionConfig config = WindConfig(20000);
+  config.set_run_state(v1::RUN_STATE_RUNNING);
+  config.set_target_rate(1e6);
+  const v1::Session behind = Create(t, config);
+  const v1::Session paused = Create(t, WindConfig(100));
+  EXPECT_EQ(Get(t, paused.id()).publish_backoff(), 1);
+
+  auto stub = t.NewConnection();
+  v1::WatchSessionRequest w;
+  w.set_id(behind.id());
+  w.set_max_rate_hz(1000);
+  auto ctx = Context(120);
+  auto reader = stub->WatchSession(ctx.get(), w);
+  const std::vector<uint64_t> first = ReadSequences(reader.get(), 5);
+  ASSERT_EQ(first.size(), 5u);
+  std::thread drain([&] {
+    v1::Snapshot snapshot;
+    while (reader->Read(&snapshot)) {
+    }
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  const v1::Session s0 = Get(t, behind.id());
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  const v1::Session s1 = Get(t, behind.id());
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ctx->TryCancel();
+  drain.join();
+
+  EXPECT_EQ(s1.publish_backoff(), kMaxPublishBackoff);
+  EXPECT_GT(s1.step(), s0.step());
+  const double most = seconds * 1000.0 / kMaxPublishBackoff + 2;
+  EXPECT_LE(double(s1.snapshots_published() - s0.snapshots_published()), most)
+      << (s1.step() - s0.step()) << " steps in " << seconds << " s";
 }
 
 TEST(WatchSession, StalledViewerCostsBoundedMemory) {
