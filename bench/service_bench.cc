@@ -870,7 +870,7 @@ BENCHMARK(BM_FanOutVsRaw)->Arg(1)->Arg(8)->Iterations(9)->UseManualTime()->Unit(
 
 // BM_SnapshotEncodingCost/0..2: bytes per snapshot and server CPU per
 // snapshot for one viewer of a 100k-particle session (curl noise, RK4, 30
-// Hz) asking for float32, quantized16, or quantized16 with gzip. The three
+// steps/s) asking for float32, quantized16, or quantized16 with gzip. The three
 // viewers (child processes) watch three identical sessions, run in
 // alternating windows; CPU is net of the same session stepping without
 // viewers (as in BM_FanOutVsRaw). Bytes are the messages' encoded size;
@@ -884,6 +884,9 @@ void BM_SnapshotEncodingCost(benchmark::State& state) {
   v1::SessionConfig config;
   config.set_particle_count(kStreamParticles);
   config.set_run_state(v1::RUN_STATE_PAUSED);
+  // 30 steps/s, within one worker's reach (~55): a session behind its
+  // pace would back its publications off (Session.publish_backoff).
+  config.set_target_rate(30);
   const std::string watched = CreateSession(*server, config);
   const std::string alone = CreateSession(*server, config);
   const Child viewer = SpawnViewers(
@@ -896,16 +899,23 @@ void BM_SnapshotEncodingCost(benchmark::State& state) {
   auto set_state = [&](const std::string& session, v1::RunState run_state) {
     SetRunState(*server, session, run_state);
   };
+  // CPU per publication of the watched session, per step of the other
+  // (which publishes nothing): with one viewer at 1000 Hz every step of
+  // the watched one publishes, unless it falls behind and backs off.
   auto window = [&](const std::string& session) {
     set_state(session, v1::RUN_STATE_RUNNING);
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    const int64_t s0 = GetSession(*server, session).step();
+    auto count = [&] {
+      const v1::Session s = GetSession(*server, session);
+      return session == watched ? static_cast<int64_t>(s.snapshots_published()) : s.step();
+    };
+    const int64_t n0 = count();
     const double c0 = ProcessCpuSeconds();
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
     const double cpu = ProcessCpuSeconds() - c0;
-    const int64_t steps = GetSession(*server, session).step() - s0;
+    const int64_t n = count() - n0;
     set_state(session, v1::RUN_STATE_PAUSED);
-    return steps > 0 ? cpu / static_cast<double>(steps) : 0.0;
+    return n > 0 ? cpu / static_cast<double>(n) : 0.0;
   };
   std::vector<double> net;
   for (auto _ : state) {
