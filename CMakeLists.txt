@@ -17,6 +17,7 @@ option(EDDY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EDDY_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(EDDY_BUILD_VIEWER "Build eddy-view (needs SDL2, OpenGL and EGL)" ON)
 option(EDDY_BUILD_WEB "Build eddy-web, the browser gateway (needs Boost.Beast: libboost-dev)" ON)
+option(EDDY_BUILD_PYTHON "Generate the Python client's gRPC stubs and run its pytest suite" ON)
 option(EDDY_WERROR "Treat warnings in eddy's own code as errors (on in CI)" OFF)
 option(EDDY_BUILD_FUZZERS "Build the libFuzzer targets fuzz_* (needs clang; see tests/fuzz)" OFF)
 # Sanitizers for every target this project compiles (its own code and the

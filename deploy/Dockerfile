@@ -22,7 +22,7 @@ RUN apt-get update \
 WORKDIR /src
 COPY . .
 RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
-      -DEDDY_BUILD_TESTS=OFF -DEDDY_BUILD_BENCH=OFF -DEDDY_BUILD_VIEWER=OFF \
+      -DEDDY_BUILD_TESTS=OFF -DEDDY_BUILD_BENCH=OFF -DEDDY_BUILD_VIEWER=OFF -DEDDY_BUILD_PYTHON=OFF \
  && cmake --build build --target eddyd eddy eddy-web -j"$(nproc)" \
  && mkdir -p /out \
  && for t in eddyd eddy eddy-web; do \
