@@ -23,6 +23,10 @@ packages=(
   # tests run the page in headless Chromium through Selenium (Debian's
   # python3 module, so /usr/bin/python3 runs them).
   libboost-dev chromium chromium-driver python3-selenium
+  # The Python client (client/python): its runtime modules, pytest for its
+  # suite, pip and setuptools to install it; Debian's grpc_python_plugin
+  # (protobuf-compiler-grpc, above) makes its stubs.
+  python3-grpcio python3-protobuf python3-numpy python3-pytest python3-pip python3-setuptools
 )
 scripts/install-packages.sh "${packages[@]}"
 

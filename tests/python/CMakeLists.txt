@@ -1,0 +1,16 @@
+# The Python client (client/python) against a real eddyd, with pytest:
+# one ctest per test module. Debian's python3 (/usr/bin/python3) for its
+# grpcio, protobuf, numpy and pytest modules (scripts/setup.sh installs them).
+set(eddy_python_modules
+  Sessions test_sessions
+  Fields test_fields
+  SecurityAndPackaging test_security_and_packaging)
+while(eddy_python_modules)
+  list(POP_FRONT eddy_python_modules name module)
+  add_test(NAME PythonClient.${name}
+           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+                   ${PROJECT_SOURCE_DIR}/client/python/tests/${module}.py
+                   --eddyd $<TARGET_FILE:eddyd>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/client/python/tests)
+  set_tests_properties(PythonClient.${name} PROPERTIES TIMEOUT 300)
+endwhile()
