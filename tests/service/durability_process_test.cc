@@ -385,11 +385,14 @@ TEST(DurabilityProcess, AFullDiskIsReportedAndTheSimulationContinues) {
   ASSERT_FALSE(eddyd.address().empty());
   const v1::Session big = eddyd.Create(Tracers(20000, v1::RUN_STATE_RUNNING, 200));
   const v1::Session small = eddyd.Create(Tracers(1000, v1::RUN_STATE_RUNNING, 200));
-  EXPECT_EQ(big.checkpoint().failures(), 1);
+  // The write on creation has been tried by the time Create answers; the
+  // periodic checkpointer (every 50 ms, the session already stepping) may
+  // have tried again before Create describes the session (seen under ASan).
+  EXPECT_GE(big.checkpoint().failures(), 1);
   EXPECT_TRUE(absl::StrContains(big.checkpoint().last_error(), "File too large"))
       << big.checkpoint().last_error();
   EXPECT_EQ(big.checkpoint().last_step(), -1);
-  EXPECT_EQ(small.checkpoint().written(), 1);
+  EXPECT_GE(small.checkpoint().written(), 1);
   const int64_t step = eddyd.Get(big.id()).step();
   ASSERT_TRUE(WaitFor([&] {
     const v1::Session s = eddyd.Get(big.id());
