@@ -219,9 +219,10 @@ TEST_F(DurabilityTest, RunningSessionsResumeRunningAndCheckpointStatusIsShown) {
     c.set_target_rate(200);
     const v1::Session created = a.Create(c);
     id = created.id();
-    // Written before CreateSession returned.
-    EXPECT_EQ(created.checkpoint().last_step(), 0);
-    EXPECT_EQ(created.checkpoint().written(), 1);
+    // Written before CreateSession returned (the 50 ms checkpointer may
+    // have written the stepping session again before it was described).
+    EXPECT_GE(created.checkpoint().last_step(), 0);
+    EXPECT_GE(created.checkpoint().written(), 1);
     EXPECT_GT(created.checkpoint().last_bytes(), 3000 * 5 * 4);
     EXPECT_GT(created.checkpoint().last_unix_seconds(), 1.7e9);
     // Periodic checkpoints follow the running session.
