@@ -224,8 +224,13 @@ def case_page(stack):
     frames_before = stack.stats()["frames"]
     second = sample_until(stack, lambda s: changed_pixels(first, s) > 20, "the picture to change")
     lit, changed = lit_pixels(first), changed_pixels(first, second)
-    stats = stack.stats()
-    check(stats["frames"] > frames_before, "the frame counter did not rise: %s" % stats)
+    # The frame that changed the picture may have been counted before
+    # frames_before was read, and a session behind its pace (a slow machine,
+    # a sanitizer build) publishes at a fraction of its viewers' rate
+    # (Session.publish_backoff): wait for the next frame rather than
+    # expecting it already.
+    stats = wait_for(lambda: (lambda s: s if s["frames"] > frames_before else None)(stack.stats()),
+                     30, "the frame counter to rise above %d" % frames_before)
     check(stats["shown"] == 20000 and stats["total"] == 20000, "particle counts: %s" % stats)
     overlay = stack.driver.find_element("id", "overlay").text
     check("frames/s" in overlay and "20000 / 20000" in overlay, "overlay: %r" % overlay)
