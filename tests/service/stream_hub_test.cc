@@ -227,7 +227,14 @@ TEST(StreamHub, AStalledViewerHoldsAtMostOneFrameInFlightAndOnePending) {
     skipped += read[i].skipped();
   }
   EXPECT_EQ(read.size() + skipped, kFrames - read.front().sequence() + 1);
-  EXPECT_GT(skipped, kFrames / 2) << "only " << read.size() << " frames could have been queued";
+  // Of the 1.2 MB frames it could have had, the stalled viewer got the one
+  // in flight, what the transport buffers took and the pending one; a
+  // queue would have delivered every one from its first on. (When that
+  // first write starts depends on how soon the dispatcher thread runs, so
+  // not a fixed share of kFrames is skipped: frames before it count for
+  // no one.)
+  EXPECT_LE(read.size(), 16u) << "first " << read.front().sequence() << ", " << skipped
+                              << " skipped: the frames were queued";
 }
 
 TEST(StreamHub, ASnapshotOverTheViewersCapComesInChunksThatNeverInterleave) {
