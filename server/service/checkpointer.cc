@@ -8,14 +8,14 @@
 
 namespace eddy::service {
 
-absl::StatusOr<std::unique_ptr<Checkpointer>> Checkpointer::Open(const std::string& dir,
-                                                                 absl::Duration interval) {
+absl::StatusOr<std::unique_ptr<Checkpointer>> Checkpointer::Open(
+    const std::string& dir, absl::Duration interval, std::shared_ptr<ServiceStats> stats) {
   absl::StatusOr<std::unique_ptr<store::CheckpointDir>> opened = store::CheckpointDir::Open(dir);
   if (!opened.ok()) return opened.status();
   for (const std::string& name : (*opened)->removed_temporaries()) {
     LogEvent("state dir %s: removed %s (a write the previous eddyd did not finish)", dir, name);
   }
-  return std::unique_ptr<Checkpointer>(new Checkpointer(std::move(*opened), interval));
+  return std::unique_ptr<Checkpointer>(new Checkpointer(std::move(*opened), interval, std::move(stats)));
 }
 
 Checkpointer::~Checkpointer() { Stop(); }
@@ -64,6 +64,7 @@ void Checkpointer::Add(std::shared_ptr<Session> session,
     if (restored_from != nullptr) {
       // The file it was restored from is its current checkpoint.
       entry->written_version = session->version();
+      entry->status.version = entry->written_version;
       entry->status.last_step = restored_from->state.step;
       entry->status.last_time = restored_from->state.time;
       entry->status.last_written = absl::Now();
@@ -134,6 +135,9 @@ void Checkpointer::Write(Entry* e) {
                checkpoint.state.step);
     }
     e->written_version = version;
+    s.version = version;
+    ServiceStats::Add(stats_->checkpoints_written, 1);
+    ServiceStats::Add(stats_->checkpoint_bytes, static_cast<uint64_t>(*bytes));
     s.last_step = checkpoint.state.step;
     s.last_time = checkpoint.state.time;
     s.last_written = end;
@@ -144,6 +148,7 @@ void Checkpointer::Write(Entry* e) {
     s.last_error.clear();
   } else {
     ++s.failures;
+    ServiceStats::Add(stats_->checkpoint_failures, 1);
     const std::string error(bytes.status().message());
     // Once per distinct error, not once per interval.
     if (error != s.last_error) {

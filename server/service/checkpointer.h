@@ -28,6 +28,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "server/service/service_stats.h"
 #include "server/service/session.h"
 #include "server/store/checkpoint.h"
 
@@ -37,8 +38,10 @@ class Checkpointer {
  public:
   // Opens (creates) the state directory and takes its lock; the error
   // names the path and why (FAILED_PRECONDITION: held by another eddyd).
-  static absl::StatusOr<std::unique_ptr<Checkpointer>> Open(const std::string& dir,
-                                                            absl::Duration interval);
+  // `stats` counts the writes and failures.
+  static absl::StatusOr<std::unique_ptr<Checkpointer>> Open(
+      const std::string& dir, absl::Duration interval,
+      std::shared_ptr<ServiceStats> stats = std::make_shared<ServiceStats>());
   ~Checkpointer();  // Stop()
 
   const std::string& dir() const { return dir_->path(); }
@@ -84,8 +87,9 @@ class Checkpointer {
     CheckpointStatus status ABSL_GUARDED_BY(write_mu);
   };
 
-  Checkpointer(std::unique_ptr<store::CheckpointDir> dir, absl::Duration interval)
-      : dir_(std::move(dir)), interval_(interval) {}
+  Checkpointer(std::unique_ptr<store::CheckpointDir> dir, absl::Duration interval,
+               std::shared_ptr<ServiceStats> stats)
+      : dir_(std::move(dir)), interval_(interval), stats_(std::move(stats)) {}
 
   std::shared_ptr<Entry> Find(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
   // Writes the entry's session if it changed since its last checkpoint.
@@ -94,6 +98,7 @@ class Checkpointer {
 
   const std::unique_ptr<store::CheckpointDir> dir_;
   const absl::Duration interval_;
+  const std::shared_ptr<ServiceStats> stats_;
 
   absl::Mutex mu_;
   std::map<std::string, std::shared_ptr<Entry>> entries_ ABSL_GUARDED_BY(mu_);

@@ -3,13 +3,15 @@
 #include <pthread.h>
 
 #include <algorithm>
+#include <chrono>
 #include <string>
 
 #include "absl/time/clock.h"
 
 namespace eddy::service {
 
-Scheduler::Scheduler(int workers) : workers_(std::max(1, workers)) {
+Scheduler::Scheduler(int workers, std::shared_ptr<ServiceStats> stats)
+    : workers_(std::max(1, workers)), stats_(std::move(stats)) {
   for (int i = 0; i < workers_; ++i) {
     threads_.emplace_back([this, i] {
       // Named, so /proc/PID/task/*/comm, top -H and eddy_load tell the
@@ -65,6 +67,8 @@ void Scheduler::WorkerLoop() {
       chunks_.pop_front();
       StepStats stats;
       mu_.Unlock();
+      // Busy time: the chunks and each step's end (its publication too).
+      const auto start = std::chrono::steady_clock::now();
       chunk.session->sim()->StepRange(chunk.begin, chunk.end, &stats);
       mu_.Lock();
       Session* s = chunk.session.get();
@@ -76,6 +80,10 @@ void Scheduler::WorkerLoop() {
         mu_.Lock();
         cv_.SignalAll();  // the session (or its waiters' next request) may be due again
       }
+      ServiceStats::Add(stats_->worker_busy_ns,
+                        std::chrono::duration_cast<std::chrono::nanoseconds>(
+                            std::chrono::steady_clock::now() - start)
+                            .count());
       continue;
     }
     if (stopping_) break;

@@ -20,6 +20,7 @@
 
 #include "absl/base/thread_annotations.h"
 #include "absl/synchronization/mutex.h"
+#include "server/service/service_stats.h"
 #include "server/service/session.h"
 
 namespace eddy::service {
@@ -28,8 +29,9 @@ class Scheduler {
  public:
   static constexpr size_t kMinChunkParticles = 8192;
 
-  // Starts `workers` threads (>= 1).
-  explicit Scheduler(int workers);
+  // Starts `workers` threads (>= 1); `stats` counts steps and busy time.
+  explicit Scheduler(int workers,
+                     std::shared_ptr<ServiceStats> stats = std::make_shared<ServiceStats>());
   ~Scheduler();  // Stop()
 
   Scheduler(const Scheduler&) = delete;
@@ -55,6 +57,7 @@ class Scheduler {
   void WorkerLoop();
 
   const int workers_;
+  const std::shared_ptr<ServiceStats> stats_;
   absl::Mutex mu_;
   absl::CondVar cv_;
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;

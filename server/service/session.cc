@@ -9,10 +9,13 @@
 
 namespace eddy::service {
 
-Session::Session(std::string id, const SimulationConfig& config, const RunSettings& run)
+Session::Session(std::string id, const SimulationConfig& config, const RunSettings& run,
+                 std::shared_ptr<ServiceStats> stats)
     : id_(std::move(id)),
-      hub_(std::make_shared<StreamHub>(id_)),
+      stats_(std::move(stats)),
+      hub_(std::make_shared<StreamHub>(id_, stats_)),
       sim_(Simulation::Create(config)),
+      particles_(static_cast<int64_t>(sim_->size())),
       run_(run),
       next_due_(absl::Now()),
       rate_window_start_(absl::Now()) {}
@@ -49,7 +52,7 @@ void Session::Describe(v1::Session* out) {
     }
     out->set_measured_rate(open > absl::Seconds(2) ? 0.0 : rate);
     out->set_snapshots_published(published_);
-    out->set_publish_backoff(publish_backoff_);
+    out->set_publish_backoff(publish_backoff_.load(std::memory_order_relaxed));
     out->set_viewers(hub_->size());
     out->set_respawned(respawned_);
     out->set_newton_failures(newton_failures_);
@@ -76,6 +79,7 @@ absl::Status Session::Restore(const store::SessionCheckpoint& checkpoint) {
   newton_failures_ = checkpoint.newton_failures;
   published_ = checkpoint.snapshots_published;
   step_ = sim_->step();
+  particles_.store(static_cast<int64_t>(sim_->size()), std::memory_order_relaxed);
   return absl::OkStatus();
 }
 
@@ -198,6 +202,24 @@ void Session::Close(const absl::Status& status) {
   hub_->CloseAll(status);
 }
 
+SessionGauges Session::Gauges() const {
+  SessionGauges g;
+  g.particles = particles_.load(std::memory_order_relaxed);
+  g.publish_backoff = publish_backoff_.load(std::memory_order_relaxed);
+  g.viewers = hub_->size();
+  absl::MutexLock lock(&mu_);
+  g.run_state = run_.run_state;
+  if (run_.run_state == v1::RUN_STATE_RUNNING) {
+    // next_due_ is when the next paced step is due; each interval past it
+    // is a step behind.
+    g.steps_behind = std::max(0.0, absl::ToDoubleSeconds(absl::Now() - next_due_) * run_.target_rate);
+  }
+  g.durable = checkpoint_.enabled;
+  g.unsaved = checkpoint_.enabled && checkpoint_.version != version_;
+  g.last_checkpoint = checkpoint_.last_written;
+  return g;
+}
+
 bool Session::TryBeginStep(absl::Time now, absl::Time* next_due) {
   absl::MutexLock lock(&mu_);
   *next_due = absl::InfiniteFuture();
@@ -220,7 +242,10 @@ bool Session::TryBeginStep(absl::Time now, absl::Time* next_due) {
 }
 
 void Session::EndStep(const StepStats& stats) {
+  ServiceStats::Add(stats_->steps, 1);
+  ServiceStats::Add(stats_->particle_steps, sim_->size());
   sim_->FinishStep();
+  particles_.store(static_cast<int64_t>(sim_->size()), std::memory_order_relaxed);
   respawned_ += stats.respawned;
   newton_failures_ += stats.newton_failures;
   bool idle_after;
@@ -245,8 +270,9 @@ void Session::EndStep(const StepStats& stats) {
   // keeps up again. On a 2-core machine with 1000 streams of 10k-particle
   // snapshots this kept 16 sessions at 60.2 steps/s instead of 24.9 (the
   // streams got 4.8 frames/s instead of 10; eddy_load, README).
-  publish_backoff_ = behind ? std::min(kMaxPublishBackoff, publish_backoff_ * 2)
-                            : std::max(1, publish_backoff_ / 2);
+  const int backoff = publish_backoff_.load(std::memory_order_relaxed);
+  publish_backoff_.store(behind ? std::min(kMaxPublishBackoff, backoff * 2) : std::max(1, backoff / 2),
+                         std::memory_order_relaxed);
   if (idle_after || sim_->step() % every == 0) MaybePublish(/*force=*/idle_after);
 
   absl::MutexLock lock(&mu_);
@@ -275,6 +301,7 @@ void Session::MaybePublish(bool force) {
   auto frame = std::make_shared<Frame>();
   frame->session_id = id_;
   frame->sequence = ++published_;
+  ServiceStats::Add(stats_->snapshots_published, 1);
   frame->step = step;
   frame->time = sim_->time();
   frame->dimension = sim_->dimension();
@@ -302,7 +329,8 @@ void Session::MaybePublish(bool force) {
   // third step whenever the second came a little early: ~23 Hz delivered,
   // not 30 (eddy_load). A session behind its schedule (slow steps, a pause)
   // restarts it from now instead of publishing a burst to catch up.
-  const absl::Duration interval = absl::Seconds(publish_backoff_ / demand.max_rate_hz);
+  const absl::Duration interval =
+      absl::Seconds(publish_backoff_.load(std::memory_order_relaxed) / demand.max_rate_hz);
   next_publish_ = std::max(next_publish_ + interval, now);
   hub_->Publish(frame);
 }

@@ -11,6 +11,7 @@
 #ifndef EDDY_SERVER_SERVICE_SESSION_H_
 #define EDDY_SERVER_SERVICE_SESSION_H_
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <list>
@@ -25,6 +26,7 @@
 #include "absl/time/time.h"
 #include "eddy/v1/sessions.pb.h"
 #include "server/service/convert_sessions.h"
+#include "server/service/service_stats.h"
 #include "server/service/stream_hub.h"
 #include "server/store/checkpoint.h"
 #include "server/sim/simulation.h"
@@ -53,6 +55,25 @@ struct CheckpointStatus {
   int64_t written = 0;
   int64_t failures = 0;
   std::string last_error;
+  // The state the last checkpoint holds (Session::version()); none before
+  // the first.
+  std::optional<uint64_t> version;
+};
+
+// What a metrics scrape reads of a session (SessionManager::Gauges), without
+// waiting for a step under way.
+struct SessionGauges {
+  v1::RunState run_state = v1::RUN_STATE_UNSPECIFIED;
+  int64_t particles = 0;
+  // RUNNING only: how many steps it is behind its target_rate's schedule.
+  double steps_behind = 0;
+  int viewers = 0;
+  int publish_backoff = 1;
+  bool durable = false;
+  // Durable and changed since its last checkpoint: since when it is not
+  // saved (the last checkpoint's time).
+  bool unsaved = false;
+  absl::Time last_checkpoint = absl::InfinitePast();
 };
 
 // The most a session behind its pace stretches its publication interval.
@@ -60,13 +81,18 @@ inline constexpr int kMaxPublishBackoff = 8;
 
 class Session {
  public:
-  Session(std::string id, const SimulationConfig& config, const RunSettings& run);
+  // `stats` (the replica's, or the session's own) counts its steps and
+  // what its viewers get.
+  Session(std::string id, const SimulationConfig& config, const RunSettings& run,
+          std::shared_ptr<ServiceStats> stats = std::make_shared<ServiceStats>());
 
   const std::string& id() const { return id_; }
   const std::shared_ptr<StreamHub>& hub() const { return hub_; }
 
   // Fills `out` (between steps), except `owner` (the replica's).
   void Describe(v1::Session* out);
+  // Reads the gauges at once (never waits for a step).
+  SessionGauges Gauges() const;
 
   // Continues from a checkpoint of a session with this id and config:
   // its particle state, step, time and counters. Call before the session
@@ -128,6 +154,7 @@ class Session {
   void MaybePublish(bool force);
 
   const std::string id_;
+  const std::shared_ptr<ServiceStats> stats_;
   const std::shared_ptr<StreamHub> hub_;
   std::unique_ptr<Simulation> sim_;
 
@@ -139,8 +166,10 @@ class Session {
   // When the next publication is due at the fastest viewer's rate.
   absl::Time next_publish_ = absl::InfinitePast();
   // The publication interval's multiple, 1..kMaxPublishBackoff (see
-  // Session.publish_backoff in sessions.proto).
-  int publish_backoff_ = 1;
+  // Session.publish_backoff in sessions.proto). Atomic, and particles_ too,
+  // for Gauges.
+  std::atomic<int> publish_backoff_{1};
+  std::atomic<int64_t> particles_{0};
 
   // Guarded by the Scheduler's mutex (see scheduler.h).
   int chunks_left_ = 0;

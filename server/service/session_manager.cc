@@ -27,7 +27,10 @@ SessionManager::SessionManager(const ServerLimits& limits, int workers, std::str
                                std::string replica)
     : limits_(limits),
       viewer_budget_(std::make_shared<ViewerBudget>(limits.max_total_viewers)),
-      replica_(std::move(replica)), scheduler_(workers), owner_(std::move(owner)) {
+      replica_(std::move(replica)),
+      stats_(std::make_shared<ServiceStats>()),
+      scheduler_(workers, stats_),
+      owner_(std::move(owner)) {
   std::random_device rd;
   id_state_ = (static_cast<uint64_t>(rd()) << 32) ^ rd();
 }
@@ -48,6 +51,21 @@ std::string SessionManager::NewId() {
   }
 }
 
+std::vector<SessionGauges> SessionManager::Gauges() {
+  std::vector<std::shared_ptr<Session>> sessions;
+  {
+    absl::MutexLock lock(&mu_);
+    sessions.reserve(sessions_.size());
+    for (const auto& [id, s] : sessions_) {
+      if (s != nullptr) sessions.push_back(s);  // null: a Create under way
+    }
+  }
+  std::vector<SessionGauges> gauges;
+  gauges.reserve(sessions.size());
+  for (const auto& s : sessions) gauges.push_back(s->Gauges());
+  return gauges;
+}
+
 v1::Session SessionManager::Describe(Session& s) {
   v1::Session out;
   s.Describe(&out);
@@ -57,7 +75,7 @@ v1::Session SessionManager::Describe(Session& s) {
 }
 
 absl::Status SessionManager::EnableDurability(const std::string& dir, absl::Duration interval) {
-  EDDY_ASSIGN_OR_RETURN(checkpointer_, Checkpointer::Open(dir, interval));
+  EDDY_ASSIGN_OR_RETURN(checkpointer_, Checkpointer::Open(dir, interval, stats_));
   const int restored = checkpointer_->RestoreEach(
       [this](const store::SessionCheckpoint& c) { return Restore(c); });
   LogEvent("state dir %s: %d session(s) restored; checkpoints every %s", dir, restored,
@@ -85,7 +103,7 @@ absl::Status SessionManager::Restore(const store::SessionCheckpoint& c) {
                            limits_.max_sessions, "max_sessions");
     }
   }
-  auto session = std::make_shared<Session>(c.id, sim_config, run);
+  auto session = std::make_shared<Session>(c.id, sim_config, run, stats_);
   EDDY_RETURN_IF_ERROR(session->Restore(c));
   {
     absl::MutexLock lock(&mu_);
@@ -119,7 +137,7 @@ absl::StatusOr<v1::Session> SessionManager::Create(const v1::SessionConfig& conf
     const std::string id = NewId();
     sessions_[id] = nullptr;
     mu_.Unlock();
-    session = std::make_shared<Session>(id, sim_config, run);
+    session = std::make_shared<Session>(id, sim_config, run, stats_);
     mu_.Lock();
     if (draining_) {
       sessions_.erase(id);

@@ -41,6 +41,10 @@ class SessionManager {
   // once the port is known).
   void set_owner(const std::string& owner) ABSL_LOCKS_EXCLUDED(mu_);
   int workers() const { return scheduler_.workers(); }
+  // The replica's counters of work done (service_stats.h).
+  const ServiceStats& stats() const { return *stats_; }
+  // Every session's gauges, read without waiting for steps (metrics).
+  std::vector<SessionGauges> Gauges() ABSL_LOCKS_EXCLUDED(mu_);
 
   // Keeps every session in `dir` (checkpointer.h), checkpointed at least
   // every `interval` while it changes: restores the sessions found there
@@ -75,6 +79,7 @@ class SessionManager {
   const ServerLimits limits_;
   const std::shared_ptr<ViewerBudget> viewer_budget_;
   const std::string replica_;
+  const std::shared_ptr<ServiceStats> stats_;
   Scheduler scheduler_;
 
   absl::Mutex mu_;

@@ -74,6 +74,7 @@ WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
     // The next chunk of the snapshot under way: at once, whatever the rate
     // (the rate counts snapshots), and before any newer snapshot.
     buffer_ = ViewerMessage(*in_flight_, in_flight_key_, next_chunk_++, in_flight_skipped_);
+    buffer_bytes_ = buffer_.Length();
     writing_ = true;
     return Action::kWrite;
   }
@@ -97,8 +98,10 @@ WatchReactor::Action WatchReactor::NextActionLocked(bool defer_write) {
   }
   const uint64_t skipped = last_sequence_ == 0 ? 0 : pending_->sequence - last_sequence_ - 1;
   skipped_total_ += skipped;
+  ServiceStats::Add(hub_->stats().snapshots_skipped, skipped);
   last_sequence_ = pending_->sequence;
   buffer_ = ViewerMessage(*pending_, key, 0, skipped);
+  buffer_bytes_ = buffer_.Length();
   in_flight_ = std::move(pending_);
   pending_ = nullptr;
   in_flight_key_ = key;
@@ -170,8 +173,14 @@ void WatchReactor::OnWriteDone(bool ok) {
   {
     absl::MutexLock lock(&mu_);
     writing_ = false;
+    ServiceStats& stats = hub_->stats();
+    if (ok) {
+      ServiceStats::Add(stats.messages_sent, 1);
+      ServiceStats::Add(stats.bytes_sent, buffer_bytes_);
+    }
     if (in_flight_ != nullptr && next_chunk_ == in_flight_->bodies.at(in_flight_key_).size()) {
       in_flight_ = nullptr;  // its last chunk is out
+      if (ok) ServiceStats::Add(stats.snapshots_sent, 1);
     }
     if (!ok && !close_requested_) {  // the stream broke (client gone, call cancelled)
       close_requested_ = true;
@@ -228,16 +237,19 @@ absl::Status StreamHub::Add(WatchReactor* viewer, int max_viewers, ViewerBudget*
   absl::MutexLock lock(&mu_);
   if (closed_) return close_status_;
   if (static_cast<int>(viewers_.size()) >= max_viewers) {
+    ServiceStats::Add(stats_->streams_refused, 1);
     return absl::ResourceExhaustedError(absl::StrCat("session ", session_id_, " already has ",
                                                      viewers_.size(),
                                                      " viewers, the limit (eddyd --max_viewers)"));
   }
   if (budget != nullptr && !budget->TryTake()) {
+    ServiceStats::Add(stats_->streams_refused, 1);
     return absl::ResourceExhaustedError(
         absl::StrCat("this eddyd already serves ", budget->limit(),
                      " viewers over all sessions, the limit (eddyd --max_total_viewers)"));
   }
   viewers_.insert(viewer);
+  ServiceStats::Add(stats_->streams_opened, 1);
   return absl::OkStatus();
 }
 

@@ -35,6 +35,7 @@
 #include "grpcpp/support/byte_buffer.h"
 #include "grpcpp/support/server_callback.h"
 #include "server/service/dispatcher.h"
+#include "server/service/service_stats.h"
 #include "server/service/snapshot.h"
 
 namespace eddy::service {
@@ -119,6 +120,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   // The message being written; written only by the thread that claimed the
   // write (writing_ false -> true), read by gRPC until OnWriteDone.
   grpc::ByteBuffer buffer_;
+  size_t buffer_bytes_ ABSL_GUARDED_BY(mu_) = 0;  // buffer_'s length (ServiceStats)
   bool writing_ ABSL_GUARDED_BY(mu_) = false;
   bool finished_ ABSL_GUARDED_BY(mu_) = false;  // Finish() claimed
   bool close_requested_ ABSL_GUARDED_BY(mu_) = false;
@@ -144,9 +146,13 @@ class WatchReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
 // Created with std::make_shared (a pending dispatch keeps it alive).
 class StreamHub : public std::enable_shared_from_this<StreamHub> {
  public:
-  explicit StreamHub(std::string session_id) : session_id_(std::move(session_id)) {}
+  // `stats` (the replica's, or the hub's own) counts what its viewers get.
+  explicit StreamHub(std::string session_id,
+                     std::shared_ptr<ServiceStats> stats = std::make_shared<ServiceStats>())
+      : session_id_(std::move(session_id)), stats_(std::move(stats)) {}
 
   const std::string& session_id() const { return session_id_; }
+  ServiceStats& stats() const { return *stats_; }
 
   // RESOURCE_EXHAUSTED at max_viewers or when `budget` (if any) has none
   // left (then nothing is taken from it); the close status once closed.
@@ -173,6 +179,7 @@ class StreamHub : public std::enable_shared_from_this<StreamHub> {
 
  private:
   const std::string session_id_;
+  const std::shared_ptr<ServiceStats> stats_;
   mutable absl::Mutex mu_;
   // On a dispatcher thread: starts the writes of every viewer ready.
   void Dispatch() ABSL_LOCKS_EXCLUDED(mu_);
