@@ -69,6 +69,8 @@ find_package(gRPC CONFIG REQUIRED)
 # libcrypto: eddyd validates its TLS files and compares token digests with
 # the OpenSSL that Debian's gRPC links (libssl-dev).
 find_package(OpenSSL REQUIRED)
+# eddyd --metrics_listen: the Prometheus client library and its HTTP exposer.
+find_package(prometheus-cpp CONFIG REQUIRED)
 # Highway (libhwy-dev) ships pkg-config files, not a CMake package.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy)

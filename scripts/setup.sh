@@ -16,6 +16,9 @@ packages=(
   # TLS: eddyd checks its certificate files with OpenSSL (libgrpc-dev pulls
   # libssl-dev in too); the tests and the README make certificates with openssl.
   libssl-dev openssl
+  # eddyd --metrics_listen: prometheus-cpp (its exposer serves /metrics with
+  # civetweb); the metrics test parses the page with Python's prometheus_client.
+  prometheus-cpp-dev python3-prometheus-client
   # eddy-view: SDL2 window, OpenGL via Mesa (EGL surfaceless offscreen), and
   # Xvfb + xdotool for its windowed-mode test.
   libsdl2-dev libgl-dev libegl-dev libgl1-mesa-dri libegl-mesa0 libglx-mesa0 xvfb xdotool

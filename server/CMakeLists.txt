@@ -72,6 +72,7 @@ eddy_add_library(eddy_service
     service/read_file.cc
     service/request_checks.cc
     service/log.cc
+    service/metrics.cc
     service/dispatcher.cc
     service/snapshot.cc
     service/stream_hub.cc
@@ -87,7 +88,10 @@ eddy_add_library(eddy_service
   PUBLIC_LIBS eddy_proto eddy_store eddy_sim eddy_analysis eddy_field eddy_integrate eddy_util gRPC::grpc++
               protobuf::libprotobuf absl::core_headers absl::status absl::statusor absl::strings
               absl::str_format absl::synchronization absl::time
-  PRIVATE_LIBS gRPC::grpc++_reflection glm::glm absl::int128 OpenSSL::Crypto)
+  PRIVATE_LIBS gRPC::grpc++_reflection glm::glm absl::int128 OpenSSL::Crypto
+               prometheus-cpp::pull prometheus-cpp::core)
+# eddy_build_info{version} (metrics.cc, via server.cc).
+target_compile_definitions(eddy_service PRIVATE EDDY_VERSION="${PROJECT_VERSION}")
 
 add_executable(eddyd main.cc)
 target_link_libraries(eddyd PRIVATE eddy_service eddy_field absl::flags absl::flags_config

@@ -2,6 +2,7 @@
 //
 //   eddyd [--listen=0.0.0.0:50051] [--threads=N] [--simd=auto] [--state_dir=DIR] ...
 //         [--tls_cert=FILE --tls_key=FILE [--tls_client_ca=FILE]] [--auth_tokens=FILE]
+//         [--metrics_listen=HOST:PORT]
 //
 // Serves eddy.v1.Sessions, Fields and Studies plus grpc.health.v1 and
 // server reflection. SIGTERM or SIGINT: health goes NOT_SERVING, snapshot
@@ -67,6 +68,9 @@ ABSL_FLAG(std::string, tls_cert, "",
 ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert (unencrypted).");
 ABSL_FLAG(std::string, tls_client_ca, "",
           "PEM CA certificates; clients must present a certificate they signed (mTLS).");
+ABSL_FLAG(std::string, metrics_listen, "",
+          "Serve Prometheus metrics at http://HOST:PORT/metrics (plain HTTP, no auth: bind it "
+          "where only the scraper reaches). Empty = no metrics endpoint.");
 ABSL_FLAG(std::string, auth_tokens, "",
           "Token table: lines of TOKEN ROLE [NAME], ROLE viewer or operator; clients send "
           "'authorization: Bearer TOKEN'. Re-read on SIGHUP. Empty = no authentication.");
@@ -92,7 +96,8 @@ int main(int argc, char** argv) {
       "eddy simulation server: sessions of particles in procedural flow fields, streamed over "
       "gRPC.\nUsage: eddyd [--listen=HOST:PORT] [--threads=N] [--simd=TARGET] [limits...]\n"
       "             [--tls_cert=FILE --tls_key=FILE [--tls_client_ca=FILE]] "
-      "[--auth_tokens=FILE]");
+      "[--auth_tokens=FILE]\n"
+      "             [--metrics_listen=HOST:PORT]");
   absl::ParseCommandLine(argc, argv);
 
   using eddy::service::EddyServer;
@@ -105,6 +110,7 @@ int main(int argc, char** argv) {
   options.tls.key = absl::GetFlag(FLAGS_tls_key);
   options.tls.client_ca = absl::GetFlag(FLAGS_tls_client_ca);
   options.auth_tokens = absl::GetFlag(FLAGS_auth_tokens);
+  options.metrics_listen = absl::GetFlag(FLAGS_metrics_listen);
   for (char c : options.replica) {
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.')) {
       return Fail("--replica may hold only letters, digits, '-' and '.' (a DNS label)");

@@ -71,13 +71,8 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
   builder.AddListeningPort(options.listen, credentials, &s->port_);
   builder.SetMaxReceiveMessageSize(options.limits.max_message_bytes);
   builder.SetMaxSendMessageSize(options.limits.max_message_bytes);
-  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
-  s->calls_ = std::make_unique<CallTracker>();
-  interceptors.push_back(s->calls_->InterceptorFactory());
-  interceptors.push_back(ParseErrorInterceptorFactory());
-  builder.experimental().SetInterceptorCreators(std::move(interceptors));
-  // The manager is created first so the services can point at it; its
-  // owner string is fixed up once the port is known.
+  // The manager is created first so the services and the metrics can point
+  // at it; its owner string is fixed up once the port is known.
   s->manager_ =
       std::make_unique<SessionManager>(options.limits, workers, options.advertise, options.replica);
   if (!options.state_dir.empty()) {
@@ -88,6 +83,24 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
       return durable;
     }
   }
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  s->calls_ = std::make_unique<CallTracker>();
+  interceptors.push_back(s->calls_->InterceptorFactory());
+  if (!options.metrics_listen.empty()) {
+    absl::StatusOr<std::unique_ptr<Metrics>> metrics = Metrics::Create(
+        s->manager_.get(), options.metrics_listen,
+        BuildInfo{EDDY_VERSION, SimdTargetName(CurrentSimdTarget())});
+    if (!metrics.ok()) {
+      s->manager_->Shutdown();
+      return metrics.status();
+    }
+    s->metrics_ = std::move(metrics).value();
+    interceptors.push_back(s->metrics_->InterceptorFactory());
+    LogEvent("metrics on http://%s/metrics (port %d)", options.metrics_listen,
+             s->metrics_->port());
+  }
+  interceptors.push_back(ParseErrorInterceptorFactory());
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   s->sessions_service_ = std::make_unique<SessionsService>(s->manager_.get(), s->auth_.get());
   s->fields_service_ = std::make_unique<FieldsService>(options.limits, s->auth_.get());
   s->studies_service_ = std::make_unique<StudiesService>(options.limits, s->auth_.get());
@@ -96,6 +109,7 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
   builder.RegisterService(s->studies_service_.get());
   s->server_ = builder.BuildAndStart();
   if (s->server_ == nullptr || s->port_ == 0) {
+    if (s->metrics_ != nullptr) s->metrics_->Stop();
     s->manager_->Shutdown();
     return absl::UnavailableError(absl::StrCat("cannot listen on ", options.listen));
   }
@@ -155,6 +169,7 @@ void EddyServer::Shutdown(absl::Duration grace) {
   if (shut_down_) return;
   shut_down_ = true;
   if (server_ == nullptr) {  // Start failed: nothing was served
+    if (metrics_ != nullptr) metrics_->Stop();
     if (manager_ != nullptr) manager_->Shutdown();
     return;
   }
@@ -170,6 +185,8 @@ void EddyServer::Shutdown(absl::Duration grace) {
   // of waiting for their clients to acknowledge GOAWAY (call_tracker.h).
   server_->Shutdown(std::chrono::system_clock::now());
   server_->Wait();
+  // Scrapes until here show the drain; none may outlive the manager.
+  if (metrics_ != nullptr) metrics_->Stop();
   if (idle) {
     LogEvent("shut down");
   } else {

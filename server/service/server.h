@@ -25,6 +25,7 @@
 #include "server/service/call_tracker.h"
 #include "server/service/fields_service.h"
 #include "server/service/limits.h"
+#include "server/service/metrics.h"
 #include "server/service/session_manager.h"
 #include "server/service/sessions_service.h"
 #include "server/service/studies_service.h"
@@ -58,6 +59,9 @@ class EddyServer {
     TlsFiles tls;
     // A token table (auth.h); empty = every call allowed.
     std::string auth_tokens;
+    // Prometheus metrics (metrics.h) at http://metrics_listen/metrics
+    // ("HOST:PORT", port 0 = any); empty = none.
+    std::string metrics_listen;
   };
 
   // Builds and starts the server, after restoring the sessions of
@@ -70,6 +74,9 @@ class EddyServer {
   ~EddyServer();  // Shutdown(absl::ZeroDuration()) if not done
 
   int port() const { return port_; }
+  // The metrics' bound port; 0 without metrics_listen.
+  int metrics_port() const { return metrics_ == nullptr ? 0 : metrics_->port(); }
+  Metrics* metrics() { return metrics_.get(); }
   const std::string& owner() const { return owner_; }
   SessionManager& sessions() { return *manager_; }
 
@@ -94,6 +101,7 @@ class EddyServer {
   std::string owner_;
   bool shut_down_ = false;
   std::unique_ptr<CallTracker> calls_;  // outlives server_ (its interceptors)
+  std::unique_ptr<Metrics> metrics_;    // outlives server_ (its interceptors); stopped before manager_ goes
   std::string auth_tokens_;
   std::unique_ptr<Authorizer> auth_;  // outlives server_ (its handlers)
   std::unique_ptr<ServerTls> tls_;    // null = plaintext; outlives server_ (its handshakes)
