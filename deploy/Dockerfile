@@ -15,8 +15,9 @@ RUN apt-get update \
       build-essential cmake ninja-build pkg-config \
       libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
       libabsl-dev libglm-dev libpng-dev libhwy-dev libxxhash-dev \
-      libboost-dev \
+      libboost-dev prometheus-cpp-dev \
  && rm -rf /var/lib/apt/lists/*
+# prometheus-cpp-dev: eddyd --metrics_listen (with civetweb for its HTTP).
 # libboost-dev: Boost.Beast for eddy-web, header-only, so nothing of Boost
 # is needed at run time.
 WORKDIR /src
@@ -36,6 +37,7 @@ RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libpng16-16 libhwy1 libxxhash0 \
       libc-ares2 libre2-9 libssl3 \
+      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1 \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin \
  && useradd --uid 10001 --user-group --no-create-home --home-dir /nonexistent \
       --shell /usr/sbin/nologin eddy
@@ -49,9 +51,10 @@ RUN ! ldd /usr/local/bin/eddyd /usr/local/bin/eddy /usr/local/bin/eddy-web | gre
 # mount a volume here (compose: a named volume; Kubernetes: the
 # StatefulSet's volumeClaimTemplate), or sessions live only in memory.
 USER 10001:10001
-# 50051: eddyd (gRPC); 8080: eddy-web (HTTP and WebSocket), when run as
-# `--entrypoint eddy-web` (compose.yaml, k8s/eddy-web.yaml).
-EXPOSE 50051 8080
+# 50051: eddyd (gRPC); 9464: eddyd's Prometheus metrics, with
+# --metrics_listen=0.0.0.0:9464; 8080: eddy-web (HTTP and WebSocket), when
+# run as `--entrypoint eddy-web` (compose.yaml, k8s/eddy-web.yaml).
+EXPOSE 50051 9464 8080
 STOPSIGNAL SIGTERM
 HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
   CMD ["eddy", "--server=localhost:50051", "--timeout=2", "health"]

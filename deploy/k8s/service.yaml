@@ -22,6 +22,13 @@ spec:
       targetPort: grpc
       protocol: TCP
       appProtocol: grpc
+    # For a Prometheus Operator ServiceMonitor (endpoints role), as an
+    # alternative to the pods' scrape annotations.
+    - name: metrics
+      port: 9464
+      targetPort: metrics
+      protocol: TCP
+      appProtocol: http
 ---
 # Regular ClusterIP Service for clients that cannot balance per call (one
 # address; kube-proxy balances per TCP connection, so a single long-lived

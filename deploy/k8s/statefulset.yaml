@@ -34,6 +34,14 @@ spec:
       labels:
         app.kubernetes.io/name: eddyd
         app.kubernetes.io/part-of: eddy
+      # Prometheus' kubernetes_sd "pod" role (and most Helm charts' default
+      # scrape config) keeps pods with these annotations. The endpoint is
+      # plain HTTP without auth: a NetworkPolicy may restrict port 9464 to
+      # the monitoring namespace. The dashboard: deploy/grafana/.
+      annotations:
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "9464"
+        prometheus.io/path: /metrics
     spec:
       # > preStop (5 s) + --shutdown_grace (10 s) + margin.
       terminationGracePeriodSeconds: 30
@@ -82,6 +90,7 @@ spec:
             - --tls_cert=/etc/eddy/tls/tls.crt
             - --tls_key=/etc/eddy/tls/tls.key
             - --auth_tokens=/etc/eddy/tokens/tokens
+            - --metrics_listen=0.0.0.0:9464
           volumeMounts:
             - name: state
               mountPath: /var/lib/eddy
@@ -94,6 +103,9 @@ spec:
           ports:
             - name: grpc
               containerPort: 50051
+              protocol: TCP
+            - name: metrics
+              containerPort: 9464
               protocol: TCP
           # grpc.health.v1 (served by eddyd, open without a token; NOT_SERVING
           # once SIGTERM arrives). The kubelet's own gRPC probe cannot speak

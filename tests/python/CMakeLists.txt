@@ -4,7 +4,8 @@
 set(eddy_python_modules
   Sessions test_sessions
   Fields test_fields
-  SecurityAndPackaging test_security_and_packaging)
+  SecurityAndPackaging test_security_and_packaging
+  Metrics test_metrics)
 while(eddy_python_modules)
   list(POP_FRONT eddy_python_modules name module)
   add_test(NAME PythonClient.${name}

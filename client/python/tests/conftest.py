@@ -21,13 +21,15 @@ def pytest_addoption(parser):
 
 
 class Eddyd:
-    """An eddyd child; `address` is its "127.0.0.1:PORT"."""
+    """An eddyd child; `address` is its "127.0.0.1:PORT", `metrics_url` its
+    /metrics URL when started with --metrics_listen (else None)."""
 
     def __init__(self, binary, *flags):
         self.argv = [binary, "--listen=127.0.0.1:0"] + list(flags)
         self.proc = subprocess.Popen(self.argv, stdout=subprocess.DEVNULL,
                                      stderr=subprocess.PIPE, text=True)
         self.log = []
+        self.metrics_url = None
         lines = queue.Queue()
 
         def read():
@@ -43,6 +45,9 @@ class Eddyd:
                 if self.proc.poll() is not None or time.monotonic() > deadline:
                     raise RuntimeError("eddyd did not start:\n" + "".join(self.log))
                 continue
+            m = re.search(r"metrics on http://(.*):\d+/metrics \(port (\d+)\)", line)
+            if m:
+                self.metrics_url = "http://%s:%s/metrics" % (m.group(1), m.group(2))
             m = re.search(r"listening on .*\(port (\d+)\)", line)
             if m:
                 self.address = "127.0.0.1:" + m.group(1)
