@@ -17,8 +17,10 @@ packages=(
   # libssl-dev in too); the tests and the README make certificates with openssl.
   libssl-dev openssl
   # eddyd --metrics_listen: prometheus-cpp (its exposer serves /metrics with
-  # civetweb); the metrics test parses the page with Python's prometheus_client.
-  prometheus-cpp-dev python3-prometheus-client
+  # civetweb); the metrics test parses the page with Python's prometheus_client,
+  # and has Debian's Prometheus server scrape eddyd and run the Grafana
+  # dashboard's queries (it starts its own on a free loopback port).
+  prometheus-cpp-dev python3-prometheus-client python3-yaml prometheus
   # eddy-view: SDL2 window, OpenGL via Mesa (EGL surfaceless offscreen), and
   # Xvfb + xdotool for its windowed-mode test.
   libsdl2-dev libgl-dev libegl-dev libgl1-mesa-dri libegl-mesa0 libglx-mesa0 xvfb xdotool

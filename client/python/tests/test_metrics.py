@@ -274,3 +274,87 @@ def test_the_kubernetes_pods_expose_metrics_to_scrapers():
     assert int(annotations["prometheus.io/port"]) == ports["metrics"]
     args = container.get("args", []) + container.get("command", [])
     assert "--metrics_listen=0.0.0.0:%d" % ports["metrics"] in args
+
+
+def free_port():
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def prometheus_query(base, expr):
+    import urllib.parse
+    url = base + "/api/v1/query?" + urllib.parse.urlencode({"query": expr})
+    try:
+        with urllib.request.urlopen(url, timeout=10) as r:
+            return json.load(r)
+    except urllib.error.HTTPError as e:  # a bad query is 400 with a JSON error
+        body = e.read().decode(errors="replace")
+        try:
+            return json.loads(body)
+        except ValueError:  # e.g. 503 while Prometheus starts
+            return {"status": "error", "error": "HTTP %d: %s" % (e.code, body[:200])}
+
+
+def test_a_real_prometheus_scrapes_eddyd_and_evaluates_every_dashboard_query(server, client):
+    """Debian's Prometheus server (package prometheus) scrapes eddyd each
+    second; every query of the dashboard must evaluate, and those about
+    traffic this test makes must return series."""
+    binary = "/usr/bin/prometheus"
+    assert os.access(binary, os.X_OK), "Debian's prometheus package is not installed"
+    s = client.create_session(particles=600, run_state="running", target_rate=60)
+    port = free_port()
+    with tempfile.TemporaryDirectory(prefix="eddy-prometheus-") as d:
+        config = os.path.join(d, "prometheus.yml")
+        target = server.metrics_url.split("/")[2]
+        with open(config, "w") as f:
+            yaml.safe_dump({"global": {"scrape_interval": "1s", "evaluation_interval": "1s"},
+                            "scrape_configs": [{"job_name": "eddyd",
+                                                "static_configs": [{"targets": [target]}]}]}, f)
+        prom = subprocess.Popen([binary, "--config.file=" + config,
+                                 "--storage.tsdb.path=" + os.path.join(d, "data"),
+                                 "--web.listen-address=127.0.0.1:%d" % port],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        base = "http://127.0.0.1:%d" % port
+        try:
+            def scraped_enough():
+                try:
+                    r = prometheus_query(base, 'count_over_time(up{job="eddyd"}[1m])')
+                except OSError:
+                    return False  # not listening yet
+                res = r.get("data", {}).get("result", [])
+                return bool(res) and float(res[0]["value"][1]) >= 5 and r
+            # Traffic for the panels while Prometheus gathers samples.
+            watch = s.watch(rate_hz=20)
+            next(watch)
+            for _ in range(3):
+                client.list_sessions()
+            wait_for(scraped_enough, timeout=60, what="Prometheus to scrape eddyd 5 times")
+            up = prometheus_query(base, 'up{job="eddyd"}')["data"]["result"]
+            assert up and up[0]["value"][1] == "1"
+            with open(os.path.join(REPO, "deploy", "grafana", "eddy-dashboard.json")) as f:
+                dashboard = json.load(f)
+            empty = []
+            for title, expr in expressions(dashboard):
+                q = expr.replace("$instance", ".*").replace("$__rate_interval", "10s")
+                r = prometheus_query(base, q)
+                assert r["status"] == "success", (title, q, r.get("error"))
+                if not r["data"]["result"]:
+                    empty.append(title)
+            watch.close()
+            # What this module's traffic must show (error ratios and p99s of
+            # idle methods may be empty).
+            for title in ["RPC rate by method and code", "RPCs in flight", "Sessions by run state",
+                          "Particles hosted", "Particle-steps per second", "Worker utilisation",
+                          "Snapshots per second", "Viewers and stream bandwidth",
+                          "Stream bytes per second", "CPU and memory", "Replicas"]:
+                assert title not in empty, (title, empty)
+        finally:
+            prom.terminate()
+            try:
+                prom.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                prom.kill()
+                prom.wait()
+            s.delete()
