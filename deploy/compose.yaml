@@ -9,11 +9,13 @@ services:
     build:
       context: ..
       dockerfile: deploy/Dockerfile
-    command: ["--listen=0.0.0.0:50051", "--shutdown_grace=10", "--state_dir=/var/lib/eddy"]
+    command: ["--listen=0.0.0.0:50051", "--shutdown_grace=10", "--state_dir=/var/lib/eddy",
+              "--metrics_listen=0.0.0.0:9464"]
     volumes:
       - eddy-state:/var/lib/eddy  # sessions survive `compose down`/`up` and restarts
     ports:
       - "127.0.0.1:50051:50051"
+      - "127.0.0.1:9464:9464"   # Prometheus metrics: http://localhost:9464/metrics
     init: false                 # eddyd is PID 1 and handles SIGTERM itself
     stop_signal: SIGTERM
     stop_grace_period: 20s      # > --shutdown_grace (10 s): no SIGKILL mid-drain

@@ -227,6 +227,22 @@ def test_stream_counters_and_viewers(server, client):
         s.delete()
 
 
+def test_a_session_that_cannot_keep_its_pace_shows_as_behind(server, client):
+    # 20,000 particles at 100,000 steps/s: no machine keeps that pace.
+    s = client.create_session(particles=20000, run_state="running", target_rate=100000)
+    try:
+        def behind():
+            now, _ = scrape(server)
+            return value(now, "eddy_sessions_behind_target") >= 1 and now
+        now = wait_for(behind, what="the session to fall behind")
+        assert value(now, "eddy_steps_behind_target") > 1
+        s.pause()
+        now, _ = scrape(server)
+        assert value(now, "eddy_sessions_behind_target") == 0  # paused: no pace to keep
+    finally:
+        s.delete()
+
+
 def test_bad_metrics_addresses_fail_clearly(eddyd_binary, server):
     for flag, message in [("--metrics_listen=nonsense", "is not HOST:PORT"),
                           ("--metrics_listen=127.0.0.1:99999", "is not HOST:PORT"),
