@@ -11,7 +11,8 @@
 #   4. eddyd from the image (buildah run --isolation chroot --network host,
 #      as the image's non-root user) on 127.0.0.1:<free port>; from the host,
 #      with the host-built CLI: `eddy health` is SERVING, a session is created
-#      (its id names the replica), a few frames are watched; the image's own
+#      (its id names the replica), a few frames are watched and counted in
+#      its /metrics (--metrics_listen); the image's own
 #      CLI (the HEALTHCHECK command) answers too; then SIGTERM with a stream
 #      open: eddyd must exit 0 within --shutdown_grace (plus slack);
 #      the image's eddy-web in front of it serves its page and a JSON
@@ -176,6 +177,7 @@ EOF
 # ---- 4. run it and talk to it from the host
 port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 server=127.0.0.1:$port
+metrics_port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 run_ctr=$(buildah from --pull-never --name "eddy-test-$tag" "$image")
 # The state volume, as a Kubernetes PersistentVolume or a compose volume:
 # a host directory owned by the image's user, mounted at /var/lib/eddy.
@@ -190,7 +192,8 @@ start_eddyd() {
   timeout $((grace + 300)) buildah run --isolation chroot --network host \
     --volume "$state:/var/lib/eddy" "$run_ctr" -- \
     eddyd --listen="$server" --replica="$replica" --shutdown_grace="$grace" --threads=2 \
-    --state_dir=/var/lib/eddy </dev/null >"$eddyd_log" 2>&1 &
+    --state_dir=/var/lib/eddy --metrics_listen=127.0.0.1:"$metrics_port" \
+    </dev/null >"$eddyd_log" 2>&1 &
   run_pid=$!
   server_pid=""
   for _ in $(seq 150); do      # <= 30 s
@@ -247,7 +250,20 @@ log "session $id"
 eddy watch "$id" --frames 3 >"$work/watch.out" 2>&1 || { cat "$work/watch.out" >&2; fail "watch"; }
 [ -s "$work/watch.out" ] || fail "watch printed nothing"
 log "watched 3 frames ($(wc -l <"$work/watch.out") lines)"
-phase "served health, session, watch"
+# The image's metrics endpoint (its runtime has prometheus-cpp and civetweb):
+# the calls just made are counted.
+python3 - "$metrics_port" <<'EOF' || fail "metrics from the image's eddyd"
+import sys, urllib.request
+text = urllib.request.urlopen("http://127.0.0.1:%s/metrics" % sys.argv[1], timeout=10).read().decode()
+lines = dict(l.rsplit(" ", 1) for l in text.splitlines() if l and not l.startswith("#"))
+create = 'eddy_rpc_handled_total{code="OK",method="CreateSession",service="eddy.v1.Sessions"}'
+assert float(lines[create]) >= 1, lines.get(create)
+assert float(lines["eddy_snapshots_sent_total"]) >= 3, lines["eddy_snapshots_sent_total"]
+assert any(k.startswith("eddy_build_info{") for k in lines)
+print("test-image: metrics: %d lines, CreateSession OK %s, snapshots sent %s" % (
+    len(lines), lines[create], lines["eddy_snapshots_sent_total"]), file=sys.stderr)
+EOF
+phase "served health, session, watch, metrics"
 
 # ---- 4b. the image's eddy-web in front of that eddyd: its page and a JSON
 # endpoint from the host (the binary frames are tests/web's business).
