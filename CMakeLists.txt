@@ -64,6 +64,7 @@ endif()
 find_package(absl REQUIRED)
 find_package(glm REQUIRED)
 find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 # libcrypto: eddyd validates its TLS files and compares token digests with

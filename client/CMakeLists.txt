@@ -14,6 +14,19 @@ eddy_add_library(eddy_render
   PUBLIC_LIBS absl::status absl::statusor
   PRIVATE_LIBS PNG::PNG absl::strings)
 
+# Files other tools read — NumPy .npy/.npz (a ZIP with zlib's CRC-32), VTK
+# XML .vtp/.vti/.pvd and PLY — from plain arrays, without gRPC.
+eddy_add_library(eddy_files
+  SOURCES
+    files/atomic_file.cc
+    files/npy.cc
+    files/npz.cc
+    files/ply.cc
+    files/vtk_xml.cc
+    files/zip.cc
+  PUBLIC_LIBS absl::status absl::statusor
+  PRIVATE_LIBS ZLIB::ZLIB absl::strings absl::str_format)
+
 # Which replica a call goes to (session ids name their owner), status code
 # names, the channels' credentials (TLS, bearer token) and the joining of
 # chunked snapshots, for every client.
@@ -45,7 +58,7 @@ eddy_add_library(eddy_cli
     cli/sample_commands.cc
     cli/lic_command.cc
     cli/study_command.cc
-  PUBLIC_LIBS eddy_proto eddy_render eddy_client_common gRPC::grpc++ protobuf::libprotobuf
+  PUBLIC_LIBS eddy_proto eddy_render eddy_files eddy_client_common gRPC::grpc++ protobuf::libprotobuf
               absl::status absl::statusor absl::strings
   PRIVATE_LIBS absl::str_format)
 

@@ -19,3 +19,5 @@ eddy_add_test(channel_security_test SOURCES channel_security_test.cc
               LIBS eddy_client_common eddy_service eddy_test_support)
 # Joining chunked snapshots, message by message, good and broken streams.
 eddy_add_test(snapshot_assembler_test SOURCES snapshot_assembler_test.cc LIBS eddy_client_common)
+# The file writers (npy, npz/zip, VTK XML, PLY) at the byte level.
+eddy_add_test(files_test SOURCES files_test.cc LIBS eddy_files ZLIB::ZLIB)
