@@ -49,6 +49,7 @@ eddy_add_library(eddy_cli
     cli/parse.cc
     cli/field_flags.cc
     cli/recording.cc
+    cli/snapshot_files.cc
     cli/stream.cc
     cli/health_command.cc
     cli/session_commands.cc

@@ -38,6 +38,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "client/cli/snapshot_files.h"
 #include "eddy/v1/sessions.pb.h"
 
 namespace eddy::cli {
@@ -56,13 +57,14 @@ enum class RecordingFormat { kNdjson, kCsv, kBinary };
 // From the extension: .ndjson/.jsonl, .csv, .bin; false otherwise.
 bool RecordingFormatFor(const std::string& path, RecordingFormat* format);
 
-class RecordingWriter {
+class RecordingWriter : public SnapshotWriter {
  public:
   // Opens (truncates) `path`; the format follows its extension.
   static absl::StatusOr<std::unique_ptr<RecordingWriter>> Open(const std::string& path);
 
-  absl::Status Write(const v1::Snapshot& snapshot);
-  absl::Status Close();
+  absl::Status Write(const v1::Snapshot& snapshot) override;
+  absl::Status Close() override;
+  std::string WrittenTo() const override { return path_; }
 
  private:
   RecordingWriter(std::string path, RecordingFormat format);

@@ -9,7 +9,7 @@
 #include "absl/strings/str_format.h"
 #include "client/cli/commands.h"
 #include "client/cli/parse.h"
-#include "client/cli/recording.h"
+#include "client/cli/snapshot_files.h"
 #include "client/cli/stream.h"
 
 namespace eddy::cli {
@@ -30,7 +30,8 @@ struct WatchFlags {
 
 void AddWatchFlags(FlagSet& flags, WatchFlags* f) {
   flags.AddInt("frames", &f->frames, "stop after this many snapshots; 0 = until Ctrl-C");
-  flags.AddString("out", &f->out_path, "record to FILE.ndjson, FILE.csv or FILE.bin", "FILE");
+  flags.AddString("out", &f->out_path,
+                  absl::StrCat("record to FILE", SnapshotExtensionList(), " (see above)"), "FILE");
   flags.AddDouble("rate", &f->rate, "at most this many snapshots per second, (0, 1000]", "HZ");
   flags.AddInt("stride", &f->stride, "send particles 0, k, 2k, ...", "K");
   flags.AddInt("max-particles", &f->max_particles, "at most this many particles (0 = all)");
@@ -44,6 +45,24 @@ void AddWatchFlags(FlagSet& flags, WatchFlags* f) {
   flags.AddBool("gzip", &f->gzip, "ask for gzip-compressed messages");
 }
 
+// The --out format (nullptr without --out); a format of one snapshot sets
+// --frames 1 when it is not given.
+absl::StatusOr<const SnapshotFormat*> CheckWatchOut(WatchFlags* f) {
+  if (f->out_path.empty()) return nullptr;
+  const SnapshotFormat* format = SnapshotFormatFor(f->out_path);
+  if (format == nullptr) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--out: cannot tell the format of '", f->out_path, "'; use ", SnapshotExtensionList()));
+  }
+  if (format->max_frames > 0 && f->frames == 0) f->frames = format->max_frames;
+  if (format->max_frames > 0 && f->frames > format->max_frames) {
+    return absl::InvalidArgumentError(absl::StrCat("--out ", f->out_path, " holds ",
+                                                   format->max_frames, " snapshot; --frames ",
+                                                   f->frames, " asks for more"));
+  }
+  return format;
+}
+
 absl::Status BuildWatchRequest(const FlagSet& flags, const WatchFlags& f, const std::string& id,
                                v1::WatchSessionRequest* request) {
   if (f.frames < 0) {
@@ -51,11 +70,6 @@ absl::Status BuildWatchRequest(const FlagSet& flags, const WatchFlags& f, const 
   }
   absl::StatusOr<v1::Encoding> encoding = ParseEncoding("encoding", f.encoding);
   if (!encoding.ok()) return encoding.status();
-  RecordingFormat format;
-  if (!f.out_path.empty() && !RecordingFormatFor(f.out_path, &format)) {
-    return absl::InvalidArgumentError(absl::StrCat("--out: cannot tell the format of '", f.out_path,
-                                                   "'; use .ndjson, .csv or .bin"));
-  }
   request->set_id(id);
   if (flags.IsSet("rate")) request->set_max_rate_hz(f.rate);
   if (flags.IsSet("stride")) request->set_stride(f.stride);
@@ -73,7 +87,7 @@ absl::Status BuildWatchRequest(const FlagSet& flags, const WatchFlags& f, const 
 // status line.
 class SnapshotSink {
  public:
-  SnapshotSink(CommandContext& ctx, int64_t frames, std::unique_ptr<RecordingWriter> writer)
+  SnapshotSink(CommandContext& ctx, int64_t frames, std::unique_ptr<SnapshotWriter> writer)
       : ctx_(ctx), frames_(frames), writer_(std::move(writer)) {
     if (rows()) ctx_.out() << "SEQUENCE      STEP     TIME(s)  PARTICLES  SKIPPED\n";
   }
@@ -107,12 +121,12 @@ class SnapshotSink {
   absl::Status Close() { return writer_ == nullptr ? absl::OkStatus() : writer_->Close(); }
 
   // "5 snapshots in 0.22 s (22.3/s), 0 skipped, last step 145 at t = 1.450 s".
-  std::string Summary(const StreamResult& result, const std::string& out_path) const {
+  std::string Summary(const StreamResult& result) const {
     return absl::StrFormat(
         "%d snapshots in %.2f s (%.1f/s), %d skipped, last step %d at t = %.3f s%s%s",
         result.received, result.seconds,
         result.seconds > 0 ? result.received / result.seconds : 0.0, result.skipped, last_step_,
-        last_time_, writer_ ? ", recorded to " + out_path : "",
+        last_time_, writer_ ? ", recorded to " + writer_->WrittenTo() : "",
         result.interrupted ? " (interrupted)" : "");
   }
 
@@ -121,7 +135,7 @@ class SnapshotSink {
 
   CommandContext& ctx_;
   const int64_t frames_;
-  std::unique_ptr<RecordingWriter> writer_;
+  std::unique_ptr<SnapshotWriter> writer_;
   const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   uint64_t received_ = 0, skipped_ = 0;
   int64_t last_step_ = 0;
@@ -137,27 +151,21 @@ int RunWatch(CommandContext& ctx, const Args& args) {
       "Streams a session's snapshots until --frames or Ctrl-C (which exits 0 after the\n"
       "summary). Prints one row per snapshot (or one JSON Snapshot per line with --json),\n"
       "and on a terminal a live status line on stderr. --out records the stream; the\n"
-      "format follows the extension:\n"
-      "  .ndjson  one Snapshot per line as protobuf JSON\n"
-      "  .csv     sequence,step,time,particle,x,y,z[,vx,vy,vz][,speed], one row per particle\n"
-      "  .bin     little-endian: 16-byte header \"EDDYREC1\", u32 version 1, u32 0; then per\n"
-      "           snapshot u32 record_bytes, u64 sequence, i64 step, f64 time, u64 skipped,\n"
-      "           u64 total_particles, u64 stride, u32 dimension, u32 particle_count,\n"
-      "           u32 encoding (1 float32, 2 quantized16), u32 flags (1 velocities, 2 speed),\n"
-      "           f64 bounds[6] (min xyz, max xyz), f64 velocity_scale, f64 max_speed\n"
-      "           (128 bytes), then positions (count*3 elements), velocities, speed, as in\n"
-      "           the Snapshot message (float32, or uint16 q -> lo + q/65535*(hi-lo)).");
+      "format follows the extension:\n" +
+          SnapshotFormatsHelp());
   AddWatchFlags(flags, &f);
   std::string id;
   if (int code = ctx.ParseFlagsAndSession(flags, args, &id); code >= 0) return code;
+  absl::StatusOr<const SnapshotFormat*> format = CheckWatchOut(&f);
+  if (!format.ok()) return ctx.UsageError(flags, format.status());
   v1::WatchSessionRequest request;
   if (absl::Status s = BuildWatchRequest(flags, f, id, &request); !s.ok()) {
     return ctx.UsageError(flags, s);
   }
 
-  std::unique_ptr<RecordingWriter> writer;
-  if (!f.out_path.empty()) {
-    absl::StatusOr<std::unique_ptr<RecordingWriter>> opened = RecordingWriter::Open(f.out_path);
+  std::unique_ptr<SnapshotWriter> writer;
+  if (*format != nullptr) {
+    absl::StatusOr<std::unique_ptr<SnapshotWriter>> opened = (*format)->open(f.out_path);
     if (!opened.ok()) return ctx.Failure(opened.status());
     writer = std::move(opened).value();
   }
@@ -168,7 +176,7 @@ int RunWatch(CommandContext& ctx, const Args& args) {
   if (absl::Status c = sink.Close(); !c.ok() && result.local.ok()) result.local = c;
   if (!result.local.ok()) return ctx.Failure(result.local);
 
-  (ctx.json() ? ctx.err() : ctx.out()) << sink.Summary(result, f.out_path) << "\n";
+  (ctx.json() ? ctx.err() : ctx.out()) << sink.Summary(result) << "\n";
   if (!result.status.ok()) return ctx.RpcError(result.status);
   return kExitOk;
 }

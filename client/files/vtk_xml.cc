@@ -1,5 +1,7 @@
 #include "client/files/vtk_xml.h"
 
+#include <cstdlib>
+
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/files/little_endian.h"
@@ -8,6 +10,15 @@ namespace eddy::files {
 namespace {
 
 constexpr char kFileHeader[] = "<?xml version=\"1.0\"?>\n";
+
+// The shortest of %.15g, %.16g, %.17g that reads back as `value`.
+std::string RoundTrip(double value) {
+  for (int digits = 15; digits < 17; ++digits) {
+    std::string text = absl::StrFormat("%.*g", digits, value);
+    if (std::strtod(text.c_str(), nullptr) == value) return text;
+  }
+  return absl::StrFormat("%.17g", value);
+}
 
 int ElementBytes(VtkType type) {
   return type == VtkType::kFloat32 || type == VtkType::kInt32 ? 4 : 8;
@@ -45,7 +56,7 @@ std::string FieldData(const std::vector<VtkFieldValue>& values, const std::strin
     const std::string text = std::visit(
         [](auto value) {
           if constexpr (std::is_same_v<decltype(value), double>) {
-            return absl::StrFormat("%.17g", value);
+            return RoundTrip(value);
           } else {
             return absl::StrCat(value);
           }
@@ -175,10 +186,11 @@ std::string VtkImageDataFile(const VtkImageGeometry& g, const std::vector<VtkDat
   AppendedData appended;
   std::string x = FileStart("ImageData");
   absl::StrAppendFormat(&x,
-                        "  <ImageData WholeExtent=\"%s\" Origin=\"%.17g %.17g %.17g\" "
-                        "Spacing=\"%.17g %.17g %.17g\" Direction=\"1 0 0 0 1 0 0 0 1\">\n",
-                        extent, g.origin[0], g.origin[1], g.origin[2], g.spacing[0], g.spacing[1],
-                        g.spacing[2]);
+                        "  <ImageData WholeExtent=\"%s\" Origin=\"%s %s %s\" "
+                        "Spacing=\"%s %s %s\" Direction=\"1 0 0 0 1 0 0 0 1\">\n",
+                        extent, RoundTrip(g.origin[0]), RoundTrip(g.origin[1]),
+                        RoundTrip(g.origin[2]), RoundTrip(g.spacing[0]), RoundTrip(g.spacing[1]),
+                        RoundTrip(g.spacing[2]));
   x += FieldData(field_data, "    ");
   absl::StrAppend(&x, "    <Piece Extent=\"", extent, "\">\n");
   x += PointData(point_data, appended, "      ");
@@ -192,9 +204,8 @@ std::string PvdCollection(const std::vector<PvdDataSet>& datasets) {
       kFileHeader, "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n",
       "  <Collection>\n");
   for (const PvdDataSet& d : datasets) {
-    absl::StrAppendFormat(&x,
-                          "    <DataSet timestep=\"%.17g\" group=\"\" part=\"0\" file=\"%s\"/>\n",
-                          d.time, XmlEscape(d.file));
+    absl::StrAppendFormat(&x, "    <DataSet timestep=\"%s\" group=\"\" part=\"0\" file=\"%s\"/>\n",
+                          RoundTrip(d.time), XmlEscape(d.file));
   }
   return x + "  </Collection>\n</VTKFile>\n";
 }
