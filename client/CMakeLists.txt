@@ -56,6 +56,7 @@ eddy_add_library(eddy_cli
     cli/watch_command.cc
     cli/render_command.cc
     cli/samples.cc
+    cli/field_files.cc
     cli/sample_commands.cc
     cli/lic_command.cc
     cli/study_command.cc

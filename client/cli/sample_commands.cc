@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/cli/commands.h"
+#include "client/cli/field_files.h"
 #include "client/cli/field_flags.h"
 #include "client/cli/parse.h"
 #include "client/cli/samples.h"
@@ -38,7 +39,8 @@ void AddNoiseFlags(FlagSet& flags, NoiseFlags* f) {
   AddFbmFlags(flags, &f->fbm);
   AddWhereFlags(flags, &f->where, "0,0:8,8");
   flags.AddBool("gradient", &f->gradient, "also return the analytic gradient");
-  flags.AddString("out", &f->out_path, "write FILE.png, FILE.csv or FILE.json", "FILE");
+  flags.AddString("out", &f->out_path,
+                  absl::StrCat("write FILE", SampleExtensionList(kSampleFormats)), "FILE");
   flags.AddString("colormap", &f->colormap, "PNG colours: gray or viridis", "MAP");
   flags.AddString("range", &f->range, "PNG value range mapped to black..white", "LO,HI",
                   "the sampled min,max");
@@ -140,6 +142,16 @@ std::string NoiseSummary(const NoiseQuery& q, const v1::SampleNoiseResponse& r) 
 
 // --- sample velocity ---------------------------------------------------------
 
+// What --out takes: the common formats and the field files.
+const std::vector<SampleFormat>& VelocityFormats() {
+  static const std::vector<SampleFormat>* formats = [] {
+    auto* all = new std::vector<SampleFormat>(kSampleFormats);
+    all->insert(all->end(), kFieldFileFormats.begin(), kFieldFileFormats.end());
+    return all;
+  }();
+  return *formats;
+}
+
 struct VelocityFlags {
   FieldFlags field;
   double time = 0;
@@ -157,7 +169,8 @@ void AddVelocityFlags(FlagSet& flags, VelocityFlags* f) {
   AddWhereFlags(flags, &f->where, "-2,-2:2,2");
   flags.AddBool("jacobian", &f->jacobian, "also return dv_i/dx_j");
   flags.AddBool("divergence", &f->divergence, "also return the divergence");
-  flags.AddString("out", &f->out_path, "write FILE.png, FILE.csv or FILE.json", "FILE");
+  flags.AddString("out", &f->out_path,
+                  absl::StrCat("write FILE", SampleExtensionList(VelocityFormats())), "FILE");
   flags.AddBool("arrows", &f->arrows, "PNG: draw velocity arrows on a lattice");
   flags.AddInt("arrow-spacing", &f->arrow_spacing, "PNG: pixels between arrows", "PX");
 }
@@ -171,7 +184,7 @@ struct VelocityQuery {
 };
 
 absl::Status BuildVelocityQuery(const FlagSet& flags, const VelocityFlags& f, VelocityQuery* q) {
-  if (absl::Status s = CheckSampleOut(f.out_path); !s.ok()) return s;
+  if (absl::Status s = CheckSampleOut(f.out_path, VelocityFormats()); !s.ok()) return s;
   if (f.arrow_spacing < 4) {
     return absl::InvalidArgumentError(
         absl::StrCat("--arrow-spacing must be >= 4, got ", f.arrow_spacing));
@@ -188,6 +201,11 @@ absl::Status BuildVelocityQuery(const FlagSet& flags, const VelocityFlags& f, Ve
   absl::StatusOr<Where> where = BuildWhere(flags, f.where, d, Extension(f.out_path) == "png");
   if (!where.ok()) return where.status();
   q->where = *std::move(where);
+  const SampleFormat* format = FindSampleFormat(f.out_path, VelocityFormats());
+  if (format != nullptr && format->needs_grid && !q->where.is_grid) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--out: a .", format->extension, " needs --grid, not --points"));
+  }
   SetWhere(q->where, &r);
   q->arrows = f.arrows;
   q->arrow_spacing = f.arrow_spacing;
@@ -291,8 +309,9 @@ int RunSampleNoise(CommandContext& ctx, const Args& args) {
   NoiseFlags f;
   FlagSet flags("eddy sample noise [flags]",
                 "Samples gradient noise (Perlin 2002) or its fBm on a grid or at points.\n"
-                "--out FILE.png draws a 2D grid (normalised to --range, or to the sampled\n"
-                "min..max); .csv writes coordinates and values; .json the response.");
+                "--out writes by extension (a .png is normalised to --range, or to the\n"
+                "sampled min..max):\n" +
+                    SampleFormatsHelp(kSampleFormats));
   AddNoiseFlags(flags, &f);
   if (int code = ctx.ParseFlagsOnly(flags, args); code >= 0) return code;
   NoiseQuery q;
@@ -320,8 +339,9 @@ int RunSampleVelocity(CommandContext& ctx, const Args& args) {
   VelocityFlags f;
   FlagSet flags("eddy sample velocity [flags]",
                 "Samples a velocity field (values, exact Jacobians, divergence) on a grid or\n"
-                "at points. --out FILE.png colours a 2D grid by direction (hue) and speed\n"
-                "(brightness), optionally with --arrows; .csv and .json write the values.");
+                "at points. --out writes by extension (a .png colours a 2D grid by direction\n"
+                "(hue) and speed (brightness), optionally with --arrows):\n" +
+                    SampleFormatsHelp(VelocityFormats()));
   AddVelocityFlags(flags, &f);
   if (int code = ctx.ParseFlagsOnly(flags, args); code >= 0) return code;
   VelocityQuery q;
@@ -333,6 +353,9 @@ int RunSampleVelocity(CommandContext& ctx, const Args& args) {
                                              q.request, &response);
   if (!status.ok()) return ctx.RpcError(status);
 
+  if (absl::Status s = WriteFieldFile(f.out_path, q.where, f.time, response); !s.ok()) {
+    return ctx.Failure(s);
+  }
   if (absl::Status s = WriteSampleFile(
           f.out_path, [&] { return VelocityImage(q, response); },
           [&] {

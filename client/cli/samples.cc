@@ -195,11 +195,41 @@ render::Image GridImage(const Where& where, int channels,
   return image;
 }
 
-absl::Status CheckSampleOut(const std::string& path) {
+const std::vector<SampleFormat> kSampleFormats = {
+    {"png", "a picture of a 2D grid (or of a slice with two axes of more than one sample)", true},
+    {"csv", "a header line, then the coordinates and values of each sample", false},
+    {"json", "the response as protobuf JSON", false},
+};
+
+const SampleFormat* FindSampleFormat(const std::string& path,
+                                     const std::vector<SampleFormat>& formats) {
   const std::string ext = Extension(path);
-  if (path.empty() || ext == "png" || ext == "csv" || ext == "json") return absl::OkStatus();
+  for (const SampleFormat& f : formats) {
+    if (ext == f.extension) return &f;
+  }
+  return nullptr;
+}
+
+std::string SampleExtensionList(const std::vector<SampleFormat>& formats) {
+  std::vector<std::string> names;
+  for (const SampleFormat& f : formats) names.push_back(absl::StrCat(".", f.extension));
+  const std::string last = names.back();
+  names.pop_back();
+  return absl::StrCat(absl::StrJoin(names, ", "), " or ", last);
+}
+
+std::string SampleFormatsHelp(const std::vector<SampleFormat>& formats) {
+  std::vector<std::string> lines;
+  for (const SampleFormat& f : formats) {
+    lines.push_back(absl::StrFormat("  %-6s %s", absl::StrCat(".", f.extension), f.help));
+  }
+  return absl::StrJoin(lines, "\n");
+}
+
+absl::Status CheckSampleOut(const std::string& path, const std::vector<SampleFormat>& formats) {
+  if (path.empty() || FindSampleFormat(path, formats) != nullptr) return absl::OkStatus();
   return absl::InvalidArgumentError(
-      absl::StrCat("--out: '", path, "' must end in .png, .csv or .json"));
+      absl::StrCat("--out: '", path, "' must end in ", SampleExtensionList(formats)));
 }
 
 absl::Status WriteSampleFile(const std::string& path, const std::function<render::Image()>& image,

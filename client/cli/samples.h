@@ -102,9 +102,27 @@ uint64_t PixelSample(const Where& where, int px, int py);
 render::Image GridImage(const Where& where, int channels,
                         const std::function<render::Rgb(uint64_t sample)>& color);
 
-// OK if `path` is empty or ends in .png, .csv or .json (what --out takes),
-// else INVALID_ARGUMENT naming --out.
-absl::Status CheckSampleOut(const std::string& path);
+// One --out format of a sample command, for its help and its checks.
+struct SampleFormat {
+  const char* extension;  // lowercase, without the dot
+  const char* help;       // one line for --help
+  bool needs_grid;        // refused with --points
+};
+// .png, .csv and .json: what every sample command writes (WriteSampleFile).
+extern const std::vector<SampleFormat> kSampleFormats;
+
+// The entry of `formats` for path's extension, or nullptr.
+const SampleFormat* FindSampleFormat(const std::string& path,
+                                     const std::vector<SampleFormat>& formats);
+// ".png, .csv or .json".
+std::string SampleExtensionList(const std::vector<SampleFormat>& formats);
+// "  .png   <help>" per format, joined by newlines.
+std::string SampleFormatsHelp(const std::vector<SampleFormat>& formats);
+
+// OK if `path` is empty or ends in one of `formats` (what --out takes),
+// else INVALID_ARGUMENT naming --out and the extensions.
+absl::Status CheckSampleOut(const std::string& path,
+                            const std::vector<SampleFormat>& formats = kSampleFormats);
 
 // Writes a sample command's answer to `path` by its extension: .png the
 // image(), .csv the csv() text, .json the response; nothing for "".

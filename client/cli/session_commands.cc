@@ -223,15 +223,14 @@ void PrintSession(std::ostream& out, const v1::Session& s) {
   t.AddRow(
       {"domain box", absl::StrFormat("[%g, %g] x [%g, %g] x [%g, %g]", b.min().x(), b.max().x(),
                                      b.min().y(), b.max().y(), b.min().z(), b.max().z())});
-  t.AddRow(
-      {"snapshots",
-       absl::StrFormat("%d published (every %d steps), %d viewers%s", s.snapshots_published(),
-                       c.snapshot_every(), s.viewers(),
-                       s.publish_backoff() > 1
-                           ? absl::StrFormat("; behind its rate: publishing at 1/%d of the "
-                                             "viewers' rate",
-                                             s.publish_backoff())
-                           : "")});
+  t.AddRow({"snapshots",
+            absl::StrFormat("%d published (every %d steps), %d viewers%s", s.snapshots_published(),
+                            c.snapshot_every(), s.viewers(),
+                            s.publish_backoff() > 1
+                                ? absl::StrFormat("; behind its rate: publishing at 1/%d of the "
+                                                  "viewers' rate",
+                                                  s.publish_backoff())
+                                : "")});
   t.AddRow({"respawned", absl::StrCat(s.respawned())});
   if (c.integrator() == v1::INTEGRATOR_BACKWARD_EULER) {
     t.AddRow({"newton failures", absl::StrCat(s.newton_failures())});

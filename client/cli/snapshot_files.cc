@@ -297,13 +297,13 @@ std::string SnapshotExtensionList() {
 }
 
 std::string SnapshotFormatsHelp() {
-  std::string help;
+  std::vector<std::string> lines;
   for (const SnapshotFormat& f : kSnapshotFormats) {
-    std::vector<std::string> lines = absl::StrSplit(f.help, '\n');
-    absl::StrAppendFormat(&help, "  %-8s%s\n", absl::StrCat(".", f.extension), lines[0]);
-    for (size_t k = 1; k < lines.size(); ++k) absl::StrAppend(&help, "          ", lines[k], "\n");
+    std::vector<std::string> help = absl::StrSplit(f.help, '\n');
+    lines.push_back(absl::StrFormat("  %-7s  %s", absl::StrCat(".", f.extension), help[0]));
+    for (size_t k = 1; k < help.size(); ++k) lines.push_back(absl::StrCat("           ", help[k]));
   }
-  return help;
+  return absl::StrJoin(lines, "\n");
 }
 
 }  // namespace eddy::cli

@@ -47,7 +47,7 @@ class SnapshotWriter {
 
 struct SnapshotFormat {
   const char* extension;  // lowercase, without the dot
-  const char* help;       // for --help: lines after "  .ext  ", indented 10
+  const char* help;       // for --help: lines after "  .ext     ", indented 11
   // 0: any number of snapshots; 1: exactly one (--frames 1 is implied).
   int64_t max_frames;
   absl::StatusOr<std::unique_ptr<SnapshotWriter>> (*open)(const std::string& path);
@@ -57,7 +57,8 @@ struct SnapshotFormat {
 const SnapshotFormat* SnapshotFormatFor(const std::string& path);
 // ".ndjson, .csv, .bin, .pvd, .npz or .ply".
 std::string SnapshotExtensionList();
-// "  .ndjson  one Snapshot per line ...\n" for every format.
+// "  .ndjson  one Snapshot per line ..." for every format, lines joined by
+// newlines (no final one).
 std::string SnapshotFormatsHelp();
 
 }  // namespace eddy::cli
