@@ -27,6 +27,9 @@ packages=(
   # suite, pip and setuptools to install it; Debian's grpc_python_plugin
   # (protobuf-compiler-grpc, above) makes its stubs.
   python3-grpcio python3-protobuf python3-numpy python3-pytest python3-pip python3-setuptools
+  # The files eddy writes for ParaView (.pvd/.vtp/.vti, .ply) are read back in
+  # tests with VTK's own readers (PythonClient.CliFiles).
+  python3-vtk9
 )
 scripts/install-packages.sh "${packages[@]}"
 

@@ -21,3 +21,5 @@ eddy_add_test(channel_security_test SOURCES channel_security_test.cc
 eddy_add_test(snapshot_assembler_test SOURCES snapshot_assembler_test.cc LIBS eddy_client_common)
 # The file writers (npy, npz/zip, VTK XML, PLY) at the byte level.
 eddy_add_test(files_test SOURCES files_test.cc LIBS eddy_files ZLIB::ZLIB)
+# eddy watch's --out table and its .pvd/.npz writers, without a server.
+eddy_add_test(snapshot_files_test SOURCES snapshot_files_test.cc LIBS eddy_cli)

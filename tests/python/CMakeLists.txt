@@ -14,3 +14,11 @@ while(eddy_python_modules)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/client/python/tests)
   set_tests_properties(PythonClient.${name} PROPERTIES TIMEOUT 300)
 endwhile()
+# The files eddy writes (.pvd/.vtp, .npz, .ply, .vti, .npy), read back with
+# VTK (python3-vtk9) and NumPy; needs the eddy binary too.
+add_test(NAME PythonClient.CliFiles
+         COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+                 ${PROJECT_SOURCE_DIR}/client/python/tests/test_cli_files.py
+                 --eddyd $<TARGET_FILE:eddyd> --eddy $<TARGET_FILE:eddy>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/client/python/tests)
+set_tests_properties(PythonClient.CliFiles PROPERTIES TIMEOUT 300)

@@ -18,6 +18,8 @@ sys.path.insert(0, os.path.dirname(HERE))  # client/python: the eddy package
 def pytest_addoption(parser):
     parser.addoption("--eddyd", default=os.environ.get("EDDYD", ""),
                      help="the eddyd binary (default: $EDDYD)")
+    parser.addoption("--eddy", default=os.environ.get("EDDY", ""),
+                     help="the eddy CLI binary, for test_cli_files (default: $EDDY)")
 
 
 class Eddyd:
@@ -62,6 +64,14 @@ def eddyd_binary(request):
     path = request.config.getoption("--eddyd")
     if not path or not os.access(path, os.X_OK):
         pytest.fail("no eddyd binary: pass --eddyd PATH or set $EDDYD (got %r)" % path)
+    return path
+
+
+@pytest.fixture(scope="session")
+def eddy_binary(request):
+    path = request.config.getoption("--eddy")
+    if not path or not os.access(path, os.X_OK):
+        pytest.fail("no eddy binary: pass --eddy PATH or set $EDDY (got %r)" % path)
     return path
 
 
