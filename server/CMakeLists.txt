@@ -37,6 +37,7 @@ eddy_add_library(eddy_sim NUMERICS
 
 eddy_add_library(eddy_analysis NUMERICS
   SOURCES
+    analysis/order_fit.cc
     analysis/study.cc
     analysis/diagnostics.cc
     analysis/field_study.cc

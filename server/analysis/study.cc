@@ -442,36 +442,36 @@ bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double 
   return true;
 }
 
+// `scale`: the solution's size, for the rounding level (order_fit.h).
 IntegratorSummary Summarize(const StudyConfig& config, double duration, Integrator integrator,
-                            const std::vector<StudyRow>& rows) {
+                            double scale, std::vector<StudyRow>* rows) {
   IntegratorSummary s;
   s.integrator = integrator;
-  std::vector<double> h, err;
+  std::vector<OrderFitRow> fit_rows;
   int64_t newton_failures = 0;
   int blown_rows = 0;
-  for (const StudyRow& row : rows) {
+  for (const StudyRow& row : *rows) {
     newton_failures += row.newton_failures;
     if (row.blow_up_step.has_value()) ++blown_rows;
-    if (row.unstable) {
-      if (!s.largest_unstable_h.has_value() || row.h > *s.largest_unstable_h) {
-        s.largest_unstable_h = row.h;
-      }
-      continue;
+    if (row.unstable && (!s.largest_unstable_h.has_value() || row.h > *s.largest_unstable_h)) {
+      s.largest_unstable_h = row.h;
     }
-    if (row.final_error > kRoundingFloor) {
-      h.push_back(row.h);
-      err.push_back(row.final_error);
-    }
+    fit_rows.push_back({row.h, row.final_error, row.steps, !row.unstable});
   }
-  s.rows_used = static_cast<int>(h.size());
-  s.observed_order = ObservedOrder(h, err);
+  const OrderFit fit = FitOrder(fit_rows, NominalOrder(integrator), scale);
+  for (size_t i = 0; i < rows->size(); ++i) (*rows)[i].regime = fit.regimes[i];
+  s.rows_used = fit.rows_used;
+  s.observed_order = fit.order;
+  s.order_ci_low = fit.ci_low;
+  s.order_ci_high = fit.ci_high;
+  s.order_r2 = fit.r2;
   std::vector<std::string> notes;
   if (!s.observed_order.has_value()) {
     notes.push_back(absl::StrFormat(
-        "no observed order: %d stable row(s) with error above the rounding floor %g "
-        "(need 2 with distinct h)",
-        s.rows_used, kRoundingFloor));
+        "no observed order: %d stable row(s) above the round-off floor (need 2 with distinct h)",
+        s.rows_used));
   }
+  if (!fit.note.empty()) notes.push_back(fit.note);
   if (blown_rows > 0) {
     notes.push_back(absl::StrFormat(
         "%d row(s) blew up and stopped early (the state left %g times the solution's scale or "
@@ -522,29 +522,49 @@ absl::StatusOr<StudyProblem> ParseStudyProblem(absl::string_view name) {
       "unknown study problem \"", name, "\"; expected one of circle, oscillator, decay, field"));
 }
 
+absl::StatusOr<std::vector<int>> GeometricSteps(int64_t min, int64_t max, int64_t count) {
+  if (min < 1 || min > kMaxStepsPerRow) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("steps_min = ", min, " is outside [1, ", kMaxStepsPerRow, "]"));
+  }
+  if (max <= min || max > kMaxStepsPerRow) {
+    return absl::InvalidArgumentError(absl::StrCat("steps_max = ", max, " is outside (steps_min = ",
+                                                   min, ", ", kMaxStepsPerRow, "]"));
+  }
+  if (count < 2 || count > kMaxStepEntries) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("steps_count = ", count, " is outside [2, ", kMaxStepEntries, "]"));
+  }
+  std::vector<int> steps;
+  const double ratio = static_cast<double>(max) / static_cast<double>(min);
+  for (int64_t k = 0; k < count; ++k) {
+    const double n = k == count - 1 ? static_cast<double>(max)
+                                    : std::round(static_cast<double>(min) *
+                                                 std::pow(ratio, static_cast<double>(k) /
+                                                                     static_cast<double>(count - 1)));
+    steps.push_back(static_cast<int>(n));
+    if (k > 0 && steps[k] == steps[k - 1]) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "steps_count = ", count, " counts from ", min, " to ", max,
+          " would repeat ", steps[k], " after rounding; use fewer counts or a wider range"));
+    }
+  }
+  return steps;
+}
+
 std::optional<double> ObservedOrder(const std::vector<double>& h, const std::vector<double>& err) {
-  if (h.size() != err.size() || h.size() < 2) return std::nullopt;
-  const size_t n = h.size();
-  std::vector<double> x(n), y(n);
-  double mx = 0, my = 0;
-  for (size_t i = 0; i < n; ++i) {
+  if (h.size() != err.size()) return std::nullopt;
+  std::vector<double> x, y;
+  for (size_t i = 0; i < h.size(); ++i) {
     if (!(h[i] > 0) || !(err[i] > 0) || !std::isfinite(h[i]) || !std::isfinite(err[i])) {
       return std::nullopt;
     }
-    x[i] = std::log(h[i]);
-    y[i] = std::log(err[i]);
-    mx += x[i];
-    my += y[i];
+    x.push_back(std::log(h[i]));
+    y.push_back(std::log(err[i]));
   }
-  mx /= static_cast<double>(n);
-  my /= static_cast<double>(n);
-  double sxy = 0, sxx = 0;
-  for (size_t i = 0; i < n; ++i) {
-    sxy += (x[i] - mx) * (y[i] - my);
-    sxx += (x[i] - mx) * (x[i] - mx);
-  }
-  if (!(sxx > 0)) return std::nullopt;
-  return sxy / sxx;
+  const std::optional<LineFit> fit = FitLine(x, y);
+  if (!fit.has_value()) return std::nullopt;
+  return fit->slope;
 }
 
 absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
@@ -578,11 +598,14 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
   result.reference_steps = reference_steps;
 
   FieldReference reference;
+  double scale = 1;  // the closed-form problems' solutions have |y| <= 1
   if (config.problem == StudyProblem::kField) {
     const State<3> x0{{config.field_start[0], config.field_start[1], config.field_start[2]}};
     if (Cancelled(should_cancel)) return absl::CancelledError("convergence study cancelled");
     EDDY_RETURN_IF_ERROR(ComputeFieldReference(config.field_velocity, x0, duration, finest,
                                                kReferenceRefinement, should_cancel, &reference));
+    // Positions round relative to their size.
+    scale = std::max(1.0, Norm(x0) + reference.blow_up_radius / kBlowUpFactor);
   }
 
   for (Integrator integrator : integrators) {
@@ -606,7 +629,7 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
       }
       rows.push_back(std::move(row));
     }
-    result.summaries.push_back(Summarize(config, duration, integrator, rows));
+    result.summaries.push_back(Summarize(config, duration, integrator, scale, &rows));
     for (StudyRow& row : rows) result.rows.push_back(std::move(row));
   }
   return result;

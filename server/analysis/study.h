@@ -57,6 +57,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "server/analysis/order_fit.h"
 #include "server/integrate/integrators.h"
 
 namespace eddy {
@@ -153,6 +154,9 @@ struct StudyRow {
   // blow-up ball; the row stopped there. None if it ran all its steps.
   std::optional<int64_t> blow_up_step;
   int64_t newton_failures = 0;  // steps where Newton did not converge
+  // Where the row stands in its integrator's sweep (order_fit.h): only
+  // kAsymptotic rows enter the observed order. kNone: unstable.
+  Regime regime = Regime::kNone;
 };
 
 // Per-integrator outcome.
@@ -160,9 +164,11 @@ struct IntegratorSummary {
   Integrator integrator = Integrator::kForwardEuler;
   bool skipped = false;  // not applicable to the problem (see note)
   // Least-squares slope of log(final_error) on log(h) over the rows used:
-  // stable rows with final_error above kRoundingFloor. None with fewer than
-  // 2 such rows (distinct h), and for a skipped integrator.
+  // the stable rows in the asymptotic regime (order_fit.h). None with fewer
+  // than 2 such rows (distinct h), and for a skipped integrator.
   std::optional<double> observed_order;
+  // The slope's 95% confidence interval (none with 2 rows) and the fit's r².
+  std::optional<double> order_ci_low, order_ci_high, order_r2;
   int rows_used = 0;
   std::optional<double> largest_unstable_h;  // none if no row was unstable
   std::string note;                          // empty, or why something is skipped/unusual
@@ -187,14 +193,16 @@ struct StudyResult {
 // λ, so their reported numbers are always those of a finite state.
 inline constexpr double kBlowUpFactor = 10;
 
-// Errors at or below this are treated as rounding, not truncation, and
-// left out of the order fit (absolute; the problems are O(1) in scale).
-inline constexpr double kRoundingFloor = 1e-13;
-
 // ObservedOrder: least-squares slope of log(err) on log(h). None if the
 // sizes differ, fewer than 2 points, any value non-positive or non-finite,
 // or all h equal.
 std::optional<double> ObservedOrder(const std::vector<double>& h, const std::vector<double>& err);
+
+// The step counts of a geometric sweep: `count` in [2, 64] counts from
+// `min` to `max` (1 <= min < max <= 10^7), both included, the k-th
+// round(min · (max/min)^(k/(count−1))). INVALID_ARGUMENT naming steps_min,
+// steps_max or steps_count, or when rounding would repeat a count.
+absl::StatusOr<std::vector<int>> GeometricSteps(int64_t min, int64_t max, int64_t count);
 
 // RunConvergenceStudy validates `config` (INVALID_ARGUMENT naming the field,
 // its value and the allowed range; FAILED_PRECONDITION for an explicitly

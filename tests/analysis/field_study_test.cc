@@ -130,6 +130,33 @@ TEST(FieldStudy, NonicFadeKeepsRk4OrderFourAcrossLatticeFaces) {
   EXPECT_NEAR(r.summaries[1].observed_order.value_or(kNaN), 2.0, 0.15);
 }
 
+TEST(FieldStudy, WideSweepShowsTheQuinticFadesOrderLossAndTheNonicsOrderFour) {
+  // 8 counts from 32 to 4096 over the 3 s path above. With the nonic fade
+  // RK4's fit brackets 4 with r² > 0.99; with the quintic one the local
+  // slopes never settle (face crossings) and the interval lies below 4.
+  for (NoiseFade fade : {NoiseFade::kNonic, NoiseFade::kQuintic}) {
+    CurlNoiseParams params = OneOctave();
+    params.fbm.fade = fade;
+    StudyConfig config;
+    ASSERT_TRUE(UseCurlNoiseField(params, &config).ok());
+    config.integrators = {Integrator::kRk4};
+    config.field_start = {0.5, 0.5, 0.5};
+    config.duration = 3;
+    config.steps = GeometricSteps(32, 4096, 8).value();
+    const StudyResult r = MustRun(config);
+    const IntegratorSummary& s = r.summaries[0];
+    ASSERT_TRUE(s.order_ci_low.has_value()) << s.note;
+    if (fade == NoiseFade::kNonic) {
+      EXPECT_LE(*s.order_ci_low - 0.2, 4) << s.note;
+      EXPECT_GE(*s.order_ci_high + 0.2, 4) << s.note;
+      EXPECT_GT(*s.order_r2, 0.99);
+    } else {
+      EXPECT_LT(*s.order_ci_high, 3.8) << s.note;
+      EXPECT_NE(s.note.find("do not settle"), std::string::npos) << s.note;
+    }
+  }
+}
+
 TEST(FieldStudy, JacobianIsRowMajorAndMatchesTheField) {
   const auto field = std::make_shared<const CurlNoise3<double>>(SmoothNoise());
   const FieldVelocityFn fn = MakeFieldVelocityFn(field);

@@ -77,6 +77,102 @@ void ExpectNominalOrders(StudyProblem problem) {
 }
 
 TEST(StudyOrders, CircleGivesNominalOrders) { ExpectNominalOrders(StudyProblem::kCircle); }
+// The wide sweep of issue 14: 11 counts from 16 to 16384 per lap reach the
+// coarse end where the error does not follow the trend yet (forward and
+// backward Euler) and the fine end where RK4 meets rounding. The fit over
+// the asymptotic rows brackets the nominal order (within 0.2 for the
+// curvature left in them) with r² > 0.99.
+void ExpectTrustedOrders(StudyProblem problem) {
+  StudyConfig config;
+  config.problem = problem;
+  config.laps = 1.25;
+  config.steps = GeometricSteps(16, 16384, 11).value();
+  config.max_total_steps = 400'000;
+  const StudyResult r = MustRun(config);
+  ASSERT_EQ(r.summaries.size(), 6u);
+  for (const IntegratorSummary& s : r.summaries) {
+    const std::string name(IntegratorName(s.integrator));
+    ASSERT_TRUE(s.observed_order.has_value()) << name;
+    ASSERT_TRUE(s.order_ci_low.has_value() && s.order_ci_high.has_value()) << name;
+    const int p = NominalOrder(s.integrator);
+    EXPECT_LE(*s.order_ci_low - 0.2, p) << name << " " << s.note;
+    EXPECT_GE(*s.order_ci_high + 0.2, p) << name << " " << s.note;
+    EXPECT_LT(*s.order_ci_low, *s.observed_order) << name;
+    EXPECT_GT(*s.order_ci_high, *s.observed_order) << name;
+    EXPECT_GT(s.order_r2.value_or(0), 0.99) << name;
+    EXPECT_GE(s.rows_used, 6) << name;
+    // Regimes in sweep order (coarse to fine): pre-asymptotic, then
+    // asymptotic, then round-off; rows_used counts the asymptotic ones.
+    int asymptotic = 0, stage = 0;
+    for (const StudyRow& row : r.rows) {
+      if (row.integrator != s.integrator) continue;
+      const int row_stage = row.regime == Regime::kPreAsymptotic ? 0
+                            : row.regime == Regime::kAsymptotic  ? 1
+                                                                 : 2;
+      ASSERT_NE(row.regime, Regime::kNone) << name;
+      EXPECT_GE(row_stage, stage) << name << " " << row.steps;
+      stage = row_stage;
+      asymptotic += row.regime == Regime::kAsymptotic;
+    }
+    EXPECT_EQ(asymptotic, s.rows_used) << name;
+  }
+  auto rows_of = [&r](Integrator integrator) {
+    std::vector<StudyRow> rows;
+    for (const StudyRow& row : r.rows) {
+      if (row.integrator == integrator) rows.push_back(row);
+    }
+    return rows;
+  };
+  // Forward Euler's coarsest rows (16 steps a lap: h = 0.39) are off the trend.
+  EXPECT_EQ(rows_of(Integrator::kForwardEuler).front().regime, Regime::kPreAsymptotic);
+  // RK4's finest rows are rounding: errors near 1e-14, where h^4 alone
+  // would be 1e-15.
+  const std::vector<StudyRow> rk4 = rows_of(Integrator::kRk4);
+  EXPECT_EQ(rk4.back().regime, Regime::kRoundoff);
+  EXPECT_EQ(rk4.front().regime, Regime::kAsymptotic);
+  for (const IntegratorSummary& s : r.summaries) {
+    if (s.integrator == Integrator::kRk4) {
+      EXPECT_NE(s.note.find("round-off row(s) dropped"), std::string::npos) << s.note;
+    }
+  }
+}
+
+TEST(StudyOrders, WideSweepCircleBracketsNominalOrders) {
+  ExpectTrustedOrders(StudyProblem::kCircle);
+}
+TEST(StudyOrders, WideSweepOscillatorBracketsNominalOrders) {
+  ExpectTrustedOrders(StudyProblem::kOscillator);
+}
+
+TEST(GeometricSteps, RoundsAGeometricSequenceWithBothEnds) {
+  EXPECT_EQ(GeometricSteps(16, 16384, 11).value(),
+            (std::vector<int>{16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192, 16384}));
+  // 12 counts: ratio 1024^(1/11) = 1.878, rounded.
+  const std::vector<int> twelve = GeometricSteps(16, 16384, 12).value();
+  ASSERT_EQ(twelve.size(), 12u);
+  EXPECT_EQ(twelve.front(), 16);
+  EXPECT_EQ(twelve.back(), 16384);
+  for (size_t k = 0; k < twelve.size(); ++k) {
+    EXPECT_EQ(twelve[k], std::lround(16 * std::pow(1024.0, k / 11.0))) << k;
+  }
+  EXPECT_EQ(GeometricSteps(1, 10'000'000, 2).value(), (std::vector<int>{1, 10'000'000}));
+}
+
+TEST(GeometricSteps, BadSweepsAreInvalidArgumentNamingTheField) {
+  auto message = [](int64_t lo, int64_t hi, int64_t n) {
+    const absl::StatusOr<std::vector<int>> s = GeometricSteps(lo, hi, n);
+    EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument) << lo << " " << hi << " " << n;
+    return std::string(s.status().message());
+  };
+  EXPECT_NE(message(0, 16, 4).find("steps_min = 0"), std::string::npos);
+  EXPECT_NE(message(16, 16, 4).find("steps_max = 16"), std::string::npos);
+  EXPECT_NE(message(16, 20'000'000, 4).find("steps_max"), std::string::npos);
+  EXPECT_NE(message(16, 64, 1).find("steps_count = 1"), std::string::npos);
+  EXPECT_NE(message(16, 64, 65).find("steps_count = 65"), std::string::npos);
+  // 1..4 in 10 counts would repeat 1 and 2 after rounding.
+  EXPECT_NE(message(1, 4, 10).find("would repeat"), std::string::npos);
+}
+
 
 TEST(StudyOrders, OscillatorGivesNominalOrders) { ExpectNominalOrders(StudyProblem::kOscillator); }
 
