@@ -31,7 +31,23 @@ absl::StatusOr<StudyConfig> StudyConfigFromProto(const v1::RunConvergenceRequest
                           IntegratorFromProto(request.integrators(i), name, Integrator::kRk4));
     config.integrators.push_back(integrator);
   }
-  if (request.steps_size() > 0) config.steps.assign(request.steps().begin(), request.steps().end());
+  const bool geometric =
+      request.has_steps_min() || request.has_steps_max() || request.has_steps_count();
+  if (geometric) {
+    if (request.steps_size() > 0) {
+      return absl::InvalidArgumentError(
+          "steps and steps_min/steps_max/steps_count are two ways to give the step counts; "
+          "use one");
+    }
+    if (!request.has_steps_min() || !request.has_steps_max() || !request.has_steps_count()) {
+      return absl::InvalidArgumentError(
+          "a geometric sweep needs all of steps_min, steps_max and steps_count");
+    }
+    EDDY_ASSIGN_OR_RETURN(config.steps, GeometricSteps(request.steps_min(), request.steps_max(),
+                                                       request.steps_count()));
+  } else if (request.steps_size() > 0) {
+    config.steps.assign(request.steps().begin(), request.steps().end());
+  }
   if (request.has_laps()) config.laps = request.laps();
   if (request.has_duration()) {
     EDDY_RETURN_IF_ERROR(CheckRange("duration", request.duration(), 0, 1e6, Interval::kOpenClosed));
@@ -88,6 +104,7 @@ void StudyResultToProto(const StudyResult& result, v1::RunConvergenceResponse* r
     out->set_unstable(row.unstable);
     out->set_newton_failures(row.newton_failures);
     if (row.blow_up_step.has_value()) out->set_blow_up_step(*row.blow_up_step);
+    out->set_regime(EnumToProto(kRegimeTable, row.regime));
   }
   for (const IntegratorSummary& summary : result.summaries) {
     v1::IntegratorSummary* out = response->add_summaries();
@@ -95,6 +112,9 @@ void StudyResultToProto(const StudyResult& result, v1::RunConvergenceResponse* r
     out->set_skipped(summary.skipped);
     if (summary.observed_order.has_value()) out->set_observed_order(*summary.observed_order);
     out->set_rows_used(summary.rows_used);
+    if (summary.order_ci_low.has_value()) out->set_order_ci_low(*summary.order_ci_low);
+    if (summary.order_ci_high.has_value()) out->set_order_ci_high(*summary.order_ci_high);
+    if (summary.order_r2.has_value()) out->set_order_r2(*summary.order_r2);
     if (summary.largest_unstable_h.has_value()) {
       out->set_largest_unstable_h(*summary.largest_unstable_h);
     }

@@ -22,6 +22,13 @@ inline constexpr EnumPair<v1::StudyProblem, StudyProblem> kStudyProblemTable[] =
     {v1::STUDY_PROBLEM_FIELD, StudyProblem::kField},
 };
 
+inline constexpr EnumPair<v1::Regime, Regime> kRegimeTable[] = {
+    {v1::REGIME_UNSPECIFIED, Regime::kNone},
+    {v1::REGIME_PRE_ASYMPTOTIC, Regime::kPreAsymptotic},
+    {v1::REGIME_ASYMPTOTIC, Regime::kAsymptotic},
+    {v1::REGIME_ROUNDOFF, Regime::kRoundoff},
+};
+
 // PROBLEM_UNSPECIFIED is the circle; --max_study_steps caps the total steps.
 absl::StatusOr<StudyConfig> StudyConfigFromProto(const v1::RunConvergenceRequest& request,
                                                  const ServerLimits& limits);
