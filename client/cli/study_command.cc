@@ -36,6 +36,7 @@ struct ConvergeFlags {
   std::string problem = "circle";
   std::string integrators;
   std::string steps;
+  int32_t steps_min = 0, steps_max = 0, steps_count = 0;
   double laps = 1, duration = 1, decay_rate = 50;
   CurlFlags curl;
   std::string start = "0,0,0";
@@ -52,6 +53,12 @@ void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
                   "A,B,...", "all that apply to the problem");
   flags.AddString("steps", &f->steps, "steps per lap/duration, comma-separated", "N,N,...",
                   "16,32,64,128,256");
+  flags.AddInt("steps-min", &f->steps_min,
+               "a geometric sweep instead of --steps: --steps-count counts from --steps-min to "
+               "--steps-max, ends included (e.g. 16, 16384, 11)",
+               "N");
+  flags.AddInt("steps-max", &f->steps_max, "the sweep's largest count", "N");
+  flags.AddInt("steps-count", &f->steps_count, "the sweep's number of counts", "N");
   flags.AddDouble("laps", &f->laps, "circle, oscillator: laps of 2 pi", "LAPS");
   flags.AddDouble("duration", &f->duration, "oscillator, decay, field: simulated seconds",
                   "SECONDS", "problem default");
@@ -73,6 +80,11 @@ absl::Status AddIntegratorsAndSteps(const FlagSet& flags, const ConvergeFlags& f
     if (!i.ok()) return i.status();
     request->add_integrators(*i);
   }
+  // The sweep's rules (all three, not with --steps, no repeats) are the
+  // server's: it names the request fields.
+  if (flags.IsSet("steps-min")) request->set_steps_min(f.steps_min);
+  if (flags.IsSet("steps-max")) request->set_steps_max(f.steps_max);
+  if (flags.IsSet("steps-count")) request->set_steps_count(f.steps_count);
   if (!flags.IsSet("steps")) return absl::OkStatus();
   absl::StatusOr<std::vector<int64_t>> steps = ParseIntegers("steps", f.steps);
   if (!steps.ok()) return steps.status();
@@ -116,7 +128,8 @@ absl::Status BuildConvergenceRequest(const FlagSet& flags, const ConvergeFlags& 
 }
 
 // log10 final error against log10 h, one curve per integrator that ran,
-// named with its observed order.
+// named with its observed order; rows the fit left out (pre-asymptotic,
+// round-off, unstable) are open rings.
 render::LogLogPlot ConvergencePlot(const v1::RunConvergenceRequest& request,
                                    const v1::RunConvergenceResponse& response) {
   render::LogLogPlot plot;
@@ -134,22 +147,38 @@ render::LogLogPlot ConvergencePlot(const v1::RunConvergenceRequest& request,
       if (row.integrator() != summary.integrator()) continue;
       series.x.push_back(row.h());
       series.y.push_back(row.final_error());
+      series.hollow.push_back(row.regime() != v1::REGIME_ASYMPTOTIC);
     }
     plot.series.push_back(std::move(series));
   }
   return plot;
 }
 
+// "pre-asymptotic", "asymptotic", "round-off", "-" (unclassified).
+std::string RegimeLabel(v1::Regime regime) {
+  switch (regime) {
+    case v1::REGIME_PRE_ASYMPTOTIC:
+      return "pre-asymptotic";
+    case v1::REGIME_ASYMPTOTIC:
+      return "asymptotic";
+    case v1::REGIME_ROUNDOFF:
+      return "round-off";
+    default:
+      return "-";
+  }
+}
+
 // One row per (integrator, steps).
 void PrintRows(std::ostream& out, const v1::RunConvergenceResponse& response) {
   Table rows;
   rows.AddRow({"INTEGRATOR", "STEPS", "H(s)", "F EVALS", "FINAL ERROR", "DRIFT", "AREA FACTOR",
-               "UNSTABLE"});
+               "UNSTABLE", "REGIME"});
   for (const v1::StudyRow& row : response.rows()) {
     rows.AddRow({IntegratorName(row.integrator()), absl::StrCat(row.steps()), FormatNumber(row.h()),
                  absl::StrCat(row.force_evaluations()), FormatScientific(row.final_error()),
                  row.has_drift() ? FormatScientific(row.drift()) : "-",
-                 absl::StrFormat("%.6f", row.area_factor()), row.unstable() ? "yes" : "no"});
+                 absl::StrFormat("%.6f", row.area_factor()), row.unstable() ? "yes" : "no",
+                 RegimeLabel(row.regime())});
   }
   rows.Print(out);
 }
@@ -157,7 +186,7 @@ void PrintRows(std::ostream& out, const v1::RunConvergenceResponse& response) {
 // One row per integrator: observed against nominal order.
 void PrintOrders(std::ostream& out, const v1::RunConvergenceResponse& response) {
   Table orders;
-  orders.AddRow({"INTEGRATOR", "OBSERVED", "NOMINAL", "ROWS", "NOTE"});
+  orders.AddRow({"INTEGRATOR", "OBSERVED", "95% CI", "R2", "NOMINAL", "ROWS", "NOTE"});
   for (const v1::IntegratorSummary& s : response.summaries()) {
     std::string note = s.note();
     if (s.has_largest_unstable_h()) {
@@ -168,6 +197,10 @@ void PrintOrders(std::ostream& out, const v1::RunConvergenceResponse& response) 
                    s.skipped()              ? "skipped"
                    : s.has_observed_order() ? FormatNumber(s.observed_order(), 3)
                                             : "-",
+                   s.has_order_ci_low() ? absl::StrFormat("[%.3f, %.3f]", s.order_ci_low(),
+                                                          s.order_ci_high())
+                                        : "-",
+                   s.has_order_r2() ? absl::StrFormat("%.4f", s.order_r2()) : "-",
                    absl::StrCat(s.nominal_order()), absl::StrCat(s.rows_used()), note});
   }
   orders.Print(out);
@@ -191,9 +224,11 @@ int RunConverge(CommandContext& ctx, const Args& args) {
   ConvergeFlags f;
   FlagSet flags("eddy converge [flags]",
                 "Runs integrators over step sizes on a problem with a known answer and prints\n"
-                "per-row errors, drift and one-step area factor, then each integrator's\n"
-                "observed order (least-squares slope of log error on log h) against its\n"
-                "nominal order. --plot draws log10 error against log10 h.");
+                "per-row errors, drift, one-step area factor and regime (pre-asymptotic,\n"
+                "asymptotic, round-off), then each integrator's observed order (the\n"
+                "least-squares slope of log error on log h over the asymptotic rows, with its\n"
+                "95% confidence interval and r2) against its nominal order. --plot draws\n"
+                "log10 error against log10 h, the rows left out of the fit as open rings.");
   AddConvergeFlags(flags, &f);
   if (int code = ctx.ParseFlagsOnly(flags, args); code >= 0) return code;
   v1::RunConvergenceRequest request;

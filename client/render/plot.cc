@@ -17,11 +17,13 @@ constexpr Rgb kPalette[] = {{0, 114, 178}, {213, 94, 0},   {0, 158, 115}, {204, 
 constexpr Rgb kInk = {40, 40, 40};
 constexpr Rgb kGrid = {228, 228, 228};
 constexpr Rgb kReference = {150, 150, 150};
+constexpr Rgb kPaper = {255, 255, 255};  // the background
 
 // A series in log10 units, finite points only.
 struct LogSeries {
   std::string name;
   std::vector<double> lx, ly;
+  std::vector<bool> hollow;
 };
 
 // Where everything goes, shared by both backends.
@@ -109,13 +111,14 @@ Layout MakeLayout(const LogLogPlot& plot) {
 
   double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
   for (const PlotSeries& s : plot.series) {
-    LogSeries ls{s.name, {}, {}};
+    LogSeries ls{s.name, {}, {}, {}};
     for (size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
       if (!(s.x[i] > 0) || !(s.y[i] > 0) || !std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
         continue;
       }
       ls.lx.push_back(std::log10(s.x[i]));
       ls.ly.push_back(std::log10(s.y[i]));
+      ls.hollow.push_back(i < s.hollow.size() && s.hollow[i]);
       xmin = std::min(xmin, ls.lx.back());
       xmax = std::max(xmax, ls.lx.back());
       ymin = std::min(ymin, ls.ly.back());
@@ -263,7 +266,9 @@ std::string RenderPlotSvg(const LogLogPlot& plot) {
     s << "\"><title>" << Escape(ls.name) << "</title></polyline>\n";
     for (size_t k = 0; k < ls.lx.size(); ++k) {
       s << "<circle cx=\"" << l.PixelX(ls.lx[k]) << "\" cy=\"" << l.PixelY(ls.ly[k])
-        << "\" r=\"3\" fill=\"" << color << "\" stroke=\"none\"/>\n";
+        << (ls.hollow[k] ? "\" r=\"3.5\" data-hollow=\"1\" fill=\"#ffffff\" stroke-width=\"1.5\" stroke=\""
+                         : "\" r=\"3\" stroke=\"none\" fill=\"")
+        << color << "\"/>\n";
     }
   }
   s << "</g>\n";
@@ -285,7 +290,7 @@ std::string RenderPlotSvg(const LogLogPlot& plot) {
 Image RenderPlotImage(const LogLogPlot& plot) {
   const Layout l = MakeLayout(plot);
   Image image(plot.width, plot.height, 3);
-  image.Fill({255, 255, 255});
+  image.Fill(kPaper);
   const int scale = 2;
   const int small = 1;
   if (!plot.title.empty()) {
@@ -330,7 +335,9 @@ Image RenderPlotImage(const LogLogPlot& plot) {
           DrawLine(image, x0, y0, x1, y1, SeriesColor(i), 2.0);
         }
       }
-      FillDisc(image, l.PixelX(ls.lx[k]), l.PixelY(ls.ly[k]), 3, SeriesColor(i));
+      FillDisc(image, l.PixelX(ls.lx[k]), l.PixelY(ls.ly[k]), ls.hollow[k] ? 3.5 : 3,
+               SeriesColor(i));
+      if (ls.hollow[k]) FillDisc(image, l.PixelX(ls.lx[k]), l.PixelY(ls.ly[k]), 2, kPaper);
     }
   }
   const int lx = static_cast<int>(l.right) + 16;

@@ -25,6 +25,9 @@ struct PlotSeries {
   std::string name;
   std::vector<double> x;
   std::vector<double> y;
+  // Per point (empty = none): drawn as an open ring instead of a dot, e.g.
+  // a row a fit left out.
+  std::vector<bool> hollow;
 };
 
 struct LogLogPlot {
@@ -40,7 +43,8 @@ struct LogLogPlot {
 };
 
 // A self-contained SVG document: one <polyline> per series (with a
-// data-series attribute and a <title> naming it), a legend, axes with ticks
+// data-series attribute and a <title> naming it), its points as circles
+// (hollow ones white-filled with data-hollow="1"), a legend, axes with ticks
 // at the log10 values, and dashed reference slopes.
 std::string RenderPlotSvg(const LogLogPlot& plot);
 

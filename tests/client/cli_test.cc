@@ -742,11 +742,29 @@ TEST_F(CliTest, ConvergePrintsTheTableAndObservedOrders) {
                   "--steps", "32,64,128"});
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* header : {"INTEGRATOR", "STEPS", "H(s)", "F EVALS", "FINAL ERROR", "DRIFT",
-                             "AREA FACTOR", "UNSTABLE", "OBSERVED", "NOMINAL"}) {
+                             "AREA FACTOR", "UNSTABLE", "REGIME", "OBSERVED", "95% CI", "R2",
+                             "NOMINAL"}) {
     EXPECT_NE(r.out.find(header), std::string::npos) << header;
   }
-  // The rk4 summary row: observed ~4 against nominal 4.
-  EXPECT_TRUE(std::regex_search(r.out, std::regex("\nrk4 +(3\\.9|4)[0-9.]* +4 +3"))) << r.out;
+  // The rk4 summary row: observed ~4, its interval, r², nominal 4, 3 rows.
+  EXPECT_TRUE(std::regex_search(
+      r.out, std::regex("\nrk4 +(3\\.9|4)[0-9.]* +\\[[0-9.]+, [0-9.]+\\] +(0\\.99|1\\.0)[0-9]* +4 +3")))
+      << r.out;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex("\nrk4 +128 .* asymptotic\n"))) << r.out;
+  // A geometric sweep: 16 to 16384 in 11 counts reaches RK4's round-off floor.
+  r = Run({"converge", "--problem", "circle", "--integrators", "rk4", "--steps-min", "16",
+           "--steps-max", "16384", "--steps-count", "11"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex("\nrk4 +16384 .* round-off\n"))) << r.out;
+  EXPECT_NE(r.out.find("round-off row(s) dropped"), std::string::npos) << r.out;
+  // The sweep's rules are the server's, naming the request's fields.
+  r = Run({"converge", "--steps-min", "16", "--steps-max", "64"});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("steps_count"), std::string::npos) << r.err;
+  r = Run({"converge", "--steps", "8,16", "--steps-min", "16", "--steps-max", "64",
+           "--steps-count", "3"});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("use one"), std::string::npos) << r.err;
   r = Run({"--json", "converge", "--problem", "oscillator", "--steps", "16,32"});
   ASSERT_EQ(r.code, 0) << r.err;
   const v1::RunConvergenceResponse response = ParseJson<v1::RunConvergenceResponse>(r.out);
@@ -758,9 +776,9 @@ TEST_F(CliTest, ConvergeSvgPlotHasOneCurvePerIntegrator) {
   const std::string svg = TempPath("converge.svg");
   const std::vector<std::string> names = {"euler", "backward-euler",   "midpoint",
                                           "rk4",   "symplectic-euler", "leapfrog"};
-  Result r = Run({"converge", "--problem", "oscillator", "--laps", "1.25", "--steps", "16,32,64",
-                  "--integrators", "euler,backward-euler,midpoint,rk4,symplectic-euler,leapfrog",
-                  "--plot", svg});
+  Result r = Run({"converge", "--problem", "oscillator", "--laps", "1.25", "--steps",
+                  "16,32,64,128,256", "--integrators",
+                  "euler,backward-euler,midpoint,rk4,symplectic-euler,leapfrog", "--plot", svg});
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string text = ReadFile(svg);
   ASSERT_EQ(text.rfind("<svg", 0), 0u);
@@ -779,6 +797,23 @@ TEST_F(CliTest, ConvergeSvgPlotHasOneCurvePerIntegrator) {
     ++references;
   }
   EXPECT_EQ(references, 3u) << "dashed slopes 1, 2 and 4";
+  // The rows the fit left out are the hollow points.
+  r = Run({"--json", "converge", "--problem", "oscillator", "--laps", "1.25", "--steps",
+           "16,32,64,128,256", "--integrators",
+           "euler,backward-euler,midpoint,rk4,symplectic-euler,leapfrog"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  size_t dropped = 0;
+  const v1::RunConvergenceResponse study = ParseJson<v1::RunConvergenceResponse>(r.out);
+  for (const v1::StudyRow& row : study.rows()) {
+    dropped += row.regime() != v1::REGIME_ASYMPTOTIC;
+  }
+  size_t hollow = 0;
+  for (size_t at = text.find("data-hollow=\"1\""); at != std::string::npos;
+       at = text.find("data-hollow=\"1\"", at + 1)) {
+    ++hollow;
+  }
+  EXPECT_GT(dropped, 0u) << "euler's 16 steps a lap are pre-asymptotic";
+  EXPECT_EQ(hollow, dropped);
   const std::string png = TempPath("converge.png");
   r = Run({"converge", "--problem", "decay", "--steps", "16,32,64", "--plot", png});
   ASSERT_EQ(r.code, 0) << r.err;

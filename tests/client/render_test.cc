@@ -165,11 +165,14 @@ int Count(const std::string& text, const std::string& needle) {
 TEST(Plot, SvgHasOnePolylinePerSeriesAndDashedReferences) {
   LogLogPlot plot;
   plot.title = "test <plot>";
-  plot.series.push_back({"euler", {0.4, 0.2, 0.1}, {1.0, 0.5, 0.25}});
-  plot.series.push_back({"rk4", {0.4, 0.2, 0.1}, {1e-3, 6.25e-5, 3.9e-6}});
-  plot.series.push_back({"broken", {0.4, 0.2}, {NAN, 0}});
+  plot.series.push_back({"euler", {0.4, 0.2, 0.1}, {1.0, 0.5, 0.25}, {}});
+  plot.series.push_back({"rk4", {0.4, 0.2, 0.1}, {1e-3, 6.25e-5, 3.9e-6}, {}});
+  plot.series.push_back({"broken", {0.4, 0.2}, {NAN, 0}, {}});
+  plot.series[1].hollow = {true, false, true};  // e.g. rows a fit left out
   const std::string svg = RenderPlotSvg(plot);
   EXPECT_EQ(Count(svg, "<polyline"), 3);
+  EXPECT_EQ(Count(svg, "data-hollow=\"1\""), 2);
+  EXPECT_EQ(Count(svg, "<circle"), 6);  // the finite points only
   EXPECT_EQ(Count(svg, "data-series=\"euler\""), 1);
   EXPECT_EQ(Count(svg, "data-series=\"rk4\""), 1);
   EXPECT_EQ(Count(svg, "class=\"reference\""), 3);
