@@ -246,8 +246,11 @@ class Convergence:
             ``steps``, ``h``, ``final_error``, ``max_error``, ``drift``,
             ``area_factor``, ``force_evaluations``, ``wall_seconds``,
             ``unstable``... (None where a value does not apply).
-        summaries: one dict per integrator: ``observed_order``,
-            ``nominal_order``, ``rows_used``, ``note``...
+            ``regime`` ("pre_asymptotic", "asymptotic", "roundoff").
+        summaries: one dict per integrator: ``observed_order`` (over the
+            asymptotic rows), ``order_ci_low``, ``order_ci_high`` (its 95%
+            interval), ``order_r2``, ``nominal_order``, ``rows_used``,
+            ``note``...
         response: the ``eddy.v1.RunConvergenceResponse`` message.
     """
 
@@ -629,16 +632,25 @@ class Client:
                         duration: Optional[float] = None, decay_rate: Optional[float] = None,
                         field: Optional[Field] = None,
                         field_start: Optional[Sequence[float]] = None,
+                        sweep: Optional[Tuple[int, int, int]] = None,
                         timeout: Optional[float] = 600.0) -> Convergence:
         """Measures integrators' errors and observed orders on a problem:
         "circle", "oscillator", "decay" or "field" (a particle in the 3D
         curl noise ``field``, from ``field_start``). Unset: every applicable
-        integrator, eddyd's default step counts."""
+        integrator, eddyd's default step counts.
+
+        ``sweep=(min, max, count)`` asks for a geometric sweep of step
+        counts instead of ``steps`` (e.g. ``(16, 16384, 11)``). Each row's
+        ``regime`` is "pre_asymptotic", "asymptotic" or "roundoff"; each
+        summary's ``observed_order`` is fitted over the asymptotic rows,
+        with ``order_ci_low``/``order_ci_high`` (95%) and ``order_r2``."""
         r = studies_pb2.RunConvergenceRequest()
         r.problem = _enum(studies_pb2.StudyProblem, "STUDY_PROBLEM_", problem, "problem")
         for name in integrators or ():
             r.integrators.append(_enum(types_pb2.Integrator, "INTEGRATOR_", name, "integrator"))
         r.steps.extend(int(s) for s in steps or ())
+        if sweep is not None:
+            r.steps_min, r.steps_max, r.steps_count = (int(v) for v in sweep)
         for name, value in (("laps", laps), ("duration", duration), ("decay_rate", decay_rate)):
             if value is not None:
                 setattr(r, name, value)

@@ -1,6 +1,7 @@
 """Sampling, LIC and studies through the Python client, checked against
 mathematics (finite differences, lattice zeros, closed-form orders)."""
 
+import grpc
 import numpy as np
 import pytest
 
@@ -99,3 +100,22 @@ def test_convergence_orders_on_the_circle(client):
     except ImportError:
         return
     assert len(study.to_dataframe()) == 12
+
+
+def test_a_geometric_sweep_classifies_rows_and_brackets_the_orders(client):
+    study = client.run_convergence("circle", integrators=["euler", "rk4"], laps=1.25,
+                                   sweep=(16, 16384, 11))
+    steps = [r["steps"] for r in study.rows if r["integrator"] == "rk4"]
+    assert steps == [round(1.25 * 16 * 2 ** k) for k in range(11)]
+    regimes = {i: [r["regime"] for r in study.rows if r["integrator"] == i]
+               for i in ("euler", "rk4")}
+    assert regimes["euler"][0] == "pre_asymptotic"
+    assert regimes["rk4"][-1] == "roundoff"
+    for s in study.summaries:
+        assert s["order_ci_low"] - 0.2 <= s["nominal_order"] <= s["order_ci_high"] + 0.2, s
+        assert s["order_r2"] > 0.99
+        assert s["rows_used"] == regimes[s["integrator"]].count("asymptotic")
+    with pytest.raises(eddy.Error) as e:
+        client.run_convergence("circle", sweep=(1, 4, 10))
+    assert e.value.code == grpc.StatusCode.INVALID_ARGUMENT
+    assert "would repeat" in e.value.message
