@@ -209,6 +209,68 @@ struct FieldObserver {
   bool Blown(const State<3>& y) const { return OutsideBall(y, reference->front(), blow_up_radius); }
 };
 
+// Self-convergence: the row's states against its 2N-step twin's, stored
+// at the row's n + 1 step times (`valid` of them: the twin stops where it
+// blew up); invariant and blow-up from the problem's own observer.
+template <int M, typename Inner>
+struct SelfObserver {
+  Inner inner;
+  const std::vector<State<M>>* twin;
+  int64_t valid;
+  bool Compared(int64_t k) const { return k < valid; }
+  double Error(int64_t k, double, const State<M>& y) const {
+    return Norm(y - (*twin)[static_cast<size_t>(k)]);
+  }
+  bool HasInvariant() const { return inner.HasInvariant(); }
+  double Drift(const State<M>& y) const { return inner.Drift(y); }
+  bool Blown(const State<M>& y) const { return inner.Blown(y); }
+};
+
+// Runs 2n steps and keeps every second state (n + 1 of them, the start
+// first); stops at the first state that is not finite or blown. Returns
+// how many states it kept, or -1 if cancelled.
+template <int M, typename MakeStepper, typename Inner>
+int64_t RecordTwin(int64_t n, double duration, const State<M>& y0, const MakeStepper& make_stepper,
+                   const Inner& inner, const std::function<bool()>& should_cancel,
+                   std::vector<State<M>>* states) {
+  states->assign(static_cast<size_t>(n + 1), State<M>());
+  (*states)[0] = y0;
+  const int64_t fine = 2 * n;
+  const double h = duration / static_cast<double>(fine);
+  auto step = make_stepper();
+  State<M> y = y0;
+  for (int64_t k = 1; k <= fine; ++k) {
+    NewtonReport ignored;
+    step(static_cast<double>(k - 1) * h, &y, h, &ignored);
+    if (!IsFinite(y) || inner.Blown(y)) return (k - 1) / 2 + 1;
+    if (k % 2 == 0) (*states)[static_cast<size_t>(k / 2)] = y;
+    if ((k & kCancelPollMask) == 0 && Cancelled(should_cancel)) return -1;
+  }
+  return n + 1;
+}
+
+// A row against the problem's own observer, or (self) against its twin;
+// false if cancelled.
+template <int M, typename MakeStepper, typename Inner>
+bool RunRowWith(bool self, Integrator integrator, int64_t n, double duration, const State<M>& y0,
+                const MakeStepper& make_stepper, const Inner& inner, double fd_delta,
+                const std::function<bool()>& should_cancel, StudyRow* row) {
+  if (!self) {
+    return RunRow<M>(integrator, n, duration, y0, make_stepper, inner, fd_delta, should_cancel,
+                     row);
+  }
+  std::vector<State<M>> twin;
+  const int64_t valid = RecordTwin<M>(n, duration, y0, make_stepper, inner, should_cancel, &twin);
+  if (valid < 0) return false;
+  if (!RunRow<M>(integrator, n, duration, y0, make_stepper,
+                 SelfObserver<M, Inner>{inner, &twin, valid}, fd_delta, should_cancel, row)) {
+    return false;
+  }
+  // A twin that blew up leaves the rest of the row without a comparison.
+  if (valid < n + 1) row->unstable = true;
+  return true;
+}
+
 // Steppers for x'' = −x in 1D through the second-order dispatcher, on the
 // phase state (x, v).
 auto HarmonicSecondOrderStepper(Integrator integrator, const NewtonOptions& newton) {
@@ -369,6 +431,19 @@ absl::Status Validate(const StudyConfig& config) {
                                       -1e6, 1e6, Interval::kClosed));
     }
   }
+  const bool field = config.problem == StudyProblem::kField;
+  if ((config.reference == StudyReference::kExact && field) ||
+      (config.reference == StudyReference::kFineRk4 && !field)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "reference = ", StudyReferenceName(config.reference), " does not apply to the ",
+        StudyProblemName(config.problem), " problem; use ", field ? "fine-rk4" : "exact",
+        " (its default) or self"));
+  }
+  if (config.reference != StudyReference::kDefault && config.reference != StudyReference::kExact &&
+      config.reference != StudyReference::kFineRk4 && config.reference != StudyReference::kSelf) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "reference = ", static_cast<int>(config.reference), " is not a known study reference"));
+  }
   for (Integrator integrator : config.integrators) {
     if (!AppliesTo(integrator, config.problem)) {
       return absl::FailedPreconditionError(absl::StrCat(
@@ -381,6 +456,11 @@ absl::Status Validate(const StudyConfig& config) {
   return absl::OkStatus();
 }
 
+StudyReference UsedReference(const StudyConfig& config) {
+  if (config.reference != StudyReference::kDefault) return config.reference;
+  return config.problem == StudyProblem::kField ? StudyReference::kFineRk4 : StudyReference::kExact;
+}
+
 std::vector<Integrator> Selected(const StudyConfig& config) {
   if (!config.integrators.empty()) return config.integrators;
   return std::vector<Integrator>(std::begin(kAllIntegrators), std::end(kAllIntegrators));
@@ -391,32 +471,33 @@ bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double 
             const FieldReference& reference, int64_t reference_points,
             const std::function<bool()>& should_cancel, StudyRow* row) {
   const NewtonOptions& newton = config.newton;
+  const bool self = config.reference == StudyReference::kSelf;
   switch (config.problem) {
     case StudyProblem::kCircle:
       if (IsSecondOrderOnly(integrator)) {
         // q'' = −q with (q, v) = (x, −y): the same orbit, error and radius.
-        return RunRow<2>(integrator, n, duration, State<2>{{1.0, 0.0}},
-                         HarmonicSecondOrderStepper(integrator, newton), HarmonicObserver{},
-                         /*fd_delta=*/1.0, should_cancel, row);
+        return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
+                             HarmonicSecondOrderStepper(integrator, newton), HarmonicObserver{},
+                             /*fd_delta=*/1.0, should_cancel, row);
       } else {
         auto f = [](double, const State<2>& y) { return State<2>{{-y[1], y[0]}}; };
         auto jac = [](double, const State<2>&) { return MatN<double, 2>{{0, -1, 1, 0}}; };
-        return RunRow<2>(integrator, n, duration, State<2>{{1.0, 0.0}},
-                         FirstOrderStepper<2>(integrator, newton, f, jac),
-                         HarmonicObserver{/*circle_xy=*/true}, 1.0, should_cancel, row);
+        return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
+                             FirstOrderStepper<2>(integrator, newton, f, jac),
+                             HarmonicObserver{/*circle_xy=*/true}, 1.0, should_cancel, row);
       }
     case StudyProblem::kOscillator:
-      return RunRow<2>(integrator, n, duration, State<2>{{1.0, 0.0}},
-                       HarmonicSecondOrderStepper(integrator, newton),
-                       HarmonicObserver{/*circle_xy=*/false, /*energy=*/true}, 1.0, should_cancel,
-                       row);
+      return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
+                           HarmonicSecondOrderStepper(integrator, newton),
+                           HarmonicObserver{/*circle_xy=*/false, /*energy=*/true}, 1.0,
+                           should_cancel, row);
     case StudyProblem::kDecay: {
       const double lambda = config.decay_rate;
       auto f = [lambda](double, const State<1>& y) { return -lambda * y; };
       auto jac = [lambda](double, const State<1>&) { return MatN<double, 1>{{-lambda}}; };
-      return RunRow<1>(integrator, n, duration, State<1>{{1.0}},
-                       FirstOrderStepper<1>(integrator, newton, f, jac), DecayObserver{lambda}, 1.0,
-                       should_cancel, row);
+      return RunRowWith<1>(self, integrator, n, duration, State<1>{{1.0}},
+                           FirstOrderStepper<1>(integrator, newton, f, jac), DecayObserver{lambda},
+                           1.0, should_cancel, row);
     }
     case StudyProblem::kField: {
       const FieldVelocityFn* field = &config.field_velocity;
@@ -433,8 +514,10 @@ bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double 
       };
       const State<3> x0{{config.field_start[0], config.field_start[1], config.field_start[2]}};
       const double delta = std::cbrt(std::numeric_limits<double>::epsilon()) * (1 + Norm(x0));
-      return RunRow<3>(
-          integrator, n, duration, x0, FirstOrderStepper<3>(integrator, newton, f, jac),
+      // Self: the reference path (RK4 at the finest count) only sizes the
+      // blow-up ball.
+      return RunRowWith<3>(
+          self, integrator, n, duration, x0, FirstOrderStepper<3>(integrator, newton, f, jac),
           FieldObserver{&reference.states, reference_points, n, reference.blow_up_radius}, delta,
           should_cancel, row);
     }
@@ -498,6 +581,20 @@ IntegratorSummary Summarize(const StudyConfig& config, double duration, Integrat
 }
 
 }  // namespace
+
+absl::string_view StudyReferenceName(StudyReference reference) {
+  switch (reference) {
+    case StudyReference::kDefault:
+      return "default";
+    case StudyReference::kExact:
+      return "exact";
+    case StudyReference::kFineRk4:
+      return "fine-rk4";
+    case StudyReference::kSelf:
+      return "self";
+  }
+  return "unknown";
+}
 
 absl::string_view StudyProblemName(StudyProblem problem) {
   switch (problem) {
@@ -576,24 +673,29 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
   // Budget, before any work.
   int64_t applicable = 0;
   for (Integrator i : integrators) applicable += AppliesTo(i, config.problem) ? 1 : 0;
+  const StudyReference used = UsedReference(config);
+  const bool self = used == StudyReference::kSelf;
   int64_t per_integrator = 0;
   int64_t finest = 0;
   for (int n : config.steps) {
-    per_integrator += RowSteps(config, n);
+    // Self: each row and its 2N-step twin.
+    per_integrator += (self ? 3 : 1) * RowSteps(config, n);
     finest = std::max<int64_t>(finest, n);
   }
-  const int64_t reference_steps =
-      config.problem == StudyProblem::kField ? kReferenceRefinement * finest : 0;
+  const int64_t refinement = self ? 1 : kReferenceRefinement;
+  const int64_t reference_steps = config.problem == StudyProblem::kField ? refinement * finest : 0;
   const int64_t total = applicable * per_integrator + reference_steps;
   if (total > config.max_total_steps) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "the study needs ", total, " steps (", applicable, " integrator(s) x ", per_integrator,
+        self ? " with the twins at half the step" : "",
         reference_steps > 0 ? absl::StrCat(" + reference ", reference_steps) : "",
         "), more than max_total_steps = ", config.max_total_steps));
   }
 
   StudyResult result;
   result.problem = config.problem;
+  result.reference = used;
   result.duration = duration;
   result.reference_steps = reference_steps;
 
@@ -603,7 +705,7 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
     const State<3> x0{{config.field_start[0], config.field_start[1], config.field_start[2]}};
     if (Cancelled(should_cancel)) return absl::CancelledError("convergence study cancelled");
     EDDY_RETURN_IF_ERROR(ComputeFieldReference(config.field_velocity, x0, duration, finest,
-                                               kReferenceRefinement, should_cancel, &reference));
+                                               refinement, should_cancel, &reference));
     // Positions round relative to their size.
     scale = std::max(1.0, Norm(x0) + reference.blow_up_radius / kBlowUpFactor);
   }

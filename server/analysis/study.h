@@ -64,6 +64,21 @@ namespace eddy {
 
 enum class StudyProblem { kCircle, kOscillator, kDecay, kField };
 
+// What a row's error is measured against.
+//   kDefault  the problem's own: kExact for kCircle, kOscillator, kDecay;
+//             kFineRk4 for kField.
+//   kExact    the closed-form solution (not for kField).
+//   kFineRk4  RK4 with 16x the finest step count (kField only).
+//   kSelf     self-convergence: the same integrator at half the step. Row
+//             N's error is |y_N(h) − y_2N(h/2)| at the common times (every
+//             step of the row), which falls like h^p with the method's own
+//             p, so the observed order needs no reference solution. Each
+//             row also runs its 2N-step twin (3x the steps in all).
+enum class StudyReference { kDefault, kExact, kFineRk4, kSelf };
+
+// "default", "exact", "fine-rk4", "self".
+absl::string_view StudyReferenceName(StudyReference reference);
+
 // "circle", "oscillator", "decay", "field"; "unknown" outside the enum.
 absl::string_view StudyProblemName(StudyProblem problem);
 // Inverse of StudyProblemName; INVALID_ARGUMENT for unknown names.
@@ -102,6 +117,9 @@ struct StudyConfig {
   // kField reference; in [1, 10^12]. Exceeding it is RESOURCE_EXHAUSTED,
   // before any work.
   int64_t max_total_steps = 50'000'000;
+  // What errors are measured against (see StudyReference). kExact with
+  // kField, or kFineRk4 with another problem, is INVALID_ARGUMENT.
+  StudyReference reference = StudyReference::kDefault;
   // kField only: the velocity field (required) and the start position
   // (finite, each |x_i| <= 10^6).
   FieldVelocityFn field_velocity;
@@ -123,8 +141,9 @@ struct StudyRow {
   int64_t force_evaluations = 0;
   int64_t jacobian_evaluations = 0;  // backward Euler's Newton Jacobians
   // |y_N − y(T)| (Euclidean, absolute; kOscillator in phase space (x, v)).
-  // kField: against the reference. A row that blew up: at its last finite
-  // state on the reference grid (every state for the closed-form problems).
+  // kField: against the reference; kSelf: against the 2N-step run at T. A
+  // row that blew up: at its last finite state on the reference grid (every
+  // state for the closed-form problems and kSelf).
   double final_error = 0;
   // max over steps k of |y_k − y(t_k)|. kField: over the steps whose time
   // falls on the stored reference grid (all steps when the finest step count
@@ -176,8 +195,11 @@ struct IntegratorSummary {
 
 struct StudyResult {
   StudyProblem problem = StudyProblem::kCircle;
+  StudyReference reference = StudyReference::kExact;  // the one used (never kDefault)
   double duration = 0;          // simulated time of every row (seconds)
-  int64_t reference_steps = 0;  // kField: RK4 reference steps; else 0
+  // kFineRk4: the RK4 reference's steps; kSelf on kField: the RK4 steps
+  // that size the blow-up ball (one per finest step); else 0.
+  int64_t reference_steps = 0;
   // Grouped by integrator (in summaries' order), each in config.steps order.
   std::vector<StudyRow> rows;
   // One per integrator considered, in the order requested (or enum order).

@@ -157,6 +157,40 @@ TEST(FieldStudy, WideSweepShowsTheQuinticFadesOrderLossAndTheNonicsOrderFour) {
   }
 }
 
+TEST(FieldStudy, SelfConvergenceShowsRk4OrderFourWithTheNonicFadeAndTheQuinticsLoss) {
+  // No reference solution: each row against RK4 at half its step. 2
+  // octaves at frequency 0.5 over 3 s from (0.5, 0.5, 0.5).
+  for (NoiseFade fade : {NoiseFade::kNonic, NoiseFade::kQuintic}) {
+    CurlNoiseParams params;
+    params.fbm.octaves = 2;
+    params.fbm.frequency = 0.5;
+    params.fbm.fade = fade;
+    StudyConfig config;
+    ASSERT_TRUE(UseCurlNoiseField(params, &config).ok());
+    config.integrators = {Integrator::kRk4};
+    config.reference = StudyReference::kSelf;
+    config.field_start = {0.5, 0.5, 0.5};
+    config.duration = 3;
+    config.steps = GeometricSteps(32, 4096, 8).value();
+    const StudyResult r = MustRun(config);
+    EXPECT_EQ(r.reference, StudyReference::kSelf);
+    EXPECT_EQ(r.reference_steps, 4096);  // RK4 at the finest count sizes the blow-up ball
+    const IntegratorSummary& s = r.summaries[0];
+    ASSERT_TRUE(s.order_ci_high.has_value()) << s.note;
+    if (fade == NoiseFade::kNonic) {
+      EXPECT_NEAR(*s.observed_order, 4, 0.3) << s.note;
+      EXPECT_GT(*s.order_r2, 0.99);
+    } else {
+      EXPECT_LT(*s.order_ci_high, 3.8) << s.note;  // C¹ noise: C⁰ Jacobian, order lost
+    }
+  }
+  // The field problem has no closed form.
+  StudyConfig config;
+  ASSERT_TRUE(UseCurlNoiseField(OneOctave(), &config).ok());
+  config.reference = StudyReference::kExact;
+  EXPECT_EQ(RunConvergenceStudy(config).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
 TEST(FieldStudy, JacobianIsRowMajorAndMatchesTheField) {
   const auto field = std::make_shared<const CurlNoise3<double>>(SmoothNoise());
   const FieldVelocityFn fn = MakeFieldVelocityFn(field);

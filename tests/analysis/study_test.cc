@@ -144,6 +144,85 @@ TEST(StudyOrders, WideSweepOscillatorBracketsNominalOrders) {
   ExpectTrustedOrders(StudyProblem::kOscillator);
 }
 
+// Self-convergence needs no exact solution, yet on the problems that have
+// one it must find the same orders: the two fits' intervals overlap.
+void ExpectSelfMatchesExact(StudyProblem problem) {
+  StudyConfig config;
+  config.problem = problem;
+  config.laps = 1.25;
+  config.steps = GeometricSteps(16, 4096, 9).value();
+  config.max_total_steps = 1'000'000;
+  const StudyResult exact = MustRun(config);
+  config.reference = StudyReference::kSelf;
+  const StudyResult self = MustRun(config);
+  EXPECT_EQ(exact.reference, StudyReference::kExact);
+  EXPECT_EQ(self.reference, StudyReference::kSelf);
+  ASSERT_EQ(exact.summaries.size(), self.summaries.size());
+  for (size_t i = 0; i < self.summaries.size(); ++i) {
+    const IntegratorSummary& e = exact.summaries[i];
+    const IntegratorSummary& s = self.summaries[i];
+    const std::string name(IntegratorName(s.integrator));
+    ASSERT_TRUE(s.order_ci_low.has_value() && e.order_ci_low.has_value()) << name;
+    EXPECT_LE(*s.order_ci_low, *e.order_ci_high) << name << ": self " << *s.observed_order
+                                                 << " exact " << *e.observed_order;
+    EXPECT_LE(*e.order_ci_low, *s.order_ci_high) << name << ": self " << *s.observed_order
+                                                 << " exact " << *e.observed_order;
+    EXPECT_GT(s.order_r2.value_or(0), 0.99) << name;
+  }
+}
+
+TEST(StudySelf, CircleOrdersMatchTheExactSolutions) {
+  ExpectSelfMatchesExact(StudyProblem::kCircle);
+}
+TEST(StudySelf, OscillatorOrdersMatchTheExactSolutions) {
+  ExpectSelfMatchesExact(StudyProblem::kOscillator);
+}
+
+TEST(StudySelf, DecayRowErrorIsTheDifferenceWithTheHalfStepTwin) {
+  // Forward Euler on y' = −λy: y_N = (1 − hλ)^N, so the self error of row N
+  // is |(1 − λT/N)^N − (1 − λT/2N)^2N| at T, in closed form. max_error is
+  // the largest such difference over the row's steps k: at t_k = kT/N the
+  // twin has taken 2k steps.
+  StudyConfig config;
+  config.problem = StudyProblem::kDecay;
+  config.decay_rate = 3;
+  config.integrators = {Integrator::kForwardEuler};
+  config.reference = StudyReference::kSelf;
+  config.steps = {20, 40, 80};
+  const StudyResult r = MustRun(config);
+  ASSERT_EQ(r.rows.size(), 3u);
+  for (const StudyRow& row : r.rows) {
+    const double n = static_cast<double>(row.steps);
+    const double a = 1 - 3.0 / n, b = 1 - 3.0 / (2 * n);
+    EXPECT_NEAR(row.final_error, std::abs(std::pow(a, n) - std::pow(b, 2 * n)), 1e-15) << n;
+    double max_diff = 0;
+    for (int k = 1; k <= row.steps; ++k) {
+      max_diff = std::max(max_diff, std::abs(std::pow(a, k) - std::pow(b, 2 * k)));
+    }
+    EXPECT_NEAR(row.max_error, max_diff, 1e-15) << n;
+    EXPECT_FALSE(row.unstable);
+  }
+  EXPECT_NEAR(r.summaries[0].observed_order.value_or(kNaN), 1, 0.1);
+}
+
+TEST(StudySelf, CountsItsTwinsAgainstTheBudgetAndRefusesWrongReferences) {
+  StudyConfig config;
+  config.problem = StudyProblem::kOscillator;
+  config.integrators = {Integrator::kRk4};
+  config.steps = {1000};
+  config.max_total_steps = 2999;  // the row (1000) and its twin (2000) need 3000
+  config.reference = StudyReference::kSelf;
+  const absl::StatusOr<StudyResult> over = RunConvergenceStudy(config);
+  EXPECT_EQ(over.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_NE(over.status().message().find("3000"), std::string::npos) << over.status();
+  config.max_total_steps = 3000;
+  EXPECT_TRUE(RunConvergenceStudy(config).ok());
+  config.reference = StudyReference::kFineRk4;  // the oscillator has an exact solution
+  const absl::StatusOr<StudyResult> wrong = RunConvergenceStudy(config);
+  EXPECT_EQ(wrong.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(wrong.status().message().find("fine-rk4"), std::string::npos) << wrong.status();
+}
+
 TEST(GeometricSteps, RoundsAGeometricSequenceWithBothEnds) {
   EXPECT_EQ(GeometricSteps(16, 16384, 11).value(),
             (std::vector<int>{16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192, 16384}));
