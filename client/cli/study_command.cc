@@ -2,6 +2,8 @@
 // optionally a log-log plot (SVG or PNG). Reads as flags -> request -> call
 // -> plot and tables.
 
+#include <utility>
+
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
@@ -42,6 +44,7 @@ struct ConvergeFlags {
   std::string start = "0,0,0";
   double newton_tolerance = 1e-10;
   int32_t newton_max_iterations = 20;
+  std::string reference;
   std::string plot_path;
 };
 
@@ -69,6 +72,11 @@ void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
                   "TOL", "server default");
   flags.AddInt("newton-max-iterations", &f->newton_max_iterations, "backward Euler iteration cap",
                "N", "server default");
+  flags.AddString("reference", &f->reference,
+                  "what errors are measured against: exact (circle, oscillator, decay), fine-rk4 "
+                  "(field) or self (each row against the same integrator at half its step: "
+                  "self-convergence, no reference solution needed)",
+                  "REF", "the problem's own");
   flags.AddString("plot", &f->plot_path, "also draw FILE.svg or FILE.png", "FILE");
 }
 
@@ -120,6 +128,23 @@ absl::Status BuildConvergenceRequest(const FlagSet& flags, const ConvergeFlags& 
     if (!start.ok()) return start.status();
     *request->mutable_field_start() = *start;
   }
+  if (flags.IsSet("reference")) {
+    static constexpr std::pair<const char*, v1::StudyReference> kReferences[] = {
+        {"exact", v1::REFERENCE_EXACT},
+        {"fine-rk4", v1::REFERENCE_FINE_RK4},
+        {"self", v1::REFERENCE_SELF}};
+    bool known = false;
+    for (const auto& [name, value] : kReferences) {
+      if (f.reference == name) {
+        request->set_reference(value);
+        known = true;
+      }
+    }
+    if (!known) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--reference: unknown reference \"", f.reference, "\"; expected exact, fine-rk4 or self"));
+    }
+  }
   if (flags.IsSet("newton-tolerance")) request->set_newton_tolerance(f.newton_tolerance);
   if (flags.IsSet("newton-max-iterations")) {
     request->set_newton_max_iterations(f.newton_max_iterations);
@@ -135,7 +160,8 @@ render::LogLogPlot ConvergencePlot(const v1::RunConvergenceRequest& request,
   render::LogLogPlot plot;
   plot.title = PlotTitle(response, request);
   plot.x_label = "log10 h (s)";
-  plot.y_label = "log10 final error";
+  plot.y_label = response.reference() == v1::REFERENCE_SELF ? "log10 |y(h) - y(h/2)| at T"
+                                                            : "log10 final error";
   for (const v1::IntegratorSummary& summary : response.summaries()) {
     if (summary.skipped()) continue;
     render::PlotSeries series;
@@ -209,7 +235,9 @@ void PrintOrders(std::ostream& out, const v1::RunConvergenceResponse& response) 
 void PrintStudy(std::ostream& out, const v1::RunConvergenceRequest& request,
                 const v1::RunConvergenceResponse& response) {
   out << PlotTitle(response, request) << ": " << FormatNumber(response.duration()) << " s per row";
-  if (response.reference_steps() > 0) {
+  if (response.reference() == v1::REFERENCE_SELF) {
+    out << ", self-convergence (each row against its integrator at half the step)";
+  } else if (response.reference_steps() > 0) {
     out << ", reference RK4 with " << response.reference_steps() << " steps";
   }
   out << "\n\n";

@@ -64,6 +64,9 @@ absl::StatusOr<StudyConfig> StudyConfigFromProto(const v1::RunConvergenceRequest
         CheckIntRange("newton_max_iterations", request.newton_max_iterations(), 1, 1000));
     config.newton.max_iterations = request.newton_max_iterations();
   }
+  EDDY_ASSIGN_OR_RETURN(config.reference,
+                        EnumFromProto(kStudyReferenceTable, request.reference(), "reference",
+                                      StudyReference::kDefault));
   config.max_total_steps = limits.max_study_steps;
   if (config.problem == StudyProblem::kField) {
     EDDY_ASSIGN_OR_RETURN(const CurlNoiseParams noise,
@@ -88,6 +91,7 @@ void StudyResultToProto(const StudyResult& result, v1::RunConvergenceResponse* r
   response->set_problem(EnumToProto(kStudyProblemTable, result.problem));
   response->set_duration(result.duration);
   response->set_reference_steps(result.reference_steps);
+  response->set_reference(EnumToProto(kStudyReferenceTable, result.reference));
   for (const StudyRow& row : result.rows) {
     v1::StudyRow* out = response->add_rows();
     out->set_integrator(IntegratorToProto(row.integrator));
@@ -104,7 +108,9 @@ void StudyResultToProto(const StudyResult& result, v1::RunConvergenceResponse* r
     out->set_unstable(row.unstable);
     out->set_newton_failures(row.newton_failures);
     if (row.blow_up_step.has_value()) out->set_blow_up_step(*row.blow_up_step);
-    out->set_regime(EnumToProto(kRegimeTable, row.regime));
+    // kNone (an unstable row) is the proto's REGIME_UNSPECIFIED.
+    out->set_regime(row.regime == Regime::kNone ? v1::REGIME_UNSPECIFIED
+                                                : EnumToProto(kRegimeTable, row.regime));
   }
   for (const IntegratorSummary& summary : result.summaries) {
     v1::IntegratorSummary* out = response->add_summaries();

@@ -22,8 +22,13 @@ inline constexpr EnumPair<v1::StudyProblem, StudyProblem> kStudyProblemTable[] =
     {v1::STUDY_PROBLEM_FIELD, StudyProblem::kField},
 };
 
+inline constexpr EnumPair<v1::StudyReference, StudyReference> kStudyReferenceTable[] = {
+    {v1::REFERENCE_EXACT, StudyReference::kExact},
+    {v1::REFERENCE_FINE_RK4, StudyReference::kFineRk4},
+    {v1::REFERENCE_SELF, StudyReference::kSelf},
+};
+
 inline constexpr EnumPair<v1::Regime, Regime> kRegimeTable[] = {
-    {v1::REGIME_UNSPECIFIED, Regime::kNone},
     {v1::REGIME_PRE_ASYMPTOTIC, Regime::kPreAsymptotic},
     {v1::REGIME_ASYMPTOTIC, Regime::kAsymptotic},
     {v1::REGIME_ROUNDOFF, Regime::kRoundoff},

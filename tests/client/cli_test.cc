@@ -757,6 +757,21 @@ TEST_F(CliTest, ConvergePrintsTheTableAndObservedOrders) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(std::regex_search(r.out, std::regex("\nrk4 +16384 .* round-off\n"))) << r.out;
   EXPECT_NE(r.out.find("round-off row(s) dropped"), std::string::npos) << r.out;
+  // Self-convergence: the header says so, and JSON carries the reference.
+  r = Run({"converge", "--problem", "oscillator", "--integrators", "midpoint", "--steps",
+           "64,128,256", "--reference", "self"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("self-convergence"), std::string::npos) << r.out;
+  r = Run({"--json", "converge", "--problem", "oscillator", "--integrators", "midpoint",
+           "--steps", "64,128", "--reference", "self"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ParseJson<v1::RunConvergenceResponse>(r.out).reference(), v1::REFERENCE_SELF);
+  r = Run({"converge", "--reference", "nearby"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("expected exact, fine-rk4 or self"), std::string::npos) << r.err;
+  r = Run({"converge", "--problem", "circle", "--reference", "fine-rk4"});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("does not apply to the circle problem"), std::string::npos) << r.err;
   // The sweep's rules are the server's, naming the request's fields.
   r = Run({"converge", "--steps-min", "16", "--steps-max", "64"});
   EXPECT_NE(r.code, 0);

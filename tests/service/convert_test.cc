@@ -149,6 +149,8 @@ TEST(EnumTable, EveryTableCoversItsProtoEnum) {
   ExpectCompleteTable(kNoiseKindTable, v1::NoiseKind_descriptor());
   ExpectCompleteTable(kLicKernelTable, v1::LicKernel_descriptor());
   ExpectCompleteTable(kStudyProblemTable, v1::StudyProblem_descriptor());
+  ExpectCompleteTable(kStudyReferenceTable, v1::StudyReference_descriptor());
+  ExpectCompleteTable(kRegimeTable, v1::Regime_descriptor());
 }
 
 // ---------------------------------------------------------------------------

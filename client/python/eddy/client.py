@@ -633,6 +633,7 @@ class Client:
                         field: Optional[Field] = None,
                         field_start: Optional[Sequence[float]] = None,
                         sweep: Optional[Tuple[int, int, int]] = None,
+                        reference: Optional[str] = None,
                         timeout: Optional[float] = 600.0) -> Convergence:
         """Measures integrators' errors and observed orders on a problem:
         "circle", "oscillator", "decay" or "field" (a particle in the 3D
@@ -643,7 +644,11 @@ class Client:
         counts instead of ``steps`` (e.g. ``(16, 16384, 11)``). Each row's
         ``regime`` is "pre_asymptotic", "asymptotic" or "roundoff"; each
         summary's ``observed_order`` is fitted over the asymptotic rows,
-        with ``order_ci_low``/``order_ci_high`` (95%) and ``order_r2``."""
+        with ``order_ci_low``/``order_ci_high`` (95%) and ``order_r2``.
+
+        ``reference`` is "exact" (the closed-form problems' default),
+        "fine_rk4" (the field problem's) or "self": each row against the
+        same integrator at half its step (self-convergence)."""
         r = studies_pb2.RunConvergenceRequest()
         r.problem = _enum(studies_pb2.StudyProblem, "STUDY_PROBLEM_", problem, "problem")
         for name in integrators or ():
@@ -651,6 +656,8 @@ class Client:
         r.steps.extend(int(s) for s in steps or ())
         if sweep is not None:
             r.steps_min, r.steps_max, r.steps_count = (int(v) for v in sweep)
+        if reference is not None:
+            r.reference = _enum(studies_pb2.StudyReference, "REFERENCE_", reference, "reference")
         for name, value in (("laps", laps), ("duration", duration), ("decay_rate", decay_rate)):
             if value is not None:
                 setattr(r, name, value)

@@ -115,6 +115,11 @@ def test_a_geometric_sweep_classifies_rows_and_brackets_the_orders(client):
         assert s["order_ci_low"] - 0.2 <= s["nominal_order"] <= s["order_ci_high"] + 0.2, s
         assert s["order_r2"] > 0.99
         assert s["rows_used"] == regimes[s["integrator"]].count("asymptotic")
+    self_study = client.run_convergence("circle", integrators=["euler", "rk4"], laps=1.25,
+                                        sweep=(16, 4096, 9), reference="self")
+    assert self_study.response.reference == eddy.studies_pb2.REFERENCE_SELF
+    for s in self_study.summaries:  # the same orders without the exact solution
+        assert s["order_ci_low"] - 0.2 <= s["nominal_order"] <= s["order_ci_high"] + 0.2, s
     with pytest.raises(eddy.Error) as e:
         client.run_convergence("circle", sweep=(1, 4, 10))
     assert e.value.code == grpc.StatusCode.INVALID_ARGUMENT
