@@ -315,24 +315,34 @@ def stall_socket(port, session):
 
 
 def case_stalled(stack):
+    """The browser's frame rate beside a stalled peer against its rate alone,
+    in alternating windows (alone, beside, alone, ...; a fresh stalled
+    socket for each beside window), so that load from elsewhere on the
+    machine, or eddyd publishing less while behind its pace, shifts both
+    alike: the medians are compared."""
     session = stack.create_session(particles=20000)
     stack.open_viewer(session)
     time.sleep(1)  # past the first frames' warm-up
-    alone = frame_rate(stack, 4)
-    stalled = stall_socket(stack.web_port, session)
-    try:
-        wait_for(lambda: stack.get("/api/stats")["frames_skipped"] > 0, 60,
-                 "the stalled socket to start skipping")
-        beside = frame_rate(stack, 4)
-        gateway = stack.get("/api/stats")
-    finally:
-        stalled.close()
-    print("stalled: browser %.1f frames/s alone, %.1f beside a stalled peer; gateway %s" %
-          (alone, beside, gateway))
-    check(alone > 0, "no frames in the control run")
-    check(gateway["upstreams"] == 1, "the stalled peer should share the browser's stream")
-    check(beside > 0.6 * alone, "the stalled peer slowed the browser: %.1f vs %.1f frames/s" %
-          (beside, alone))
+    alone, beside = [], []
+    for _ in range(3):
+        alone.append(frame_rate(stack, 2.5))
+        skipped = stack.get("/api/stats")["frames_skipped"]
+        stalled = stall_socket(stack.web_port, session)
+        try:
+            wait_for(lambda: stack.get("/api/stats")["frames_skipped"] > skipped, 60,
+                     "the stalled socket to start skipping")
+            beside.append(frame_rate(stack, 2.5))
+            gateway = stack.get("/api/stats")
+        finally:
+            stalled.close()
+        check(gateway["upstreams"] == 1, "the stalled peer should share the browser's stream")
+    median = lambda v: sorted(v)[len(v) // 2]
+    print("stalled: browser frames/s alone %s, beside a stalled peer %s; gateway %s" %
+          (["%.1f" % r for r in alone], ["%.1f" % r for r in beside], gateway))
+    check(median(alone) > 0, "no frames in the control windows")
+    check(median(beside) > 0.6 * median(alone),
+          "the stalled peer slowed the browser: median %.1f vs %.1f frames/s" %
+          (median(beside), median(alone)))
 
 
 def case_reconnect(stack):
