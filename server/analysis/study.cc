@@ -28,6 +28,9 @@ constexpr int kMaxStepsPerRow = 10'000'000;
 constexpr int kMaxStepEntries = 64;
 // The kField reference uses this many times the finest row's step count.
 constexpr int64_t kReferenceRefinement = 16;
+// A row's step count is taken this many times: forward, back (return_error)
+// and the timing run (ns_per_step).
+constexpr int64_t kPassesPerRow = 3;
 // Poll should_cancel every this many steps inside a run: 4096 steps of a
 // 12-octave implicit step through curl noise take ~10 ms (1 s under ASan at
 // 2^16), and a poll costs ~0.1 us.
@@ -65,10 +68,10 @@ bool OutsideBall(const State<M>& y, const State<M>& centre, double radius) {
 // blow_up_step); every value it reports comes from the finite states up to
 // there, so it is finite.
 
-template <int M, typename MakeStepper, typename Observer>
+template <int M, typename MakeStepper, typename MakeBack, typename Observer>
 bool RunRow(Integrator integrator, int64_t n, double duration, const State<M>& y0,
-            const MakeStepper& make_stepper, const Observer& observer, double fd_delta,
-            const std::function<bool()>& should_cancel, StudyRow* row) {
+            const MakeStepper& make_stepper, const MakeBack& make_back, const Observer& observer,
+            double fd_delta, const std::function<bool()>& should_cancel, StudyRow* row) {
   const absl::Time start = absl::Now();
   row->integrator = integrator;
   row->steps = n;
@@ -83,6 +86,9 @@ bool RunRow(Integrator integrator, int64_t n, double duration, const State<M>& y
   double max_error = 0;
   double last_error = 0;  // at the last compared state (step 0: exact)
   double max_drift = 0;
+  // Sums for the drift-time correlation.
+  double st = 0, sd = 0, stt = 0, sdd = 0, std_ = 0;
+  int64_t taken = 0;
   auto step = make_stepper();
   State<M> y = y0;
   for (int64_t k = 1; k <= n; ++k) {
@@ -105,8 +111,15 @@ bool RunRow(Integrator integrator, int64_t n, double duration, const State<M>& y
       last_error = observer.Error(k, t, y);
       max_error = std::max(max_error, last_error);
     }
+    taken = k;
     if (invariant) {
-      const double drift = std::abs(observer.Drift(y));
+      const double signed_drift = observer.Drift(y);
+      st += t;
+      sd += signed_drift;
+      stt += t * t;
+      sdd += signed_drift * signed_drift;
+      std_ += t * signed_drift;
+      const double drift = std::abs(signed_drift);
       max_drift = std::max(max_drift, drift);
       const int lap =
           std::min(laps - 1, static_cast<int>((static_cast<double>(k) - 0.5) * h / kTwoPi));
@@ -121,6 +134,49 @@ bool RunRow(Integrator integrator, int64_t n, double duration, const State<M>& y
     if ((k & kCancelPollMask) == 0 && Cancelled(should_cancel)) return false;
   }
   if (row->blow_up_step.has_value()) row->unstable = true;
+  row->wall_seconds = absl::ToDoubleSeconds(absl::Now() - start);  // the run alone
+  if (invariant && taken >= 3) {
+    const double m = static_cast<double>(taken);
+    const double var_t = stt - st * st / m, var_d = sdd - sd * sd / m;
+    // No variation (or only rounding of it): no correlation to report.
+    if (var_t > 0 && var_d > 1e-30 * m) {
+      row->energy_time_correlation =
+          std::clamp((std_ - st * sd / m) / std::sqrt(var_t * var_d), -1.0, 1.0);
+    }
+  }
+  // Reversibility: back from the last state with step −h.
+  if (!row->blow_up_step.has_value()) {
+    auto back = make_back();
+    State<M> z = y;
+    for (int64_t k = n; k >= 1; --k) {
+      NewtonReport ignored;
+      back(static_cast<double>(k) * h, &z, -h, &ignored);
+      if ((k & kCancelPollMask) == 0 && Cancelled(should_cancel)) return false;
+    }
+    if (IsFinite(z)) row->return_error = Norm(z - y0);
+  }
+  // Work: the stepping alone, the fastest of runs repeated within 1 ms.
+  {
+    absl::Duration best = absl::InfiniteDuration(), spent;
+    State<M> sink = State<M>::Zero();
+    for (int run = 0; run < 1000 && (run == 0 || spent < absl::Milliseconds(1)); ++run) {
+      const absl::Time begin = absl::Now();
+      auto timed = make_stepper();
+      State<M> x = y0;
+      for (int64_t k = 1; k <= taken; ++k) {
+        NewtonReport ignored;
+        timed(static_cast<double>(k - 1) * h, &x, h, &ignored);
+        if ((k & kCancelPollMask) == 0 && Cancelled(should_cancel)) return false;
+      }
+      sink = sink + x;  // keeps the run
+      const absl::Duration took = absl::Now() - begin;
+      best = std::min(best, took);
+      spent += took;
+    }
+    volatile double keep = sink[0];  // the runs' result is used
+    (void)keep;
+    row->ns_per_step = taken > 0 ? absl::ToDoubleNanoseconds(best) / static_cast<double>(taken) : 0;
+  }
   row->final_error = last_error;
   row->max_error = max_error;
   if (invariant) {
@@ -146,7 +202,6 @@ bool RunRow(Integrator integrator, int64_t n, double duration, const State<M>& y
   }
   row->area_factor = Determinant(jacobian);
   EDDY_DCHECK(std::isfinite(row->area_factor));
-  row->wall_seconds = absl::ToDoubleSeconds(absl::Now() - start);
   return true;
 }
 
@@ -251,18 +306,18 @@ int64_t RecordTwin(int64_t n, double duration, const State<M>& y0, const MakeSte
 
 // A row against the problem's own observer, or (self) against its twin;
 // false if cancelled.
-template <int M, typename MakeStepper, typename Inner>
+template <int M, typename MakeStepper, typename MakeBack, typename Inner>
 bool RunRowWith(bool self, Integrator integrator, int64_t n, double duration, const State<M>& y0,
-                const MakeStepper& make_stepper, const Inner& inner, double fd_delta,
-                const std::function<bool()>& should_cancel, StudyRow* row) {
+                const MakeStepper& make_stepper, const MakeBack& make_back, const Inner& inner,
+                double fd_delta, const std::function<bool()>& should_cancel, StudyRow* row) {
   if (!self) {
-    return RunRow<M>(integrator, n, duration, y0, make_stepper, inner, fd_delta, should_cancel,
-                     row);
+    return RunRow<M>(integrator, n, duration, y0, make_stepper, make_back, inner, fd_delta,
+                     should_cancel, row);
   }
   std::vector<State<M>> twin;
   const int64_t valid = RecordTwin<M>(n, duration, y0, make_stepper, inner, should_cancel, &twin);
   if (valid < 0) return false;
-  if (!RunRow<M>(integrator, n, duration, y0, make_stepper,
+  if (!RunRow<M>(integrator, n, duration, y0, make_stepper, make_back,
                  SelfObserver<M, Inner>{inner, &twin, valid}, fd_delta, should_cancel, row)) {
     return false;
   }
@@ -272,13 +327,23 @@ bool RunRowWith(bool self, Integrator integrator, int64_t n, double duration, co
 }
 
 // Steppers for x'' = −x in 1D through the second-order dispatcher, on the
-// phase state (x, v).
-auto HarmonicSecondOrderStepper(Integrator integrator, const NewtonOptions& newton) {
-  return [integrator, &newton]() {
+// phase state (x, v). With `adjoint`, symplectic Euler steps as its
+// adjoint (kick, then drift), which with step −h inverts a step of the
+// drift-then-kick method: the pair behind its reversibility.
+auto HarmonicSecondOrderStepper(Integrator integrator, const NewtonOptions& newton,
+                                bool adjoint = false) {
+  return [integrator, &newton, adjoint]() {
     using V1 = VecN<double, 1>;
-    return [integrator, &newton, cache = AccelerationCache<double, 1>()](
+    return [integrator, &newton, adjoint, cache = AccelerationCache<double, 1>()](
                double t, State<2>* y, double h, NewtonReport* report) mutable {
       auto a = [](const V1& x, const V1&, double) { return -x; };
+      if (adjoint && integrator == Integrator::kSymplecticEuler) {
+        (*y)[1] += h * -(*y)[0];  // v += h a(x)
+        (*y)[0] += h * (*y)[1];   // x += h v
+        report->function_evaluations = 1;
+        report->converged = true;
+        return;
+      }
       auto da = [](const V1&, const V1&, double, MatN<double, 1>* dx, MatN<double, 1>* dv) {
         (*dx)(0, 0) = -1;
         (*dv)(0, 0) = 0;
@@ -477,18 +542,21 @@ bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double 
       if (IsSecondOrderOnly(integrator)) {
         // q'' = −q with (q, v) = (x, −y): the same orbit, error and radius.
         return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
-                             HarmonicSecondOrderStepper(integrator, newton), HarmonicObserver{},
-                             /*fd_delta=*/1.0, should_cancel, row);
+                             HarmonicSecondOrderStepper(integrator, newton),
+                             HarmonicSecondOrderStepper(integrator, newton, /*adjoint=*/true),
+                             HarmonicObserver{}, /*fd_delta=*/1.0, should_cancel, row);
       } else {
         auto f = [](double, const State<2>& y) { return State<2>{{-y[1], y[0]}}; };
         auto jac = [](double, const State<2>&) { return MatN<double, 2>{{0, -1, 1, 0}}; };
         return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
+                             FirstOrderStepper<2>(integrator, newton, f, jac),
                              FirstOrderStepper<2>(integrator, newton, f, jac),
                              HarmonicObserver{/*circle_xy=*/true}, 1.0, should_cancel, row);
       }
     case StudyProblem::kOscillator:
       return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
                            HarmonicSecondOrderStepper(integrator, newton),
+                           HarmonicSecondOrderStepper(integrator, newton, /*adjoint=*/true),
                            HarmonicObserver{/*circle_xy=*/false, /*energy=*/true}, 1.0,
                            should_cancel, row);
     case StudyProblem::kDecay: {
@@ -496,6 +564,7 @@ bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double 
       auto f = [lambda](double, const State<1>& y) { return -lambda * y; };
       auto jac = [lambda](double, const State<1>&) { return MatN<double, 1>{{-lambda}}; };
       return RunRowWith<1>(self, integrator, n, duration, State<1>{{1.0}},
+                           FirstOrderStepper<1>(integrator, newton, f, jac),
                            FirstOrderStepper<1>(integrator, newton, f, jac), DecayObserver{lambda},
                            1.0, should_cancel, row);
     }
@@ -518,6 +587,7 @@ bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double 
       // blow-up ball.
       return RunRowWith<3>(
           self, integrator, n, duration, x0, FirstOrderStepper<3>(integrator, newton, f, jac),
+          FirstOrderStepper<3>(integrator, newton, f, jac),
           FieldObserver{&reference.states, reference_points, n, reference.blow_up_radius}, delta,
           should_cancel, row);
     }
@@ -678,8 +748,10 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
   int64_t per_integrator = 0;
   int64_t finest = 0;
   for (int n : config.steps) {
-    // Self: each row and its 2N-step twin.
-    per_integrator += (self ? 3 : 1) * RowSteps(config, n);
+    // Each row runs forward, back (reversibility) and once more for its
+    // timing (the repeats within 1 ms are bounded by time); self: and its
+    // 2N-step twin.
+    per_integrator += (self ? kPassesPerRow + 2 : kPassesPerRow) * RowSteps(config, n);
     finest = std::max<int64_t>(finest, n);
   }
   const int64_t refinement = self ? 1 : kReferenceRefinement;
@@ -688,7 +760,8 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
   if (total > config.max_total_steps) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "the study needs ", total, " steps (", applicable, " integrator(s) x ", per_integrator,
-        self ? " with the twins at half the step" : "",
+        self ? ": each row forward, back, timed, and its twin at half the step"
+             : ": each row forward, back and timed",
         reference_steps > 0 ? absl::StrCat(" + reference ", reference_steps) : "",
         "), more than max_total_steps = ", config.max_total_steps));
   }

@@ -114,8 +114,10 @@ struct StudyConfig {
   // max_iterations in [1, 1000].
   NewtonOptions newton;
   // Cap on the steps taken over all integrators and rows, including the
-  // kField reference; in [1, 10^12]. Exceeding it is RESOURCE_EXHAUSTED,
-  // before any work.
+  // kField reference; in [1, 10^12]. Each row counts 3 times its steps
+  // (forward, back for return_error, the timing run for ns_per_step; 5 with
+  // kSelf: its 2N-step twin). Exceeding it is RESOURCE_EXHAUSTED, before
+  // any work.
   int64_t max_total_steps = 50'000'000;
   // What errors are measured against (see StudyReference). kExact with
   // kField, or kFineRk4 with another problem, is INVALID_ARGUMENT.
@@ -166,7 +168,22 @@ struct StudyRow {
   // differences of the step map: δ = 1 for the linear problems (exact up to
   // rounding), δ = ε^{1/3}·(1 + |x0|) for kField.
   double area_factor = 0;
-  double wall_seconds = 0;  // wall time of the run (absl::Now)
+  double wall_seconds = 0;  // wall time of the run (absl::Now), error measures included
+  // Work: nanoseconds per step of the stepping alone (no error measure),
+  // the fastest of repeated runs of the row's steps (as many as fit in
+  // 1 ms, at least one, at most 1000), for work-precision curves.
+  double ns_per_step = 0;
+  // Pearson correlation of the invariant's drift (oscillator: energy;
+  // circle: radius) with time over the row's steps (Principia's test):
+  // near 0 for a symplectic method, whose error oscillates, near +1 or −1
+  // for one that gains or loses energy steadily. None for kDecay and
+  // kField, and when the drift does not vary (fewer than 3 steps).
+  std::optional<double> energy_time_correlation;
+  // Reversibility: N steps forward, then N back with step −h (symplectic
+  // Euler: its adjoint, drift then kick, the pair that inverts it); the
+  // distance to the start. Rounding for leapfrog and symplectic Euler,
+  // O(h^p)·T for the non-symmetric methods. None for a row that blew up.
+  std::optional<double> return_error;
   // The row blew up (blow_up_step is set) or Newton failed on some step.
   bool unstable = false;
   // The first step (1-based) whose state was not finite or left the

@@ -87,7 +87,7 @@ void ExpectTrustedOrders(StudyProblem problem) {
   config.problem = problem;
   config.laps = 1.25;
   config.steps = GeometricSteps(16, 16384, 11).value();
-  config.max_total_steps = 400'000;
+  config.max_total_steps = 1'000'000;
   const StudyResult r = MustRun(config);
   ASSERT_EQ(r.summaries.size(), 6u);
   for (const IntegratorSummary& s : r.summaries) {
@@ -210,17 +210,97 @@ TEST(StudySelf, CountsItsTwinsAgainstTheBudgetAndRefusesWrongReferences) {
   config.problem = StudyProblem::kOscillator;
   config.integrators = {Integrator::kRk4};
   config.steps = {1000};
-  config.max_total_steps = 2999;  // the row (1000) and its twin (2000) need 3000
+  // The row forward, back and timed (3000) and its twin (2000): 5000.
+  config.max_total_steps = 4999;
   config.reference = StudyReference::kSelf;
   const absl::StatusOr<StudyResult> over = RunConvergenceStudy(config);
   EXPECT_EQ(over.status().code(), absl::StatusCode::kResourceExhausted);
-  EXPECT_NE(over.status().message().find("3000"), std::string::npos) << over.status();
-  config.max_total_steps = 3000;
+  EXPECT_NE(over.status().message().find("5000"), std::string::npos) << over.status();
+  config.max_total_steps = 5000;
   EXPECT_TRUE(RunConvergenceStudy(config).ok());
   config.reference = StudyReference::kFineRk4;  // the oscillator has an exact solution
   const absl::StatusOr<StudyResult> wrong = RunConvergenceStudy(config);
   EXPECT_EQ(wrong.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(wrong.status().message().find("fine-rk4"), std::string::npos) << wrong.status();
+}
+
+// Principia's symplecticity test: over many laps a symplectic method's
+// energy error oscillates and is uncorrelated with time; forward Euler's
+// grows (+1), RK4's decays (−1). 10 laps at 128 steps a lap (forward Euler
+// stays inside the blow-up ball: (1 + h²)^(N/2) = 2.2).
+TEST(StudyGeometry, EnergyErrorIsUncorrelatedWithTimeOnlyForSymplecticMethods) {
+  StudyConfig config;
+  config.problem = StudyProblem::kOscillator;
+  config.laps = 10;
+  config.steps = {1280};
+  const StudyResult r = MustRun(config);
+  for (const StudyRow& row : r.rows) {
+    const std::string name(IntegratorName(row.integrator));
+    ASSERT_TRUE(row.energy_time_correlation.has_value()) << name;
+    const double c = *row.energy_time_correlation;
+    switch (row.integrator) {
+      case Integrator::kSymplecticEuler:
+      case Integrator::kLeapfrog:
+        EXPECT_LT(std::abs(c), 0.1) << name;
+        break;
+      case Integrator::kForwardEuler:
+      case Integrator::kMidpoint:
+        EXPECT_GT(c, 0.9) << name;  // energy grows steadily
+        break;
+      case Integrator::kRk4:
+      case Integrator::kBackwardEuler:
+        EXPECT_LT(c, -0.9) << name;  // energy decays steadily
+        break;
+      default:
+        break;
+    }
+  }
+  // No invariant, no correlation.
+  config.problem = StudyProblem::kDecay;
+  config.steps = {64};
+  for (const StudyRow& row : MustRun(config).rows) {
+    EXPECT_FALSE(row.energy_time_correlation.has_value());
+  }
+}
+
+TEST(StudyGeometry, LeapfrogAndSymplecticEulerPairsAreReversibleToRoundingRk4IsNot) {
+  StudyConfig config;
+  config.problem = StudyProblem::kOscillator;
+  config.laps = 3;
+  config.steps = {192, 384};
+  const StudyResult r = MustRun(config);
+  for (const StudyRow& row : r.rows) {
+    const std::string name(IntegratorName(row.integrator));
+    ASSERT_TRUE(row.return_error.has_value()) << name;
+    const double e = *row.return_error;
+    if (row.integrator == Integrator::kLeapfrog ||
+        row.integrator == Integrator::kSymplecticEuler) {
+      // A few hundred steps each way of O(1) states: rounding, ~1e-15.
+      EXPECT_LT(e, 1e-13) << name;
+    } else {
+      // RK4 at h = 2π/64: the round trip misses by ~1e-7, far above rounding.
+      EXPECT_GT(e, 1e-10) << name;
+    }
+  }
+  // RK4's miss falls with h (a truncation effect, not rounding).
+  double coarse = 0, fine = 0;
+  for (const StudyRow& row : r.rows) {
+    if (row.integrator != Integrator::kRk4) continue;
+    (row.steps == 192 ? coarse : fine) = *row.return_error;
+  }
+  EXPECT_GT(coarse / fine, 16);
+}
+
+TEST(StudyGeometry, NsPerStepIsMeasuredForEveryRow) {
+  StudyConfig config;
+  config.problem = StudyProblem::kCircle;
+  config.steps = {16, 256};
+  for (const StudyRow& row : MustRun(config).rows) {
+    EXPECT_GT(row.ns_per_step, 0) << IntegratorName(row.integrator);
+    EXPECT_LT(row.ns_per_step, 1e8) << IntegratorName(row.integrator);
+    // The timing run steps only; the row's own run also measures errors.
+    EXPECT_GT(row.wall_seconds, 0);
+  }
 }
 
 TEST(GeometricSteps, RoundsAGeometricSequenceWithBothEnds) {
@@ -758,10 +838,12 @@ TEST(StudyValidation, TooManyStepsIsResourceExhaustedBeforeAnyWork) {
   EXPECT_EQ(polls, 0);
 
   config.steps = {16, 32};
-  config.laps = 100;  // circle: (1600 + 3200) x 6 = 28800 steps
-  config.max_total_steps = 28'799;
+  // circle: (1600 + 3200) x 6 = 28800 steps, each row forward, back and
+  // timed: 86400.
+  config.laps = 100;
+  config.max_total_steps = 86'399;
   EXPECT_EQ(RunConvergenceStudy(config).status().code(), absl::StatusCode::kResourceExhausted);
-  config.max_total_steps = 28'800;
+  config.max_total_steps = 86'400;
   EXPECT_TRUE(RunConvergenceStudy(config).ok());
 }
 
