@@ -46,6 +46,8 @@ struct ConvergeFlags {
   int32_t newton_max_iterations = 20;
   std::string reference;
   std::string plot_path;
+  std::string plot_work_path;
+  std::string work_axis = "seconds";
 };
 
 void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
@@ -78,6 +80,14 @@ void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
                   "self-convergence, no reference solution needed)",
                   "REF", "the problem's own");
   flags.AddString("plot", &f->plot_path, "also draw FILE.svg or FILE.png", "FILE");
+  flags.AddString("plot-work", &f->plot_work_path,
+                  "also draw the work-precision curves (final error against --work-axis, "
+                  "log-log, one line per integrator) to FILE.svg or FILE.png",
+                  "FILE");
+  flags.AddString("work-axis", &f->work_axis,
+                  "the work of --plot-work: seconds (steps x the row's ns/step) or evaluations "
+                  "(of f)",
+                  "AXIS");
 }
 
 // --integrators and --steps into the request.
@@ -108,10 +118,17 @@ absl::Status AddIntegratorsAndSteps(const FlagSet& flags, const ConvergeFlags& f
 // Every flag given into the request; unset ones stay unset (server defaults).
 absl::Status BuildConvergenceRequest(const FlagSet& flags, const ConvergeFlags& f,
                                      v1::RunConvergenceRequest* request) {
-  const std::string plot_ext = Extension(f.plot_path);
-  if (!f.plot_path.empty() && plot_ext != "svg" && plot_ext != "png") {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--plot: '", f.plot_path, "' must end in .svg or .png"));
+  for (const auto& [flag, path] : {std::pair<const char*, const std::string&>{"plot", f.plot_path},
+                                    {"plot-work", f.plot_work_path}}) {
+    const std::string ext = Extension(path);
+    if (!path.empty() && ext != "svg" && ext != "png") {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--", flag, ": '", path, "' must end in .svg or .png"));
+    }
+  }
+  if (f.work_axis != "seconds" && f.work_axis != "evaluations") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--work-axis: '", f.work_axis, "' is not seconds or evaluations"));
   }
   absl::StatusOr<v1::StudyProblem> problem = ParseProblem("problem", f.problem);
   if (!problem.ok()) return problem.status();
@@ -194,15 +211,43 @@ std::string RegimeLabel(v1::Regime regime) {
   }
 }
 
+// Work-precision (DiffEqDevTools' WorkPrecisionSet): final error against
+// the row's work, log-log, one curve per integrator; the rows left out of
+// the order fit as open rings.
+render::LogLogPlot WorkPrecisionPlot(const v1::RunConvergenceRequest& request,
+                                     const v1::RunConvergenceResponse& response, bool seconds) {
+  render::LogLogPlot plot = ConvergencePlot(request, response);
+  plot.title = "work-precision: " + plot.title;
+  plot.x_label = seconds ? "log10 time (s): steps x ns/step" : "log10 evaluations of f";
+  plot.reference_slopes.clear();  // error falls as work^-p: no common anchor
+  size_t s = 0;
+  for (const v1::IntegratorSummary& summary : response.summaries()) {
+    if (summary.skipped()) continue;
+    size_t k = 0;
+    for (const v1::StudyRow& row : response.rows()) {
+      if (row.integrator() != summary.integrator()) continue;
+      plot.series[s].x[k++] = seconds ? 1e-9 * row.ns_per_step() * static_cast<double>(row.steps())
+                                      : static_cast<double>(row.force_evaluations());
+    }
+    ++s;
+  }
+  return plot;
+}
+
 // One row per (integrator, steps).
 void PrintRows(std::ostream& out, const v1::RunConvergenceResponse& response) {
   Table rows;
-  rows.AddRow({"INTEGRATOR", "STEPS", "H(s)", "F EVALS", "FINAL ERROR", "DRIFT", "AREA FACTOR",
-               "UNSTABLE", "REGIME"});
+  rows.AddRow({"INTEGRATOR", "STEPS", "H(s)", "F EVALS", "NS/STEP", "FINAL ERROR", "DRIFT",
+               "E-T CORR", "RETURN", "AREA FACTOR", "UNSTABLE", "REGIME"});
   for (const v1::StudyRow& row : response.rows()) {
     rows.AddRow({IntegratorName(row.integrator()), absl::StrCat(row.steps()), FormatNumber(row.h()),
-                 absl::StrCat(row.force_evaluations()), FormatScientific(row.final_error()),
+                 absl::StrCat(row.force_evaluations()), absl::StrFormat("%.1f", row.ns_per_step()),
+                 FormatScientific(row.final_error()),
                  row.has_drift() ? FormatScientific(row.drift()) : "-",
+                 row.has_energy_time_correlation()
+                     ? absl::StrFormat("%+.3f", row.energy_time_correlation())
+                     : "-",
+                 row.has_return_error() ? absl::StrFormat("%.1e", row.return_error()) : "-",
                  absl::StrFormat("%.6f", row.area_factor()), row.unstable() ? "yes" : "no",
                  RegimeLabel(row.regime())});
   }
@@ -275,12 +320,18 @@ int RunConverge(CommandContext& ctx, const Args& args) {
       return ctx.Failure(s);
     }
   }
+  if (!f.plot_work_path.empty()) {
+    const render::LogLogPlot work =
+        WorkPrecisionPlot(request, response, /*seconds=*/f.work_axis == "seconds");
+    if (absl::Status s = WritePlotFile(f.plot_work_path, work); !s.ok()) return ctx.Failure(s);
+  }
   if (ctx.json()) {
     ctx.PrintJson(response);
     return kExitOk;
   }
   PrintStudy(ctx.out(), request, response);
   if (!f.plot_path.empty()) ctx.out() << "\nwrote " << f.plot_path << "\n";
+  if (!f.plot_work_path.empty()) ctx.out() << "wrote " << f.plot_work_path << "\n";
   return kExitOk;
 }
 

@@ -105,6 +105,11 @@ void StudyResultToProto(const StudyResult& result, v1::RunConvergenceResponse* r
     if (row.max_drift.has_value()) out->set_max_drift(*row.max_drift);
     out->set_area_factor(row.area_factor);
     out->set_wall_seconds(row.wall_seconds);
+    out->set_ns_per_step(row.ns_per_step);
+    if (row.energy_time_correlation.has_value()) {
+      out->set_energy_time_correlation(*row.energy_time_correlation);
+    }
+    if (row.return_error.has_value()) out->set_return_error(*row.return_error);
     out->set_unstable(row.unstable);
     out->set_newton_failures(row.newton_failures);
     if (row.blow_up_step.has_value()) out->set_blow_up_step(*row.blow_up_step);
