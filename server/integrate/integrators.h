@@ -280,9 +280,14 @@ State StepRk4(F&& f, T t, const State& y, T h) {
 }
 
 // ---------------------------------------------------------------------------
-// Backward Euler: y1 = y + h f(t + h, y1), solved by Newton's method with the
-// analytic Jacobian: (I - h J(t + h, z)) dz = -(z - y - h f(t + h, z)),
-// z <- z + dz, starting from z = y.
+// Implicit one-stage methods, solved by Newton's method with the analytic
+// Jacobian J = df/dy, starting from z = y:
+//   backward Euler     y1 = y + h f(t + h, y1)
+//                      (I - h J(t + h, z)) dz = -(z - y - h f(t + h, z))
+//   implicit midpoint  y1 = y + h f(t + h/2, (y + y1)/2)
+//                      (I - (h/2) J(t + h/2, s)) dz = -(z - y - h f(t + h/2, s)),
+//                      s = (y + z)/2
+// then z <- z + dz, until the update is below the tolerance (NewtonOptions).
 
 struct NewtonOptions {
   // Converged when |dz| <= tolerance * (1 + |z|) for the Newton update dz
@@ -300,10 +305,54 @@ struct NewtonReport {
   int function_evaluations = 0;  // evaluations of f (or of a)
   int jacobian_evaluations = 0;  // evaluations of df/dy (or of da/dx, da/dv)
   bool converged = false;        // false: iteration cap, singular system or NaN
-  // |z - y - h f(t + h, z)| at the last iterate at which f was evaluated
-  // (the one before the final update; an upper bound in practice).
+  // |z - y - h f(t_s, s(z))| (the method's residual: s(z) = z, t_s = t + h
+  // for backward Euler; s(z) = (y + z)/2, t_s = t + h/2 for implicit
+  // midpoint) at the last iterate at which f was evaluated (the one before
+  // the final update; an upper bound in practice).
   double residual_norm = 0;
 };
+
+namespace integrators_internal {
+
+// Where an implicit one-stage method evaluates f: at the new state
+// (backward Euler) or at the mean of the old and new (implicit midpoint).
+enum class ImplicitStage { kEndpoint, kMidpoint };
+
+// SolveImplicitStage: the Newton iteration shared by the implicit methods
+// (the block comment above). Stops after options.max_iterations updates at
+// most; on non-convergence or a singular Newton matrix reports converged =
+// false and returns the last iterate. Overwrites *report when non-null.
+template <typename T, int N, typename F, typename J>
+VecN<T, N> SolveImplicitStage(ImplicitStage stage, F&& f, J&& jacobian, T t, const VecN<T, N>& y,
+                              T h, const NewtonOptions& options, NewtonReport* report) {
+  const bool midpoint = stage == ImplicitStage::kMidpoint;
+  const T ts = midpoint ? t + h / T(2) : t + h;
+  // d(stage point)/dz: the Newton matrix is I - h_slope J.
+  const T h_slope = midpoint ? h / T(2) : h;
+  NewtonReport r;
+  VecN<T, N> z = y;
+  for (int it = 0; it < options.max_iterations; ++it) {
+    const VecN<T, N> s = midpoint ? T(0.5) * (y + z) : z;
+    const VecN<T, N> fs = f(ts, s);
+    ++r.function_evaluations;
+    const VecN<T, N> residual = z - y - h * fs;
+    r.residual_norm = static_cast<double>(Norm(residual));
+    const MatN<T, N> js = jacobian(ts, s);
+    ++r.jacobian_evaluations;
+    VecN<T, N> dz;
+    if (!SolveLinear(MatN<T, N>::Identity() - h_slope * js, -residual, &dz)) break;
+    z += dz;
+    ++r.iterations;
+    if (Norm(dz) <= T(options.tolerance) * (T(1) + Norm(z))) {
+      r.converged = true;
+      break;
+    }
+  }
+  if (report != nullptr) *report = r;
+  return z;
+}
+
+}  // namespace integrators_internal
 
 // StepBackwardEuler returns y(t + h) by backward Euler. `f` is callable as
 // `VecN<T,N> f(T t, const VecN<T,N>& y)` and `jacobian` as
@@ -314,27 +363,22 @@ struct NewtonReport {
 template <typename T, int N, typename F, typename J>
 VecN<T, N> StepBackwardEuler(F&& f, J&& jacobian, T t, const VecN<T, N>& y, T h,
                              const NewtonOptions& options, NewtonReport* report) {
-  NewtonReport r;
-  const T t1 = t + h;
-  VecN<T, N> z = y;
-  for (int it = 0; it < options.max_iterations; ++it) {
-    const VecN<T, N> fz = f(t1, z);
-    ++r.function_evaluations;
-    const VecN<T, N> residual = z - y - h * fz;
-    r.residual_norm = static_cast<double>(Norm(residual));
-    const MatN<T, N> jz = jacobian(t1, z);
-    ++r.jacobian_evaluations;
-    VecN<T, N> dz;
-    if (!SolveLinear(MatN<T, N>::Identity() - h * jz, -residual, &dz)) break;
-    z += dz;
-    ++r.iterations;
-    if (Norm(dz) <= T(options.tolerance) * (T(1) + Norm(z))) {
-      r.converged = true;
-      break;
-    }
-  }
-  if (report != nullptr) *report = r;
-  return z;
+  return integrators_internal::SolveImplicitStage(integrators_internal::ImplicitStage::kEndpoint, f,
+                                                  jacobian, t, y, h, options, report);
+}
+
+// StepImplicitMidpoint returns y(t + h) by the implicit midpoint rule
+// y1 = y + h f(t + h/2, (y + y1)/2): order 2, symmetric (a step by h then
+// by -h returns to y), symplectic, and it conserves quadratic invariants
+// exactly (up to the Newton tolerance); on a linear y' = A y it is the
+// Cayley transform (I - hA/2)^-1 (I + hA/2). (Hairer, Lubich & Wanner,
+// Geometric Numerical Integration, 2nd ed., Sect. II.1.1, Thm. IV.2.1 and
+// VI.4.1.) f, jacobian, options and report as for StepBackwardEuler.
+template <typename T, int N, typename F, typename J>
+VecN<T, N> StepImplicitMidpoint(F&& f, J&& jacobian, T t, const VecN<T, N>& y, T h,
+                                const NewtonOptions& options, NewtonReport* report) {
+  return integrators_internal::SolveImplicitStage(integrators_internal::ImplicitStage::kMidpoint, f,
+                                                  jacobian, t, y, h, options, report);
 }
 
 // ---------------------------------------------------------------------------

@@ -328,6 +328,224 @@ TEST(BackwardEuler, SingularNewtonMatrixReturnsInput) {
 }
 
 // ---------------------------------------------------------------------------
+// Implicit midpoint.
+
+using M2 = MatN<double, 2>;
+
+// The cellular flow of stream function psi = sin x sin y (Taylor-Green in
+// 2D): u = (dpsi/dy, -dpsi/dx) = (sin x cos y, -cos x sin y), divergence-
+// free and nonlinear. Advection by it is Hamiltonian with H = psi and
+// (x, y) conjugate, so a symplectic map of it preserves area.
+V2 CellularFlow(double, const V2& p) {
+  return V2{{std::sin(p[0]) * std::cos(p[1]), -std::cos(p[0]) * std::sin(p[1])}};
+}
+M2 CellularFlowJacobian(double, const V2& p) {
+  const double sx = std::sin(p[0]), cx = std::cos(p[0]);
+  const double sy = std::sin(p[1]), cy = std::cos(p[1]);
+  return M2{{cx * cy, -sx * sy, sx * sy, -cx * cy}};
+}
+
+// det of the one-step map's Jacobian at p, by central differences with
+// step delta (truncation O(delta^2), rounding O(eps / delta)).
+template <typename Step>
+double OneStepMapDeterminant(Step step, const V2& p, double delta) {
+  M2 jacobian;
+  for (int j = 0; j < 2; ++j) {
+    V2 plus = p, minus = p;
+    plus[j] += delta;
+    minus[j] -= delta;
+    const V2 a = step(plus), b = step(minus);
+    for (int i = 0; i < 2; ++i) jacobian(i, j) = (a[i] - b[i]) / (2 * delta);
+  }
+  return Determinant(jacobian);
+}
+
+TEST(ImplicitMidpoint, LinearDecayClosedForm) {
+  // y' = lambda y: y1 = (1 + h lambda / 2) / (1 - h lambda / 2) y.
+  for (double lambda : {-50.0, -1.0, 0.5}) {
+    const double h = 0.1;
+    auto f = [&](double, const V1& y) { return lambda * y; };
+    auto j = [&](double, const V1&) { return M1{{lambda}}; };
+    NewtonReport report;
+    const V1 y1 = StepImplicitMidpoint(f, j, 0.0, V1{{2.0}}, h, NewtonOptions(), &report);
+    const double exact = (1 + h * lambda / 2) / (1 - h * lambda / 2) * 2.0;
+    EXPECT_NEAR(y1[0], exact, 4e-16 * std::abs(exact)) << lambda;
+    EXPECT_TRUE(report.converged);
+    // Linear: the first update is exact; the second confirms it.
+    EXPECT_EQ(report.iterations, 2);
+    EXPECT_EQ(report.function_evaluations, 2);
+    EXPECT_EQ(report.jacobian_evaluations, 2);
+  }
+}
+
+TEST(ImplicitMidpoint, RotationIsTheCayleyTransform) {
+  // y' = A y, A = [[0, -1], [1, 0]]: y1 = (I - hA/2)^-1 (I + hA/2) y, a
+  // rotation by 2 atan(h/2) with cos = (1 - h^2/4) / (1 + h^2/4) and
+  // sin = h / (1 + h^2/4).
+  auto f = [](double, const V2& y) { return V2{{-y[1], y[0]}}; };
+  auto j = [](double, const V2&) { return M2{{0, -1, 1, 0}}; };
+  const double h = 0.3, d = 1 + h * h / 4;
+  const double c = (1 - h * h / 4) / d, s = h / d;
+  const V2 y{{0.6, -0.8}};
+  NewtonReport report;
+  const V2 y1 = StepImplicitMidpoint(f, j, 0.0, y, h, NewtonOptions(), &report);
+  EXPECT_TRUE(report.converged);
+  EXPECT_NEAR(y1[0], c * y[0] - s * y[1], 1e-15);
+  EXPECT_NEAR(y1[1], s * y[0] + c * y[1], 1e-15);
+}
+
+TEST(ImplicitMidpoint, ConservesOscillatorEnergyOverManySteps) {
+  // q' = p, p' = -q: E = (q^2 + p^2) / 2 is a quadratic invariant, which
+  // implicit midpoint conserves exactly; what is left is Newton's tolerance
+  // and rounding. Backward Euler, for contrast, loses a factor 1 / (1 + h^2)
+  // of it per step.
+  auto f = [](double, const V2& y) { return V2{{y[1], -y[0]}}; };
+  auto j = [](double, const V2&) { return M2{{0, 1, -1, 0}}; };
+  const double h = 0.1;
+  const int steps = 20000;  // ~318 periods
+  V2 im{{1.0, 0.0}}, be = im;
+  double max_drift = 0;
+  for (int k = 0; k < steps; ++k) {
+    NewtonReport report;
+    im = StepImplicitMidpoint(f, j, k * h, im, h, NewtonOptions(), &report);
+    ASSERT_TRUE(report.converged) << k;
+    be = StepBackwardEuler(f, j, k * h, be, h, NewtonOptions(), nullptr);
+    max_drift = std::max(max_drift, std::abs(Dot(im, im) / 2 - 0.5) / 0.5);
+  }
+  EXPECT_LT(max_drift, 1e-11);
+  EXPECT_GT(std::abs(Dot(be, be) / 2 - 0.5), 0.1);
+}
+
+TEST(ImplicitMidpoint, ConservesRigidBodyCasimirAndEnergy) {
+  // Euler's free rigid body m' = m x (I^-1 m), nonlinear, with two quadratic
+  // invariants: |m|^2 and the energy m . I^-1 m (Hairer, Lubich & Wanner,
+  // GNI, Sect. IV.1.4). Implicit midpoint conserves both (Thm. IV.2.1).
+  const double inv_i[3] = {1 / 2.0, 1 / 1.0, 1 / (2.0 / 3.0)};
+  auto f = [&](double, const V3& m) {
+    const V3 w{{inv_i[0] * m[0], inv_i[1] * m[1], inv_i[2] * m[2]}};
+    return V3{{m[1] * w[2] - m[2] * w[1], m[2] * w[0] - m[0] * w[2], m[0] * w[1] - m[1] * w[0]}};
+  };
+  auto j = [&](double, const V3& m) {
+    const double a = inv_i[0], b = inv_i[1], c = inv_i[2];
+    return M3{{0, (c - b) * m[2], (c - b) * m[1],  //
+               (a - c) * m[2], 0, (a - c) * m[0],  //
+               (b - a) * m[1], (b - a) * m[0], 0}};
+  };
+  auto casimir = [](const V3& m) { return Dot(m, m); };
+  auto energy = [&](const V3& m) {
+    return inv_i[0] * m[0] * m[0] + inv_i[1] * m[1] * m[1] + inv_i[2] * m[2] * m[2];
+  };
+  V3 m{{std::cos(1.1), 0.0, std::sin(1.1)}}, rk = m;
+  const double c0 = casimir(m), e0 = energy(m), h = 0.1;
+  double im_drift = 0, rk_drift = 0;
+  for (int k = 0; k < 5000; ++k) {
+    NewtonReport report;
+    m = StepImplicitMidpoint(f, j, k * h, m, h, NewtonOptions(), &report);
+    ASSERT_TRUE(report.converged) << k;
+    rk = StepRk4(f, k * h, rk, h);
+    im_drift = std::max({im_drift, std::abs(casimir(m) - c0), std::abs(energy(m) - e0)});
+    rk_drift = std::max({rk_drift, std::abs(casimir(rk) - c0), std::abs(energy(rk) - e0)});
+  }
+  EXPECT_LT(im_drift, 1e-11);
+  EXPECT_GT(rk_drift, 1e3 * im_drift);  // RK4 conserves neither exactly
+}
+
+TEST(ImplicitMidpoint, SecondOrderByStepHalving) {
+  // y' = cos(t) y (non-autonomous: the stage time t + h/2 matters),
+  // y = exp(sin t). Halving h divides the error at t = 2 by 2^2.
+  auto f = [](double t, const V1& y) { return std::cos(t) * y; };
+  auto j = [](double t, const V1&) { return M1{{std::cos(t)}}; };
+  auto error = [&](int n) {
+    const double h = 2.0 / n;
+    V1 y{{1.0}};
+    for (int k = 0; k < n; ++k)
+      y = StepImplicitMidpoint(f, j, k * h, y, h, NewtonOptions(), nullptr);
+    return std::abs(y[0] - std::exp(std::sin(2.0)));
+  };
+  double previous = error(20);
+  for (int n = 40; n <= 320; n *= 2) {
+    const double e = error(n);
+    EXPECT_NEAR(previous / e, 4.0, 0.1) << n;
+    previous = e;
+  }
+}
+
+TEST(ImplicitMidpoint, ForwardThenBackwardReturnsToStart) {
+  // Symmetric: Phi_{-h} o Phi_h = id, here on the nonlinear, time-dependent
+  // y' = (-y1^3 + sin t, y0 - y1); what is left is Newton's tolerance.
+  // RK4, not symmetric, misses by O(h^5).
+  auto f = [](double t, const V2& y) {
+    return V2{{-y[1] * y[1] * y[1] + std::sin(t), y[0] - y[1]}};
+  };
+  auto j = [](double, const V2& y) { return M2{{0, -3 * y[1] * y[1], 1, -1}}; };
+  const V2 y0{{0.7, -1.2}};
+  const double t = 0.4, h = 0.2;
+  const V2 y1 = StepImplicitMidpoint(f, j, t, y0, h, NewtonOptions(), nullptr);
+  NewtonReport report;
+  const V2 back = StepImplicitMidpoint(f, j, t + h, y1, -h, NewtonOptions(), &report);
+  EXPECT_TRUE(report.converged);
+  EXPECT_LT(Norm(back - y0), 1e-12 * (1 + Norm(y0)));
+  const V2 rk_back = StepRk4(f, t + h, StepRk4(f, t, y0, h), -h);
+  EXPECT_GT(Norm(rk_back - y0), 1e-6);
+}
+
+TEST(ImplicitMidpoint, PreservesAreaInADivergenceFreeField) {
+  // 2D advection by a stream function is Hamiltonian: the exact flow and
+  // the (symplectic) implicit midpoint map have det = 1; RK4's one-step map
+  // has det 1 + O(h^5). Measured by central differences of the step map
+  // (delta = 1e-5: truncation O(h^2 delta^2) and rounding O(eps / delta),
+  // both ~1e-11) at points where the flow's strain is large.
+  NewtonOptions newton;
+  newton.tolerance = 1e-12;
+  const double delta = 1e-5;
+  auto worst_area_errors = [&](double h, double* im_error, double* rk_error) {
+    *im_error = *rk_error = 0;
+    for (const V2& p : {V2{{0.3, 0.4}}, V2{{1.2, -0.7}}, V2{{-2.0, 2.5}}, V2{{0.05, 1.5}}}) {
+      auto im = [&](const V2& y) {
+        NewtonReport report;
+        const V2 y1 =
+            StepImplicitMidpoint(CellularFlow, CellularFlowJacobian, 0.0, y, h, newton, &report);
+        EXPECT_TRUE(report.converged);
+        return y1;
+      };
+      auto rk = [&](const V2& y) { return StepRk4(CellularFlow, 0.0, y, h); };
+      *im_error = std::max(*im_error, std::abs(OneStepMapDeterminant(im, p, delta) - 1));
+      *rk_error = std::max(*rk_error, std::abs(OneStepMapDeterminant(rk, p, delta) - 1));
+    }
+  };
+  double im_coarse, rk_coarse, im_fine, rk_fine;
+  worst_area_errors(0.4, &im_coarse, &rk_coarse);
+  worst_area_errors(0.2, &im_fine, &rk_fine);
+  EXPECT_LT(im_coarse, 1e-9);               // measured 7e-12
+  EXPECT_LT(im_fine, 1e-9);                 // measured 2e-11
+  EXPECT_GT(rk_fine, 1e-6);                 // measured 2.6e-6 (8.3e-5 at h = 0.4)
+  EXPECT_NEAR(rk_coarse / rk_fine, 32, 8);  // O(h^5): halving h divides it by 2^5
+}
+
+TEST(ImplicitMidpoint, ReportsNonConvergenceWithOneIteration) {
+  // y' = -y^3 from y = 10 with h = 1: z solves z - 10 + (10 + z)^3 / 8 = 0
+  // (root near -5.06); one Newton step from z = 10 lands near 3.4.
+  auto f = [](double, const V1& y) { return V1{{-y[0] * y[0] * y[0]}}; };
+  auto j = [](double, const V1& y) { return M1{{-3 * y[0] * y[0]}}; };
+  NewtonOptions options;
+  options.max_iterations = 1;
+  NewtonReport report;
+  const V1 z = StepImplicitMidpoint(f, j, 0.0, V1{{10.0}}, 1.0, options, &report);
+  EXPECT_FALSE(report.converged);
+  EXPECT_EQ(report.iterations, 1);
+  EXPECT_EQ(report.function_evaluations, 1);
+  EXPECT_EQ(report.jacobian_evaluations, 1);
+  const double s = (10.0 + z[0]) / 2;
+  EXPECT_GT(std::abs(z[0] - 10.0 + s * s * s), 1.0);  // not the root
+  EXPECT_TRUE(std::isfinite(z[0]));
+  // With the default cap it converges to the root.
+  const V1 root = StepImplicitMidpoint(f, j, 0.0, V1{{10.0}}, 1.0, NewtonOptions(), &report);
+  EXPECT_TRUE(report.converged);
+  const double sr = (10.0 + root[0]) / 2;
+  EXPECT_NEAR(root[0] - 10.0 + sr * sr * sr, 0.0, 1e-12);
+}
+
+// ---------------------------------------------------------------------------
 // Dispatchers.
 
 // Each explicit method runs its own stepper (none falls back to another),
