@@ -1,7 +1,7 @@
-// ODE steppers: one step of forward Euler, backward Euler, explicit midpoint
-// and classic RK4 for first-order systems y' = f(t, y), and of symplectic
-// Euler and leapfrog (velocity Verlet) for second-order systems
-// x'' = a(x, v, t). Header-only and allocation-free; hot loops call these
+// ODE steppers: one step of forward Euler, backward Euler, explicit midpoint,
+// classic RK4 and implicit midpoint for first-order systems y' = f(t, y),
+// and of symplectic Euler and leapfrog (velocity Verlet) for second-order
+// systems x'' = a(x, v, t). Header-only and allocation-free; hot loops call these
 // directly and get no Status (validate with ParseIntegrator and
 // CheckForceCompatible at the edge).
 //
@@ -41,12 +41,13 @@ namespace eddy {
 // kIntegrators. Names (IntegratorName) are the strings the service and CLI
 // accept.
 enum class Integrator {
-  kForwardEuler,     // "euler"
-  kBackwardEuler,    // "backward-euler"
-  kMidpoint,         // "midpoint"
-  kRk4,              // "rk4"
-  kSymplecticEuler,  // "symplectic-euler"
-  kLeapfrog,         // "leapfrog"
+  kForwardEuler,      // "euler"
+  kBackwardEuler,     // "backward-euler"
+  kMidpoint,          // "midpoint"
+  kRk4,               // "rk4"
+  kSymplecticEuler,   // "symplectic-euler"
+  kLeapfrog,          // "leapfrog"
+  kImplicitMidpoint,  // "implicit-midpoint"
 };
 
 // What a method can step.
@@ -70,8 +71,9 @@ struct IntegratorInfo {
   // p such that the global error is O(h^p).
   int nominal_order;
   // Nominal evaluations of f (or a) per step. Leapfrog: 1 with the cached
-  // acceleration (2 without). Backward Euler: 1 per Newton iteration; its
-  // real count (and its Jacobian evaluations) are in NewtonReport.
+  // acceleration (2 without). Backward Euler and implicit midpoint: 1 per
+  // Newton iteration; the real count (and the Jacobian evaluations) are in
+  // NewtonReport.
   int force_evaluations_per_step;
   IntegratorKind kind;
   Stepping stepping;
@@ -102,6 +104,10 @@ inline constexpr IntegratorInfo kIntegrators[] = {
     // Leapfrog (velocity Verlet): x'' = a(x, t) only; symplectic.
     {Integrator::kLeapfrog, "leapfrog", 2, 1, IntegratorKind::kSecondOrderOnly, Stepping::kExplicit,
      false},
+    // Implicit midpoint by Newton's method: symmetric, symplectic, exact on
+    // quadratic invariants; area-preserving for 2D advection.
+    {Integrator::kImplicitMidpoint, "implicit-midpoint", 2, 1, IntegratorKind::kFirstOrder,
+     Stepping::kImplicit, true},
 };
 
 inline constexpr size_t kIntegratorCount = sizeof(kIntegrators) / sizeof(kIntegrators[0]);
@@ -148,8 +154,8 @@ constexpr const IntegratorInfo& GetIntegratorInfo(Integrator integrator) {
 }
 
 // IntegratorName returns the canonical name ("euler", "backward-euler",
-// "midpoint", "rk4", "symplectic-euler", "leapfrog"), or "unknown" for a
-// value outside the enum.
+// "midpoint", "rk4", "symplectic-euler", "leapfrog", "implicit-midpoint"),
+// or "unknown" for a value outside the enum.
 constexpr absl::string_view IntegratorName(Integrator integrator) {
   return GetIntegratorInfo(integrator).name;
 }
@@ -189,8 +195,8 @@ inline absl::StatusOr<Integrator> ParseIntegrator(absl::string_view name) {
                                     JoinIntegratorNames([](Integrator) { return true; }));
 }
 
-// NominalOrder: p such that the global error is O(h^p): 1, 1, 2, 4, 1, 2
-// in enum order; 0 outside the enum.
+// NominalOrder: p such that the global error is O(h^p): 1, 1, 2, 4, 1, 2,
+// 2 in enum order; 0 outside the enum.
 constexpr int NominalOrder(Integrator integrator) {
   return GetIntegratorInfo(integrator).nominal_order;
 }
@@ -209,13 +215,15 @@ constexpr bool IsSecondOrderOnly(Integrator integrator) {
          GetIntegratorInfo(integrator).kind == IntegratorKind::kSecondOrderOnly;
 }
 
-// FirstOrderIntegratorNames: "euler, backward-euler, midpoint or rk4", the
-// methods that step a first-order system (for error messages).
+// FirstOrderIntegratorNames: "euler, backward-euler, midpoint, rk4 or
+// implicit-midpoint", the methods that step a first-order system (for
+// error messages).
 inline std::string FirstOrderIntegratorNames() {
   return JoinIntegratorNames([](Integrator i) { return !IsSecondOrderOnly(i); }, " or ");
 }
 
-// IsImplicit: true for backward Euler (Newton iterations per step).
+// IsImplicit: true for backward Euler and implicit midpoint (Newton
+// iterations per step).
 constexpr bool IsImplicit(Integrator integrator) {
   return IsValidIntegrator(integrator) &&
          GetIntegratorInfo(integrator).stepping == Stepping::kImplicit;
@@ -446,8 +454,9 @@ State StepExplicit(Integrator integrator, F&& f, T t, const State& y, T h) {
       return StepMidpoint(f, t, y, h);
     case Integrator::kRk4:
       return StepRk4(f, t, y, h);
-    case Integrator::kBackwardEuler:    // implicit: StepFirstOrder
-    case Integrator::kSymplecticEuler:  // second-order only: StepSecondOrder
+    case Integrator::kBackwardEuler:     // implicit: StepFirstOrder
+    case Integrator::kImplicitMidpoint:  // implicit: StepFirstOrder
+    case Integrator::kSymplecticEuler:   // second-order only: StepSecondOrder
     case Integrator::kLeapfrog:
       break;
   }
@@ -455,8 +464,8 @@ State StepExplicit(Integrator integrator, F&& f, T t, const State& y, T h) {
 }
 
 // StepFirstOrder returns y(t + h) by `integrator`; f and jacobian as for
-// StepBackwardEuler (the Jacobian is only called by backward Euler, but
-// must be callable). Fills *report (may be null) for every method:
+// StepBackwardEuler (the Jacobian is only called by the implicit methods,
+// but must be callable). Fills *report (may be null) for every method:
 // explicit methods report their evaluations and converged = true.
 // REQUIRES: IsValidIntegrator(integrator) && !IsSecondOrderOnly(integrator).
 // Otherwise (an EDDY_DCHECK failure in checked builds) it returns y
@@ -470,6 +479,8 @@ VecN<T, N> StepFirstOrder(Integrator integrator, F&& f, J&& jacobian, T t, const
   switch (integrator) {
     case Integrator::kBackwardEuler:
       return StepBackwardEuler(f, jacobian, t, y, h, newton, report);
+    case Integrator::kImplicitMidpoint:
+      return StepImplicitMidpoint(f, jacobian, t, y, h, newton, report);
     case Integrator::kForwardEuler:
     case Integrator::kMidpoint:
     case Integrator::kRk4:
@@ -499,10 +510,11 @@ struct AccelerationCache {
 //   a:  `VecN<T,N> a(const VecN<T,N>& x, const VecN<T,N>& v, T t)`
 //   da: `void da(const VecN<T,N>& x, const VecN<T,N>& v, T t,
 //                MatN<T,N>* da_dx, MatN<T,N>* da_dv)`, writing both
-//       Jacobians; only backward Euler calls it.
-// euler, backward-euler, midpoint and rk4 step the first-order system
-// y = (x, v), y' = (v, a(x, v, t)) of size 2N (Jacobian [[0, I], [da_dx,
-// da_dv]]); symplectic-euler and leapfrog use their dedicated steppers.
+//       Jacobians; only the implicit methods call it.
+// euler, backward-euler, midpoint, rk4 and implicit-midpoint step the
+// first-order system y = (x, v), y' = (v, a(x, v, t)) of size 2N (Jacobian
+// [[0, I], [da_dx, da_dv]]); symplectic-euler and leapfrog use their
+// dedicated steppers.
 // Leapfrog calls a(x, 0, t) (zero velocity: the force must not depend on
 // it) and, if `cache` is non-null, uses and refreshes it: one evaluation
 // per step once warm, two on the first step (or always with a null cache).
@@ -540,7 +552,8 @@ void StepSecondOrder(Integrator integrator, A&& a, DA&& da, T t, VecN<T, N>* x, 
     case Integrator::kForwardEuler:
     case Integrator::kBackwardEuler:
     case Integrator::kMidpoint:
-    case Integrator::kRk4: {
+    case Integrator::kRk4:
+    case Integrator::kImplicitMidpoint: {
       auto f = [&a](T tt, const Y& y) {
         V xx, vv;
         Split<T, N, N>(y, &xx, &vv);

@@ -62,7 +62,7 @@ struct ParticleParams {
   std::array<double, 3> domain_min = {-2, -2, -2};
   std::array<double, 3> domain_max = {2, 2, 2};
   double lifetime = 0;   // seconds; > 0: respawn at the emitter at this age; [0, 1e9]
-  NewtonOptions newton;  // backward Euler
+  NewtonOptions newton;  // the implicit methods (backward Euler, implicit midpoint)
 };
 
 // OK; INVALID_ARGUMENT naming the field, value and range; or
@@ -75,7 +75,7 @@ absl::Status ValidateParticleParams(const ParticleParams& params, int dimension,
 // Counters of one StepRange call (sum them over ranges in any order).
 struct StepStats {
   int64_t force_evaluations = 0;  // field velocity (or Jacobian) evaluations
-  int64_t newton_failures = 0;    // backward-Euler steps that did not converge
+  int64_t newton_failures = 0;    // implicit steps whose Newton iteration did not converge
   int64_t respawned = 0;          // particles re-emitted (domain, lifetime, non-finite)
 
   StepStats& operator+=(const StepStats& o) {
@@ -304,8 +304,8 @@ class ParticleSystem {
     s->force_evaluations += static_cast<int64_t>(y.n) * ForceEvaluationsPerStep(params_.integrator);
   }
 
-  // Implicit methods (backward Euler), one tracer at a time: Newton needs
-  // the tracer's own Jacobian.
+  // Implicit methods (backward Euler, implicit midpoint), one tracer at a
+  // time: Newton needs the tracer's own Jacobian.
   void StepImplicitAdvection(const Field& field, size_t i, StepStats* s) {
     auto f = [&field](T t, const V& x) { return FromGlm(field.Velocity(ToGlm(x), t)); };
     auto jac = [&field](T t, const V& x) {
@@ -395,8 +395,9 @@ class ParticleSystem {
         evaluations = ForceEvaluationsPerStep(params_.integrator);
         break;
       }
-      case Integrator::kBackwardEuler:  // implicit: StepInertial
-      case Integrator::kLeapfrog:       // refused: the drag depends on v
+      case Integrator::kBackwardEuler:     // implicit: StepInertial
+      case Integrator::kImplicitMidpoint:  // implicit: StepInertial
+      case Integrator::kLeapfrog:          // refused: the drag depends on v
         EDDY_DCHECK(false);
         break;
     }

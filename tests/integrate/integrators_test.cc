@@ -28,7 +28,7 @@ TEST(IntegratorName, UnknownNameIsInvalidArgument) {
 }
 
 // The expected row of each method, from the maths (DESIGN.md: orders 1, 1,
-// 2, 4, 1, 2). A switch without default: a new enumerator does not compile
+// 2, 4, 1, 2; implicit midpoint 2). A switch without default: a new enumerator does not compile
 // here until its expected row is written.
 IntegratorInfo ExpectedRow(Integrator i) {
   using K = IntegratorKind;
@@ -46,6 +46,8 @@ IntegratorInfo ExpectedRow(Integrator i) {
       return {i, "symplectic-euler", 1, 1, K::kSecondOrderOnly, S::kExplicit, true};
     case Integrator::kLeapfrog:
       return {i, "leapfrog", 2, 1, K::kSecondOrderOnly, S::kExplicit, false};
+    case Integrator::kImplicitMidpoint:
+      return {i, "implicit-midpoint", 2, 1, K::kFirstOrder, S::kImplicit, true};
   }
   return {};
 }
@@ -53,8 +55,8 @@ IntegratorInfo ExpectedRow(Integrator i) {
 TEST(IntegratorTable, CompleteAndConsistent) {
   // Every enumerator once, in enum order: row k is enumerator k, and the
   // last enumerator is the last row.
-  ASSERT_EQ(kIntegratorCount, static_cast<size_t>(Integrator::kLeapfrog) + 1);
-  const int orders[] = {1, 1, 2, 4, 1, 2};
+  ASSERT_EQ(kIntegratorCount, static_cast<size_t>(Integrator::kImplicitMidpoint) + 1);
+  const int orders[] = {1, 1, 2, 4, 1, 2, 2};
   for (size_t k = 0; k < kIntegratorCount; ++k) {
     const IntegratorInfo& row = kIntegrators[k];
     const Integrator i = row.integrator;
@@ -85,7 +87,7 @@ TEST(IntegratorTable, CompleteAndConsistent) {
 }
 
 TEST(IntegratorTable, ValuesOutsideTheEnumAreUnknown) {
-  for (int bad : {-1, 6, 42}) {
+  for (int bad : {-1, 7, 42}) {
     const Integrator i = static_cast<Integrator>(bad);
     EXPECT_FALSE(IsValidIntegrator(i)) << bad;
     EXPECT_EQ(IntegratorName(i), "unknown");
@@ -100,10 +102,12 @@ TEST(IntegratorTable, ValuesOutsideTheEnumAreUnknown) {
 TEST(IntegratorTable, MessagesListTheTablesNames) {
   const absl::Status unknown = ParseIntegrator("verlet").status();
   EXPECT_NE(unknown.message().find(
-                "expected one of euler, backward-euler, midpoint, rk4, symplectic-euler, leapfrog"),
+                "expected one of euler, backward-euler, midpoint, rk4, symplectic-euler, leapfrog, "
+                "implicit-midpoint"),
             absl::string_view::npos)
       << unknown;
-  EXPECT_EQ(FirstOrderIntegratorNames(), "euler, backward-euler, midpoint or rk4");
+  EXPECT_EQ(FirstOrderIntegratorNames(),
+            "euler, backward-euler, midpoint, rk4 or implicit-midpoint");
   EXPECT_EQ(JoinIntegratorNames([](Integrator i) { return i == Integrator::kRk4; }, " or "), "rk4");
   EXPECT_EQ(JoinIntegratorNames([](Integrator) { return false; }), "");
 }
@@ -603,6 +607,7 @@ TEST(StepExplicitDeathTest, MethodsOutsideTheDispatcherAreACheckedContract) {
   };
 #if EDDY_DCHECK_IS_ON
   EXPECT_DEATH(step_explicit(Integrator::kBackwardEuler), "IsExplicitFirstOrder");
+  EXPECT_DEATH(step_explicit(Integrator::kImplicitMidpoint), "IsExplicitFirstOrder");
   EXPECT_DEATH(step_explicit(Integrator::kLeapfrog), "IsExplicitFirstOrder");
   EXPECT_DEATH(step_first_order(Integrator::kSymplecticEuler, nullptr), "IsSecondOrderOnly");
 #else
@@ -626,7 +631,7 @@ TEST(StepSecondOrder, FirstOrderMethodsMatchSystemForm) {
   auto f = [](double, const V2& y) { return V2{{y[1], -y[0] - 0.5 * y[1]}}; };
   auto j = [](double, const V2&) { return MatN<double, 2>{{0, 1, -1, -0.5}}; };
   for (Integrator i : {Integrator::kForwardEuler, Integrator::kBackwardEuler, Integrator::kMidpoint,
-                       Integrator::kRk4}) {
+                       Integrator::kRk4, Integrator::kImplicitMidpoint}) {
     V1 x{{1.0}}, v{{0.3}};
     NewtonReport r2;
     StepSecondOrder(i, a, da, 0.0, &x, &v, 0.1, NewtonOptions(), &r2);
@@ -649,6 +654,40 @@ TEST(StepSecondOrder, FirstOrderMethodsMatchSystemForm) {
   StepSecondOrder(Integrator::kBackwardEuler, a0, da0, 0.0, &x, &v, h, NewtonOptions(), nullptr);
   EXPECT_NEAR(x[0], (1.0 + h * 0.3) / (1 + h * h), 1e-15);
   EXPECT_NEAR(v[0], (0.3 - h * 1.0) / (1 + h * h), 1e-15);
+  // Implicit midpoint's, the Cayley transform of [[0, 1], [-1, 0]]:
+  // x1 = ((1 - h^2/4) x + h v) / (1 + h^2/4), v1 = ((1 - h^2/4) v - h x) / (1 + h^2/4).
+  x = V1{{1.0}};
+  v = V1{{0.3}};
+  NewtonReport report;
+  StepSecondOrder(Integrator::kImplicitMidpoint, a0, da0, 0.0, &x, &v, h, NewtonOptions(), &report);
+  const double c = 1 - h * h / 4, d = 1 + h * h / 4;
+  EXPECT_NEAR(x[0], (c * 1.0 + h * 0.3) / d, 1e-15);
+  EXPECT_NEAR(v[0], (c * 0.3 - h * 1.0) / d, 1e-15);
+  EXPECT_TRUE(report.converged);
+  EXPECT_EQ(report.jacobian_evaluations, report.function_evaluations);
+  EXPECT_GE(report.jacobian_evaluations, 1);
+}
+
+// StepFirstOrder runs each implicit method's own stepper (the same bits),
+// with its Newton report.
+TEST(StepFirstOrder, ImplicitMethodsRunTheirOwnSteppers) {
+  auto f = [](double t, const V2& y) { return V2{{-y[1] * y[1] * y[1] + t, y[0]}}; };
+  auto j = [](double, const V2& y) { return MatN<double, 2>{{0, -3 * y[1] * y[1], 1, 0}}; };
+  const V2 y{{1.0, 0.5}};
+  const double t = 0.1, h = 0.2;
+  NewtonReport be_direct, be, im_direct, im;
+  const V2 be_step = StepBackwardEuler(f, j, t, y, h, NewtonOptions(), &be_direct);
+  const V2 im_step = StepImplicitMidpoint(f, j, t, y, h, NewtonOptions(), &im_direct);
+  EXPECT_FALSE(be_step == im_step);
+  EXPECT_EQ(StepFirstOrder(Integrator::kBackwardEuler, f, j, t, y, h, NewtonOptions(), &be),
+            be_step);
+  EXPECT_EQ(StepFirstOrder(Integrator::kImplicitMidpoint, f, j, t, y, h, NewtonOptions(), &im),
+            im_step);
+  EXPECT_EQ(be.iterations, be_direct.iterations);
+  EXPECT_EQ(im.iterations, im_direct.iterations);
+  EXPECT_EQ(im.function_evaluations, im_direct.function_evaluations);
+  EXPECT_EQ(im.jacobian_evaluations, im_direct.jacobian_evaluations);
+  EXPECT_TRUE(im.converged);
 }
 
 TEST(StepSecondOrder, SymplecticEulerEvaluatesDragAtOldVelocity) {
