@@ -28,6 +28,7 @@ inline constexpr EnumPair<v1::Integrator, Integrator> kIntegratorTable[] = {
     {v1::INTEGRATOR_RK4, Integrator::kRk4},
     {v1::INTEGRATOR_SYMPLECTIC_EULER, Integrator::kSymplecticEuler},
     {v1::INTEGRATOR_LEAPFROG, Integrator::kLeapfrog},
+    {v1::INTEGRATOR_IMPLICIT_MIDPOINT, Integrator::kImplicitMidpoint},
 };
 inline constexpr EnumPair<v1::Precision, Precision> kPrecisionTable[] = {
     {v1::PRECISION_FLOAT, Precision::kFloat},
