@@ -1,8 +1,10 @@
 #include "server/sim/particles.h"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <set>
+#include <string>
 #include <thread>
 #include <tuple>
 #include <vector>
@@ -59,6 +61,8 @@ TEST(ParticleSystem, StateHashIdenticalFor1_2And8ThreadsEveryIntegrator) {
       {Integrator::kForwardEuler, Dynamics::kAdvection, Precision::kFloat},
       {Integrator::kMidpoint, Dynamics::kAdvection, Precision::kFloat},
       {Integrator::kBackwardEuler, Dynamics::kAdvection, Precision::kDouble},
+      {Integrator::kImplicitMidpoint, Dynamics::kAdvection, Precision::kFloat},
+      {Integrator::kImplicitMidpoint, Dynamics::kInertial, Precision::kDouble},
       {Integrator::kSymplecticEuler, Dynamics::kInertial, Precision::kFloat},
       {Integrator::kRk4, Dynamics::kInertial, Precision::kDouble},
   };
@@ -171,7 +175,147 @@ TEST(ParticleSystem, EveryFirstOrderMethodAdvectsAsItsOwnStepper) {
     for (double other : first_x) EXPECT_GT(std::abs(sys.positions(0)[0] - other), 1e-4);
     first_x.push_back(sys.positions(0)[0]);
   }
-  EXPECT_EQ(first_x.size(), 4u);
+  EXPECT_EQ(first_x.size(), 5u);  // euler, backward-euler, midpoint, rk4, implicit-midpoint
+}
+
+// The implicit methods step inertial particles one at a time in the system
+// form y = (x, v) with the drag's Jacobian (da/dx = J_u / tau, da/dv =
+// -I / tau): each particle gets StepSecondOrder's bits. Their Newton
+// failures are counted: none by default, every particle-step when one
+// iteration is allowed (the update from z = y is never below 1e-12).
+TEST(ParticleSystem, ImplicitMethodsStepInertialParticlesAndCountNewtonFailures) {
+  const FieldParams params = DefaultFieldParams();
+  const auto field = MakeField<double, 3>(params);
+  using V = VecN<double, 3>;
+  const double inv_tau = 1 / 0.3;
+  const V g{{0, -1, 0.5}};
+  auto a = [&](const V& x, const V& v, double t) {
+    const glm::dvec3 u = field->Velocity(glm::dvec3(x[0], x[1], x[2]), t);
+    return (V{{u.x, u.y, u.z}} - v) * inv_tau + g;
+  };
+  auto da = [&](const V& x, const V&, double t, MatN<double, 3>* da_dx, MatN<double, 3>* da_dv) {
+    glm::dmat3 j;
+    field->VelocityJacobian(glm::dvec3(x[0], x[1], x[2]), t, &j);
+    *da_dv = MatN<double, 3>::Zero();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) (*da_dx)(r, c) = j[c][r] * inv_tau;
+      (*da_dv)(r, r) = -inv_tau;
+    }
+  };
+  for (Integrator integrator : {Integrator::kBackwardEuler, Integrator::kImplicitMidpoint}) {
+    const std::string name(IntegratorName(integrator));
+    ParticleParams p;
+    p.count = 50;
+    p.dynamics = Dynamics::kInertial;
+    p.response_time = 0.3;
+    p.gravity = {0, -1, 0.5};
+    p.integrator = integrator;
+    p.dt = 0.02;
+    p.domain = DomainPolicy::kNone;
+    ASSERT_TRUE(ValidateParticleParams(p, 3).ok()) << name;
+    ParticleSystem<double, 3> sys(p, *field);
+    std::vector<V> x(sys.size()), v(sys.size());
+    for (size_t i = 0; i < sys.size(); ++i) {
+      for (int k = 0; k < 3; ++k) {
+        x[i][k] = sys.positions(k)[i];
+        v[i][k] = sys.velocities(k)[i];
+      }
+    }
+    StepStats stats;
+    int64_t evaluations = 0;
+    for (int step = 0; step < 5; ++step) {
+      sys.StepRange(*field, 0, sys.size(), &stats);
+      for (size_t i = 0; i < sys.size(); ++i) {
+        NewtonReport report;
+        StepSecondOrder<double, 3>(integrator, a, da, sys.time(), &x[i], &v[i], p.dt, p.newton,
+                                   &report);
+        EXPECT_TRUE(report.converged) << name;
+        evaluations += report.function_evaluations;
+      }
+      sys.FinishStep();
+    }
+    for (size_t i = 0; i < sys.size(); ++i) {
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_EQ(sys.positions(k)[i], x[i][k]) << name << " " << i;
+        ASSERT_EQ(sys.velocities(k)[i], v[i][k]) << name << " " << i;
+      }
+    }
+    EXPECT_EQ(stats.newton_failures, 0) << name;
+    EXPECT_EQ(stats.force_evaluations, evaluations) << name;
+    EXPECT_GE(stats.force_evaluations, 5 * 50 * 2) << name;  // >= 2 Newton iterations each
+
+    for (Dynamics dynamics : {Dynamics::kInertial, Dynamics::kAdvection}) {
+      p.dynamics = dynamics;
+      p.newton.max_iterations = 1;
+      ParticleSystem<double, 3> capped(p, *field);
+      StepStats capped_stats;
+      for (int step = 0; step < 3; ++step) {
+        capped.StepRange(*field, 0, capped.size(), &capped_stats);
+        capped.FinishStep();
+      }
+      EXPECT_EQ(capped_stats.newton_failures, 3 * 50) << name;
+      EXPECT_EQ(capped_stats.force_evaluations, 3 * 50) << name;  // one iteration each
+      p.newton.max_iterations = 50;
+    }
+  }
+}
+
+// Advection by a 2D divergence-free field is Hamiltonian (the stream
+// function is H, x and y conjugate): implicit midpoint's step map of a
+// tracer in 2D curl noise has det 1 (to the Newton tolerance), RK4's
+// 1 + O(h^5). Measured by central differences of the step map (delta =
+// 1e-5: truncation O(delta^2) and rounding O(eps / delta) ~1e-10 here).
+// The nonic fade makes the velocity C^3, so the differences converge (with
+// the quintic fade the Jacobian has kinks at the lattice lines, and central
+// differences across one are off by O(delta)); 2 octaves keep the
+// derivatives behind the truncation small.
+TEST(ParticleSystem, ImplicitMidpointPreservesAreaIn2DCurlNoise) {
+  FieldParams params = DefaultFieldParams(2);
+  params.terms[0].curl.fbm.fade = NoiseFade::kNonic;
+  params.terms[0].curl.fbm.octaves = 2;
+  const auto field = MakeField<double, 2>(params);
+  using V = VecN<double, 2>;
+  auto f = [&field](double t, const V& x) {
+    const glm::dvec2 u = field->Velocity(glm::dvec2(x[0], x[1]), t);
+    return V{{u.x, u.y}};
+  };
+  auto jac = [&field](double t, const V& x) {
+    glm::dmat2 j;
+    field->VelocityJacobian(glm::dvec2(x[0], x[1]), t, &j);
+    MatN<double, 2> m;
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 2; ++c) m(r, c) = j[c][r];
+    }
+    return m;
+  };
+  NewtonOptions newton;
+  newton.tolerance = 1e-12;
+  const double delta = 1e-5;
+  // The largest |det - 1| over a few start points.
+  auto worst_det_error = [&](Integrator integrator, double h) {
+    double worst = 0;
+    for (const V& p : {V{{0.3, 0.4}}, V{{-1.1, 0.7}}, V{{1.5, -1.3}}, V{{-0.2, -1.8}}}) {
+      MatN<double, 2> m;
+      for (int j = 0; j < 2; ++j) {
+        V plus = p, minus = p;
+        plus[j] += delta;
+        minus[j] -= delta;
+        NewtonReport rp, rm;
+        plus = StepFirstOrder(integrator, f, jac, 0.0, plus, h, newton, &rp);
+        minus = StepFirstOrder(integrator, f, jac, 0.0, minus, h, newton, &rm);
+        EXPECT_TRUE(rp.converged && rm.converged);
+        for (int i = 0; i < 2; ++i) m(i, j) = (plus[i] - minus[i]) / (2 * delta);
+      }
+      worst = std::max(worst, std::abs(Determinant(m) - 1));
+    }
+    return worst;
+  };
+  EXPECT_LT(worst_det_error(Integrator::kImplicitMidpoint, 0.1), 1e-9);   // measured 3.7e-10
+  EXPECT_LT(worst_det_error(Integrator::kImplicitMidpoint, 0.05), 1e-9);  // measured 8e-11
+  const double rk4_coarse = worst_det_error(Integrator::kRk4, 0.1);       // measured 3.8e-4
+  const double rk4_fine = worst_det_error(Integrator::kRk4, 0.05);        // measured 1.2e-5
+  EXPECT_GT(rk4_fine, 1e-6);
+  EXPECT_NEAR(rk4_coarse / rk4_fine, 32, 8);  // O(h^5)
 }
 
 // Inertial particles with an explicit method are stepped block by block
