@@ -67,7 +67,7 @@ void ExpectNominalOrders(StudyProblem problem) {
   config.laps = 1.25;
   config.steps = {256, 512, 1024, 2048};
   const StudyResult r = MustRun(config);
-  ASSERT_EQ(r.summaries.size(), 6u);
+  ASSERT_EQ(r.summaries.size(), kIntegratorCount);  // all apply
   for (const IntegratorSummary& s : r.summaries) {
     EXPECT_FALSE(s.skipped) << IntegratorName(s.integrator);
     EXPECT_EQ(s.rows_used, 4) << IntegratorName(s.integrator);
@@ -89,7 +89,7 @@ void ExpectTrustedOrders(StudyProblem problem) {
   config.steps = GeometricSteps(16, 16384, 11).value();
   config.max_total_steps = 400'000;
   const StudyResult r = MustRun(config);
-  ASSERT_EQ(r.summaries.size(), 6u);
+  ASSERT_EQ(r.summaries.size(), kIntegratorCount);  // all apply
   for (const IntegratorSummary& s : r.summaries) {
     const std::string name(IntegratorName(s.integrator));
     ASSERT_TRUE(s.observed_order.has_value()) << name;
@@ -229,7 +229,9 @@ TEST(StudyOrders, FieldSkipsSecondOrderOnlyIntegratorsWithANote) {
     EXPECT_NE(s->note.find("first-order"), std::string::npos) << s->note;
     EXPECT_TRUE(RowsOf(r, i).empty());
   }
-  EXPECT_EQ(r.rows.size(), 4u * 2u);
+  // euler, backward-euler, midpoint, rk4 and implicit-midpoint ran.
+  EXPECT_EQ(r.rows.size(), 5u * 2u);
+  EXPECT_EQ(RowsOf(r, Integrator::kImplicitMidpoint).size(), 2u);
 
   config.integrators = {Integrator::kRk4, Integrator::kLeapfrog};
   absl::StatusOr<StudyResult> explicit_request = RunConvergenceStudy(config);
@@ -280,7 +282,9 @@ TEST(StudyCircle, ForwardEulerRadiusMatchesClosedForm) {
 }
 
 // One-step area factors on x'' = -x: symplectic maps 1; forward Euler
-// 1 + h²; backward Euler 1 / (1 + h²); midpoint |1 + ih - h²/2|² = 1 + h⁴/4.
+// 1 + h²; backward Euler 1 / (1 + h²); midpoint |1 + ih - h²/2|² = 1 + h⁴/4;
+// implicit midpoint |(1 + ih/2) / (1 - ih/2)|² = 1 (the Cayley transform of
+// a skew matrix is a rotation).
 TEST(StudyOscillator, OneStepAreaFactors) {
   StudyConfig config;
   config.problem = StudyProblem::kOscillator;
@@ -306,6 +310,7 @@ TEST(StudyOscillator, OneStepAreaFactors) {
       }
       case Integrator::kSymplecticEuler:
       case Integrator::kLeapfrog:
+      case Integrator::kImplicitMidpoint:
         expected = 1;
         break;
     }
@@ -314,11 +319,41 @@ TEST(StudyOscillator, OneStepAreaFactors) {
   }
   // The same holds on the circle (first-order form for Euler).
   config.problem = StudyProblem::kCircle;
-  config.integrators = {Integrator::kForwardEuler, Integrator::kSymplecticEuler};
+  config.integrators = {Integrator::kForwardEuler, Integrator::kSymplecticEuler,
+                        Integrator::kImplicitMidpoint};
   const StudyResult c = MustRun(config);
+  ASSERT_EQ(c.rows.size(), 9u);
   for (const StudyRow& row : c.rows) {
     const double expected = row.integrator == Integrator::kForwardEuler ? 1 + row.h * row.h : 1.0;
     EXPECT_NEAR(row.area_factor, expected, 1e-9) << IntegratorName(row.integrator);
+  }
+}
+
+// Implicit midpoint on the circle and the oscillator (a linear y' = A y, A
+// skew): its step is the Cayley transform (I - hA/2)^-1 (I + hA/2), a
+// rotation, so the one-step area factor is exactly 1 and the radius (the
+// energy) is conserved over any number of laps, to rounding and the Newton
+// tolerance; backward Euler's factor 1 / (1 + h²) for contrast.
+TEST(StudyOscillator, ImplicitMidpointAreaFactorIsOneAndTheInvariantIsKept) {
+  for (StudyProblem problem : {StudyProblem::kCircle, StudyProblem::kOscillator}) {
+    StudyConfig config;
+    config.problem = problem;
+    config.laps = 10;
+    config.steps = {4, 16, 64, 256};
+    config.integrators = {Integrator::kImplicitMidpoint, Integrator::kBackwardEuler};
+    const StudyResult r = MustRun(config);
+    const std::string what(StudyProblemName(problem));
+    ASSERT_EQ(r.rows.size(), 8u) << what;
+    for (const StudyRow* row : RowsOf(r, Integrator::kImplicitMidpoint)) {
+      EXPECT_NEAR(row->area_factor, 1.0, 1e-13) << what << " h=" << row->h;
+      ASSERT_TRUE(row->max_drift.has_value());
+      EXPECT_LT(*row->max_drift, 1e-12) << what << " h=" << row->h;
+      EXPECT_FALSE(row->unstable) << what;
+    }
+    for (const StudyRow* row : RowsOf(r, Integrator::kBackwardEuler)) {
+      EXPECT_NEAR(row->area_factor, 1 / (1 + row->h * row->h), 1e-13) << what << " h=" << row->h;
+      EXPECT_GT(row->max_drift.value_or(0), 1e-3) << what << " h=" << row->h;
+    }
   }
 }
 
@@ -367,7 +402,9 @@ TEST(StudyOscillator, ForceEvaluationCounts) {
         expected = 100;
         break;
       case Integrator::kBackwardEuler:
+      case Integrator::kImplicitMidpoint:
         expected = 200;  // linear: 2 Newton iterations (update, confirm)
+        EXPECT_EQ(row.jacobian_evaluations, 200) << IntegratorName(row.integrator);
         break;
       case Integrator::kMidpoint:
         expected = 200;
@@ -413,16 +450,41 @@ TEST(StudyDecay, BackwardEulerStableWhereForwardEulerBlowsUp) {
 }
 
 TEST(StudyDecay, NewtonFailureMarksRowUnstable) {
+  for (Integrator integrator : {Integrator::kBackwardEuler, Integrator::kImplicitMidpoint}) {
+    StudyConfig config;
+    config.problem = StudyProblem::kDecay;
+    config.integrators = {integrator};
+    config.newton.max_iterations = 1;  // cannot confirm convergence
+    config.steps = {16};
+    const StudyResult r = MustRun(config);
+    ASSERT_EQ(r.rows.size(), 1u);
+    EXPECT_TRUE(r.rows[0].unstable) << IntegratorName(integrator);
+    EXPECT_EQ(r.rows[0].newton_failures, 16) << IntegratorName(integrator);  // every step
+    const std::string& note = r.summaries[0].note;
+    EXPECT_NE(note.find("Newton did not converge on 16 step(s)"), std::string::npos) << note;
+  }
+}
+
+// Implicit midpoint on the stiff decay: A-stable at every λh, its one-step
+// factor (1 - λh/2) / (1 + λh/2) is the area factor, and it is not
+// L-stable: at λh > 2 the factor is negative (the solution oscillates).
+TEST(StudyDecay, ImplicitMidpointIsAStableWithTheCayleyFactor) {
   StudyConfig config;
   config.problem = StudyProblem::kDecay;
-  config.integrators = {Integrator::kBackwardEuler};
-  config.newton.max_iterations = 1;  // cannot confirm convergence
-  config.steps = {16};
+  config.decay_rate = 50;
+  config.steps = {8, 16, 32, 64, 128};  // h λ = 6.25, 3.125, 1.56, 0.78, 0.39
+  config.integrators = {Integrator::kImplicitMidpoint};
   const StudyResult r = MustRun(config);
-  ASSERT_EQ(r.rows.size(), 1u);
-  EXPECT_TRUE(r.rows[0].unstable);
-  EXPECT_GT(r.rows[0].newton_failures, 0);
-  EXPECT_NE(r.summaries[0].note.find("Newton"), std::string::npos);
+  ASSERT_EQ(r.rows.size(), 5u);
+  for (const StudyRow& row : r.rows) {
+    const double lh = row.h * config.decay_rate;
+    const double factor = (1 - lh / 2) / (1 + lh / 2);
+    EXPECT_FALSE(row.unstable) << row.h;
+    EXPECT_EQ(row.newton_failures, 0);
+    EXPECT_NEAR(row.area_factor, factor, 1e-12) << row.h;
+    EXPECT_NEAR(row.final_error, std::abs(std::pow(factor, row.steps) - std::exp(-50.0)), 1e-12)
+        << row.h;
+  }
 }
 
 // ---------------------------------------------------------------------------
@@ -462,7 +524,7 @@ int64_t FirstStepAbove(double factor) {
 // 6.5e25 with unstable = false. Midpoint multiplies the circle's radius by
 // |1 + ih - h²/2| = sqrt(1 + h⁴/4) per step, so it blows up; so does
 // forward Euler (sqrt(1 + h²)). RK4, backward Euler and the symplectic
-// methods stay bounded at these h.
+// methods (implicit midpoint among them) stay bounded at these h.
 TEST(StudyBlowUp, CircleOverTenThousandLapsMarksExplodingRowsAndStaysFinite) {
   StudyConfig config;
   config.problem = StudyProblem::kCircle;
@@ -470,7 +532,7 @@ TEST(StudyBlowUp, CircleOverTenThousandLapsMarksExplodingRowsAndStaysFinite) {
   config.laps = 1e4;
   const StudyResult r = MustRun(config);
   ExpectFinite(r);
-  ASSERT_EQ(r.rows.size(), 12u);
+  ASSERT_EQ(r.rows.size(), 2 * kIntegratorCount);
   for (const StudyRow& row : r.rows) {
     const double h2 = row.h * row.h;
     switch (row.integrator) {
@@ -494,6 +556,7 @@ TEST(StudyBlowUp, CircleOverTenThousandLapsMarksExplodingRowsAndStaysFinite) {
       case Integrator::kRk4:
       case Integrator::kSymplecticEuler:
       case Integrator::kLeapfrog:
+      case Integrator::kImplicitMidpoint:
         EXPECT_FALSE(row.unstable) << IntegratorName(row.integrator) << " " << row.steps;
         EXPECT_FALSE(row.blow_up_step.has_value()) << IntegratorName(row.integrator);
         EXPECT_EQ(row.steps, row.h > 0.3 ? 160'000 : 320'000);  // total over the laps
@@ -524,13 +587,20 @@ StudyResult RunHugeSteps(StudyProblem problem, double decay_rate = 50) {
 
 // The oscillator at h = 10^5 and 10^6 s: RK4's amplification is ~h⁴/24
 // (4e22 at 10^6), so ten steps at 10^5 overflowed. Every explicit method
-// blows up on its first step; backward Euler (|1 / (1 - ih)| < 1) does not.
+// blows up on its first step; backward Euler (|1 / (1 - ih)| < 1) and
+// implicit midpoint (|(1 + ih/2) / (1 - ih/2)| = 1) do not.
 TEST(StudyBlowUp, OscillatorHugeStepsBlowUpOnTheFirstStep) {
   const StudyResult r = RunHugeSteps(StudyProblem::kOscillator);
   for (const StudyRow& row : r.rows) {
     const std::string what = absl::StrCat(IntegratorName(row.integrator), " ", row.steps);
     if (row.integrator == Integrator::kBackwardEuler) {
       EXPECT_FALSE(row.blow_up_step.has_value()) << what;
+      continue;
+    }
+    if (row.integrator == Integrator::kImplicitMidpoint) {
+      EXPECT_FALSE(row.unstable) << what;
+      ASSERT_TRUE(row.drift.has_value()) << what;
+      EXPECT_LT(std::abs(*row.drift), 1e-12) << what;  // a rotation, however large h
       continue;
     }
     ASSERT_TRUE(row.blow_up_step.has_value()) << what;
@@ -542,12 +612,20 @@ TEST(StudyBlowUp, OscillatorHugeStepsBlowUpOnTheFirstStep) {
 // Stiff decay with λh = 10^11 and 10^12: the explicit amplification factors
 // are ~λh (euler) to ~(λh)⁴/24 (rk4) per step, so ten steps overflowed to
 // inf and NaN. Now each blows up on step 1 while backward Euler is stable.
+// Implicit midpoint is A-stable but not L-stable: its factor
+// (1 - λh/2) / (1 + λh/2) is stable but near -1, so |y_N| stays near 1.
 TEST(StudyBlowUp, DecayWithHugeLambdaHStaysFinite) {
   const StudyResult r = RunHugeSteps(StudyProblem::kDecay, /*decay_rate=*/1e6);
   for (const StudyRow& row : r.rows) {
     if (row.integrator == Integrator::kBackwardEuler) {
       EXPECT_FALSE(row.unstable) << row.steps;
       EXPECT_LT(row.final_error, 1e-10);
+    } else if (row.integrator == Integrator::kImplicitMidpoint) {
+      const double lh = 1e6 * row.h;
+      EXPECT_FALSE(row.unstable) << row.steps;
+      // |y_N - e^(-λT)| = |R|^N (e^(-10^12) is 0).
+      EXPECT_NEAR(row.final_error, std::pow((lh / 2 - 1) / (lh / 2 + 1), row.steps), 1e-9)
+          << row.steps;
     } else {
       ASSERT_TRUE(row.blow_up_step.has_value()) << IntegratorName(row.integrator);
       EXPECT_EQ(*row.blow_up_step, 1);
@@ -672,17 +750,17 @@ TEST(StudyValidation, TooManyStepsIsResourceExhaustedBeforeAnyWork) {
     return false;
   };
   StudyConfig config;
-  config.steps = {10'000'000};  // 6 integrators x 10^7 > 5 x 10^7
+  config.steps = {10'000'000};  // 7 integrators x 10^7 > 5 x 10^7
   absl::StatusOr<StudyResult> r = RunConvergenceStudy(config, count_polls);
   EXPECT_EQ(r.status().code(), absl::StatusCode::kResourceExhausted) << r.status();
   EXPECT_NE(r.status().message().find("max_total_steps"), absl::string_view::npos);
   EXPECT_EQ(polls, 0);
 
   config.steps = {16, 32};
-  config.laps = 100;  // circle: (1600 + 3200) x 6 = 28800 steps
-  config.max_total_steps = 28'799;
+  config.laps = 100;  // circle: (1600 + 3200) x 7 = 33600 steps
+  config.max_total_steps = 33'599;
   EXPECT_EQ(RunConvergenceStudy(config).status().code(), absl::StatusCode::kResourceExhausted);
-  config.max_total_steps = 28'800;
+  config.max_total_steps = 33'600;
   EXPECT_TRUE(RunConvergenceStudy(config).ok());
 }
 

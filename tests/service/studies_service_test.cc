@@ -199,7 +199,7 @@ TEST(RunConvergence, CircleOverTenThousandLapsMarksBlowUpsWithFiniteNumbers) {
   const grpc::Status status = server.Run(request, &response);
   ASSERT_TRUE(status.ok()) << status.error_message();
   ExpectAllFinite(response);
-  ASSERT_EQ(response.rows_size(), 12);
+  ASSERT_EQ(response.rows_size(), 14);  // 7 integrators x 2
   int blown = 0;
   for (const v1::StudyRow& row : response.rows()) {
     const bool explodes =
@@ -247,7 +247,7 @@ TEST(RunConvergence, ExtremeStepsOnEveryProblemGiveFiniteNumbers) {
   }
 }
 
-// nominal_order is the table's: 1, 1, 2, 4, 1, 2.
+// nominal_order is the table's: 1, 1, 2, 4, 1, 2, 2.
 TEST(RunConvergence, SummariesCarryTheNominalOrder) {
   StudiesServer server;
   v1::RunConvergenceRequest request;
@@ -256,11 +256,19 @@ TEST(RunConvergence, SummariesCarryTheNominalOrder) {
   v1::RunConvergenceResponse response;
   const grpc::Status status = server.Run(request, &response);
   ASSERT_TRUE(status.ok()) << status.error_message();
-  ASSERT_EQ(response.summaries_size(), 6);
   const std::pair<v1::Integrator, int> expected[] = {
-      {v1::INTEGRATOR_EULER, 1}, {v1::INTEGRATOR_BACKWARD_EULER, 1},   {v1::INTEGRATOR_MIDPOINT, 2},
-      {v1::INTEGRATOR_RK4, 4},   {v1::INTEGRATOR_SYMPLECTIC_EULER, 1}, {v1::INTEGRATOR_LEAPFROG, 2},
+      {v1::INTEGRATOR_EULER, 1},
+      {v1::INTEGRATOR_BACKWARD_EULER, 1},
+      {v1::INTEGRATOR_MIDPOINT, 2},
+      {v1::INTEGRATOR_RK4, 4},
+      {v1::INTEGRATOR_SYMPLECTIC_EULER, 1},
+      {v1::INTEGRATOR_LEAPFROG, 2},
+      {v1::INTEGRATOR_IMPLICIT_MIDPOINT, 2},
   };
+  // Every integrator applies to the oscillator: one summary each, every
+  // value of the enum but UNSPECIFIED listed above.
+  ASSERT_EQ(response.summaries_size(), static_cast<int>(std::size(expected)));
+  ASSERT_EQ(v1::Integrator_descriptor()->value_count(), response.summaries_size() + 1);
   for (const auto& [integrator, order] : expected) {
     const v1::IntegratorSummary* s = Summary(response, integrator);
     ASSERT_NE(s, nullptr) << integrator;
