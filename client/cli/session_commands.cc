@@ -59,7 +59,9 @@ void AddSessionFlags(FlagSet& flags, SessionFlags* v) {
   flags.AddDouble("response-time", &v->response_time, "inertial drag response time tau", "SECONDS");
   flags.AddString("gravity", &v->gravity, "inertial gravity, world units/s^2", "X,Y,Z");
   flags.AddString("integrator", &v->integrator,
-                  "euler, backward-euler, midpoint, rk4, symplectic-euler, leapfrog", "NAME");
+                  "euler, backward-euler, midpoint, rk4, symplectic-euler, leapfrog, "
+                  "implicit-midpoint",
+                  "NAME");
   flags.AddDouble("dt", &v->dt, "time step", "SECONDS");
   flags.AddString("domain", &v->domain, "leaving the domain box: none, periodic, respawn",
                   "POLICY");
@@ -70,10 +72,10 @@ void AddSessionFlags(FlagSet& flags, SessionFlags* v) {
   flags.AddString("state", &v->state, "initial run state: running, paused, fast", "STATE");
   flags.AddDouble("rate", &v->rate, "steps per second when running", "STEPS_PER_S");
   flags.AddInt("snapshot-every", &v->snapshot_every, "publish a snapshot every N steps");
-  flags.AddDouble("newton-tolerance", &v->newton_tolerance, "backward Euler Newton tolerance",
-                  "TOL", "server default");
+  flags.AddDouble("newton-tolerance", &v->newton_tolerance,
+                  "backward-euler and implicit-midpoint Newton tolerance", "TOL", "server default");
   flags.AddInt("newton-max-iterations", &v->newton_max_iterations,
-               "backward Euler Newton iteration cap", "N", "server default");
+               "backward-euler and implicit-midpoint Newton iteration cap", "N", "server default");
 }
 
 #define EDDY_RETURN_IF_ERROR(expr)     \
@@ -232,7 +234,8 @@ void PrintSession(std::ostream& out, const v1::Session& s) {
                                                   s.publish_backoff())
                                 : "")});
   t.AddRow({"respawned", absl::StrCat(s.respawned())});
-  if (c.integrator() == v1::INTEGRATOR_BACKWARD_EULER) {
+  if (c.integrator() == v1::INTEGRATOR_BACKWARD_EULER ||
+      c.integrator() == v1::INTEGRATOR_IMPLICIT_MIDPOINT) {
     t.AddRow({"newton failures", absl::StrCat(s.newton_failures())});
   }
   t.AddRow({"state hash", absl::StrFormat("%016x", s.state_hash())});

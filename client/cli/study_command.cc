@@ -49,7 +49,7 @@ void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
   flags.AddString("problem", &f->problem, "circle, oscillator, decay or field", "PROBLEM");
   flags.AddString("integrators", &f->integrators,
                   "comma-separated: euler, backward-euler, midpoint, rk4, symplectic-euler, "
-                  "leapfrog",
+                  "leapfrog, implicit-midpoint",
                   "A,B,...", "all that apply to the problem");
   flags.AddString("steps", &f->steps, "steps per lap/duration, comma-separated", "N,N,...",
                   "16,32,64,128,256");
@@ -65,10 +65,10 @@ void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
   flags.AddDouble("decay-rate", &f->decay_rate, "decay: lambda", "PER_SECOND");
   AddCurlFlags(flags, &f->curl);
   flags.AddString("start", &f->start, "field problem: start position", "X,Y,Z");
-  flags.AddDouble("newton-tolerance", &f->newton_tolerance, "backward Euler Newton tolerance",
-                  "TOL", "server default");
-  flags.AddInt("newton-max-iterations", &f->newton_max_iterations, "backward Euler iteration cap",
-               "N", "server default");
+  flags.AddDouble("newton-tolerance", &f->newton_tolerance,
+                  "backward-euler and implicit-midpoint Newton tolerance", "TOL", "server default");
+  flags.AddInt("newton-max-iterations", &f->newton_max_iterations,
+               "backward-euler and implicit-midpoint Newton iteration cap", "N", "server default");
   flags.AddString("plot", &f->plot_path, "also draw FILE.svg or FILE.png", "FILE");
 }
 

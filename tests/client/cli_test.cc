@@ -276,6 +276,28 @@ TEST_F(CliTest, SessionLifecycle) {
   EXPECT_EQ(r.code, 69);
 }
 
+// The implicit methods' sessions show their Newton failures: with one
+// Newton iteration allowed, no step converges (the update from z = x is
+// O(dt |u|), far above the tolerance), so 40 tracers x 5 steps fail.
+TEST_F(CliTest, ImplicitSessionsShowTheirNewtonFailures) {
+  for (const char* integrator : {"backward-euler", "implicit-midpoint"}) {
+    const std::string id =
+        CreateSession({"--particles", "40", "--state", "paused", "--integrator", integrator,
+                       "--newton-max-iterations", "1"});
+    ASSERT_EQ(Run({"session", "step", id, "--steps", "5"}).code, 0);
+    Result r = Run({"session", "get", id});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find(integrator), std::string::npos) << r.out;
+    EXPECT_TRUE(std::regex_search(r.out, std::regex("\nnewton failures +200\n"))) << r.out;
+    EXPECT_EQ(Run({"session", "delete", id}).code, 0);
+  }
+  const std::string id = CreateSession({"--particles", "40", "--state", "paused"});
+  Result r = Run({"session", "get", id});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.find("newton failures"), std::string::npos) << "rk4 has no Newton: " << r.out;
+  EXPECT_EQ(Run({"session", "delete", id}).code, 0);
+}
+
 TEST_F(CliTest, UnknownSessionExits69WithTheServerMessage) {
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{"session", "get", "s-000000000000"},
@@ -769,16 +791,23 @@ TEST_F(CliTest, ConvergePrintsTheTableAndObservedOrders) {
   ASSERT_EQ(r.code, 0) << r.err;
   const v1::RunConvergenceResponse response = ParseJson<v1::RunConvergenceResponse>(r.out);
   EXPECT_EQ(response.problem(), v1::STUDY_PROBLEM_OSCILLATOR);
-  EXPECT_GE(response.summaries_size(), 4);
+  // Every integrator applies to the oscillator (second-order ones in split
+  // form, first-order ones in system form): one summary each.
+  EXPECT_EQ(response.summaries_size(), v1::Integrator_descriptor()->value_count() - 1);
+  for (const v1::IntegratorSummary& s : response.summaries()) {
+    EXPECT_FALSE(s.skipped()) << v1::Integrator_Name(s.integrator());
+  }
 }
 
 TEST_F(CliTest, ConvergeSvgPlotHasOneCurvePerIntegrator) {
   const std::string svg = TempPath("converge.svg");
-  const std::vector<std::string> names = {"euler", "backward-euler",   "midpoint",
-                                          "rk4",   "symplectic-euler", "leapfrog"};
+  const std::vector<std::string> names = {
+      "euler",    "backward-euler",   "midpoint", "rk4", "symplectic-euler",
+      "leapfrog", "implicit-midpoint"};
   Result r = Run({"converge", "--problem", "oscillator", "--laps", "1.25", "--steps",
                   "16,32,64,128,256", "--integrators",
-                  "euler,backward-euler,midpoint,rk4,symplectic-euler,leapfrog", "--plot", svg});
+                  "euler,backward-euler,midpoint,rk4,symplectic-euler,leapfrog,implicit-midpoint",
+                  "--plot", svg});
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string text = ReadFile(svg);
   ASSERT_EQ(text.rfind("<svg", 0), 0u);
@@ -800,7 +829,7 @@ TEST_F(CliTest, ConvergeSvgPlotHasOneCurvePerIntegrator) {
   // The rows the fit left out are the hollow points.
   r = Run({"--json", "converge", "--problem", "oscillator", "--laps", "1.25", "--steps",
            "16,32,64,128,256", "--integrators",
-           "euler,backward-euler,midpoint,rk4,symplectic-euler,leapfrog"});
+           "euler,backward-euler,midpoint,rk4,symplectic-euler,leapfrog,implicit-midpoint"});
   ASSERT_EQ(r.code, 0) << r.err;
   size_t dropped = 0;
   const v1::RunConvergenceResponse study = ParseJson<v1::RunConvergenceResponse>(r.out);
