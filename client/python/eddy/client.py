@@ -495,7 +495,8 @@ class Client:
 
         Names are the enums' without their prefix, case-insensitive:
         integrator "euler", "backward_euler", "midpoint", "rk4",
-        "symplectic_euler", "leapfrog"; run_state "running", "paused",
+        "symplectic_euler", "leapfrog", "implicit_midpoint"; run_state
+        "running", "paused",
         "as_fast_as_possible"; dynamics "advection", "inertial"; precision
         "float", "double"; domain "periodic", "respawn", "none".
         ``config`` starts from a full SessionConfig message.

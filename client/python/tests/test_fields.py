@@ -102,6 +102,16 @@ def test_convergence_orders_on_the_circle(client):
     assert len(study.to_dataframe()) == 12
 
 
+def test_implicit_midpoint_is_order_two_and_area_preserving(client):
+    study = client.run_convergence("oscillator", integrators=["implicit_midpoint"],
+                                   steps=[64, 128, 256, 512], laps=1.25)
+    assert study.observed_order("implicit_midpoint") == pytest.approx(2, abs=0.1)
+    # The Cayley transform of a skew matrix: a rotation, area factor 1.
+    for r in study.rows:
+        assert r["area_factor"] == pytest.approx(1, abs=1e-12)
+        assert r["newton_failures"] == 0
+
+
 def test_a_geometric_sweep_classifies_rows_and_brackets_the_orders(client):
     study = client.run_convergence("circle", integrators=["euler", "rk4"], laps=1.25,
                                    sweep=(16, 16384, 11))
