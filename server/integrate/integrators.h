@@ -1,7 +1,7 @@
-// ODE steppers: one step of forward Euler, backward Euler, explicit midpoint
-// and classic RK4 for first-order systems y' = f(t, y), and of symplectic
-// Euler and leapfrog (velocity Verlet) for second-order systems
-// x'' = a(x, v, t). Header-only and allocation-free; hot loops call these
+// ODE steppers: one step of forward Euler, backward Euler, explicit midpoint,
+// classic RK4 and implicit midpoint for first-order systems y' = f(t, y),
+// and of symplectic Euler and leapfrog (velocity Verlet) for second-order
+// systems x'' = a(x, v, t). Header-only and allocation-free; hot loops call these
 // directly and get no Status (validate with ParseIntegrator and
 // CheckForceCompatible at the edge).
 //
@@ -41,12 +41,13 @@ namespace eddy {
 // kIntegrators. Names (IntegratorName) are the strings the service and CLI
 // accept.
 enum class Integrator {
-  kForwardEuler,     // "euler"
-  kBackwardEuler,    // "backward-euler"
-  kMidpoint,         // "midpoint"
-  kRk4,              // "rk4"
-  kSymplecticEuler,  // "symplectic-euler"
-  kLeapfrog,         // "leapfrog"
+  kForwardEuler,      // "euler"
+  kBackwardEuler,     // "backward-euler"
+  kMidpoint,          // "midpoint"
+  kRk4,               // "rk4"
+  kSymplecticEuler,   // "symplectic-euler"
+  kLeapfrog,          // "leapfrog"
+  kImplicitMidpoint,  // "implicit-midpoint"
 };
 
 // What a method can step.
@@ -70,8 +71,9 @@ struct IntegratorInfo {
   // p such that the global error is O(h^p).
   int nominal_order;
   // Nominal evaluations of f (or a) per step. Leapfrog: 1 with the cached
-  // acceleration (2 without). Backward Euler: 1 per Newton iteration; its
-  // real count (and its Jacobian evaluations) are in NewtonReport.
+  // acceleration (2 without). Backward Euler and implicit midpoint: 1 per
+  // Newton iteration; the real count (and the Jacobian evaluations) are in
+  // NewtonReport.
   int force_evaluations_per_step;
   IntegratorKind kind;
   Stepping stepping;
@@ -102,6 +104,10 @@ inline constexpr IntegratorInfo kIntegrators[] = {
     // Leapfrog (velocity Verlet): x'' = a(x, t) only; symplectic.
     {Integrator::kLeapfrog, "leapfrog", 2, 1, IntegratorKind::kSecondOrderOnly, Stepping::kExplicit,
      false},
+    // Implicit midpoint by Newton's method: symmetric, symplectic, exact on
+    // quadratic invariants; area-preserving for 2D advection.
+    {Integrator::kImplicitMidpoint, "implicit-midpoint", 2, 1, IntegratorKind::kFirstOrder,
+     Stepping::kImplicit, true},
 };
 
 inline constexpr size_t kIntegratorCount = sizeof(kIntegrators) / sizeof(kIntegrators[0]);
@@ -148,8 +154,8 @@ constexpr const IntegratorInfo& GetIntegratorInfo(Integrator integrator) {
 }
 
 // IntegratorName returns the canonical name ("euler", "backward-euler",
-// "midpoint", "rk4", "symplectic-euler", "leapfrog"), or "unknown" for a
-// value outside the enum.
+// "midpoint", "rk4", "symplectic-euler", "leapfrog", "implicit-midpoint"),
+// or "unknown" for a value outside the enum.
 constexpr absl::string_view IntegratorName(Integrator integrator) {
   return GetIntegratorInfo(integrator).name;
 }
@@ -189,8 +195,8 @@ inline absl::StatusOr<Integrator> ParseIntegrator(absl::string_view name) {
                                     JoinIntegratorNames([](Integrator) { return true; }));
 }
 
-// NominalOrder: p such that the global error is O(h^p): 1, 1, 2, 4, 1, 2
-// in enum order; 0 outside the enum.
+// NominalOrder: p such that the global error is O(h^p): 1, 1, 2, 4, 1, 2,
+// 2 in enum order; 0 outside the enum.
 constexpr int NominalOrder(Integrator integrator) {
   return GetIntegratorInfo(integrator).nominal_order;
 }
@@ -209,13 +215,15 @@ constexpr bool IsSecondOrderOnly(Integrator integrator) {
          GetIntegratorInfo(integrator).kind == IntegratorKind::kSecondOrderOnly;
 }
 
-// FirstOrderIntegratorNames: "euler, backward-euler, midpoint or rk4", the
-// methods that step a first-order system (for error messages).
+// FirstOrderIntegratorNames: "euler, backward-euler, midpoint, rk4 or
+// implicit-midpoint", the methods that step a first-order system (for
+// error messages).
 inline std::string FirstOrderIntegratorNames() {
   return JoinIntegratorNames([](Integrator i) { return !IsSecondOrderOnly(i); }, " or ");
 }
 
-// IsImplicit: true for backward Euler (Newton iterations per step).
+// IsImplicit: true for backward Euler and implicit midpoint (Newton
+// iterations per step).
 constexpr bool IsImplicit(Integrator integrator) {
   return IsValidIntegrator(integrator) &&
          GetIntegratorInfo(integrator).stepping == Stepping::kImplicit;
@@ -280,9 +288,14 @@ State StepRk4(F&& f, T t, const State& y, T h) {
 }
 
 // ---------------------------------------------------------------------------
-// Backward Euler: y1 = y + h f(t + h, y1), solved by Newton's method with the
-// analytic Jacobian: (I - h J(t + h, z)) dz = -(z - y - h f(t + h, z)),
-// z <- z + dz, starting from z = y.
+// Implicit one-stage methods, solved by Newton's method with the analytic
+// Jacobian J = df/dy, starting from z = y:
+//   backward Euler     y1 = y + h f(t + h, y1)
+//                      (I - h J(t + h, z)) dz = -(z - y - h f(t + h, z))
+//   implicit midpoint  y1 = y + h f(t + h/2, (y + y1)/2)
+//                      (I - (h/2) J(t + h/2, s)) dz = -(z - y - h f(t + h/2, s)),
+//                      s = (y + z)/2
+// then z <- z + dz, until the update is below the tolerance (NewtonOptions).
 
 struct NewtonOptions {
   // Converged when |dz| <= tolerance * (1 + |z|) for the Newton update dz
@@ -300,10 +313,54 @@ struct NewtonReport {
   int function_evaluations = 0;  // evaluations of f (or of a)
   int jacobian_evaluations = 0;  // evaluations of df/dy (or of da/dx, da/dv)
   bool converged = false;        // false: iteration cap, singular system or NaN
-  // |z - y - h f(t + h, z)| at the last iterate at which f was evaluated
-  // (the one before the final update; an upper bound in practice).
+  // |z - y - h f(t_s, s(z))| (the method's residual: s(z) = z, t_s = t + h
+  // for backward Euler; s(z) = (y + z)/2, t_s = t + h/2 for implicit
+  // midpoint) at the last iterate at which f was evaluated (the one before
+  // the final update; an upper bound in practice).
   double residual_norm = 0;
 };
+
+namespace integrators_internal {
+
+// Where an implicit one-stage method evaluates f: at the new state
+// (backward Euler) or at the mean of the old and new (implicit midpoint).
+enum class ImplicitStage { kEndpoint, kMidpoint };
+
+// SolveImplicitStage: the Newton iteration shared by the implicit methods
+// (the block comment above). Stops after options.max_iterations updates at
+// most; on non-convergence or a singular Newton matrix reports converged =
+// false and returns the last iterate. Overwrites *report when non-null.
+template <typename T, int N, typename F, typename J>
+VecN<T, N> SolveImplicitStage(ImplicitStage stage, F&& f, J&& jacobian, T t, const VecN<T, N>& y,
+                              T h, const NewtonOptions& options, NewtonReport* report) {
+  const bool midpoint = stage == ImplicitStage::kMidpoint;
+  const T ts = midpoint ? t + h / T(2) : t + h;
+  // d(stage point)/dz: the Newton matrix is I - h_slope J.
+  const T h_slope = midpoint ? h / T(2) : h;
+  NewtonReport r;
+  VecN<T, N> z = y;
+  for (int it = 0; it < options.max_iterations; ++it) {
+    const VecN<T, N> s = midpoint ? T(0.5) * (y + z) : z;
+    const VecN<T, N> fs = f(ts, s);
+    ++r.function_evaluations;
+    const VecN<T, N> residual = z - y - h * fs;
+    r.residual_norm = static_cast<double>(Norm(residual));
+    const MatN<T, N> js = jacobian(ts, s);
+    ++r.jacobian_evaluations;
+    VecN<T, N> dz;
+    if (!SolveLinear(MatN<T, N>::Identity() - h_slope * js, -residual, &dz)) break;
+    z += dz;
+    ++r.iterations;
+    if (Norm(dz) <= T(options.tolerance) * (T(1) + Norm(z))) {
+      r.converged = true;
+      break;
+    }
+  }
+  if (report != nullptr) *report = r;
+  return z;
+}
+
+}  // namespace integrators_internal
 
 // StepBackwardEuler returns y(t + h) by backward Euler. `f` is callable as
 // `VecN<T,N> f(T t, const VecN<T,N>& y)` and `jacobian` as
@@ -314,27 +371,22 @@ struct NewtonReport {
 template <typename T, int N, typename F, typename J>
 VecN<T, N> StepBackwardEuler(F&& f, J&& jacobian, T t, const VecN<T, N>& y, T h,
                              const NewtonOptions& options, NewtonReport* report) {
-  NewtonReport r;
-  const T t1 = t + h;
-  VecN<T, N> z = y;
-  for (int it = 0; it < options.max_iterations; ++it) {
-    const VecN<T, N> fz = f(t1, z);
-    ++r.function_evaluations;
-    const VecN<T, N> residual = z - y - h * fz;
-    r.residual_norm = static_cast<double>(Norm(residual));
-    const MatN<T, N> jz = jacobian(t1, z);
-    ++r.jacobian_evaluations;
-    VecN<T, N> dz;
-    if (!SolveLinear(MatN<T, N>::Identity() - h * jz, -residual, &dz)) break;
-    z += dz;
-    ++r.iterations;
-    if (Norm(dz) <= T(options.tolerance) * (T(1) + Norm(z))) {
-      r.converged = true;
-      break;
-    }
-  }
-  if (report != nullptr) *report = r;
-  return z;
+  return integrators_internal::SolveImplicitStage(integrators_internal::ImplicitStage::kEndpoint, f,
+                                                  jacobian, t, y, h, options, report);
+}
+
+// StepImplicitMidpoint returns y(t + h) by the implicit midpoint rule
+// y1 = y + h f(t + h/2, (y + y1)/2): order 2, symmetric (a step by h then
+// by -h returns to y), symplectic, and it conserves quadratic invariants
+// exactly (up to the Newton tolerance); on a linear y' = A y it is the
+// Cayley transform (I - hA/2)^-1 (I + hA/2). (Hairer, Lubich & Wanner,
+// Geometric Numerical Integration, 2nd ed., Sect. II.1.1, Thm. IV.2.1 and
+// VI.4.1.) f, jacobian, options and report as for StepBackwardEuler.
+template <typename T, int N, typename F, typename J>
+VecN<T, N> StepImplicitMidpoint(F&& f, J&& jacobian, T t, const VecN<T, N>& y, T h,
+                                const NewtonOptions& options, NewtonReport* report) {
+  return integrators_internal::SolveImplicitStage(integrators_internal::ImplicitStage::kMidpoint, f,
+                                                  jacobian, t, y, h, options, report);
 }
 
 // ---------------------------------------------------------------------------
@@ -402,8 +454,9 @@ State StepExplicit(Integrator integrator, F&& f, T t, const State& y, T h) {
       return StepMidpoint(f, t, y, h);
     case Integrator::kRk4:
       return StepRk4(f, t, y, h);
-    case Integrator::kBackwardEuler:    // implicit: StepFirstOrder
-    case Integrator::kSymplecticEuler:  // second-order only: StepSecondOrder
+    case Integrator::kBackwardEuler:     // implicit: StepFirstOrder
+    case Integrator::kImplicitMidpoint:  // implicit: StepFirstOrder
+    case Integrator::kSymplecticEuler:   // second-order only: StepSecondOrder
     case Integrator::kLeapfrog:
       break;
   }
@@ -411,8 +464,8 @@ State StepExplicit(Integrator integrator, F&& f, T t, const State& y, T h) {
 }
 
 // StepFirstOrder returns y(t + h) by `integrator`; f and jacobian as for
-// StepBackwardEuler (the Jacobian is only called by backward Euler, but
-// must be callable). Fills *report (may be null) for every method:
+// StepBackwardEuler (the Jacobian is only called by the implicit methods,
+// but must be callable). Fills *report (may be null) for every method:
 // explicit methods report their evaluations and converged = true.
 // REQUIRES: IsValidIntegrator(integrator) && !IsSecondOrderOnly(integrator).
 // Otherwise (an EDDY_DCHECK failure in checked builds) it returns y
@@ -426,6 +479,8 @@ VecN<T, N> StepFirstOrder(Integrator integrator, F&& f, J&& jacobian, T t, const
   switch (integrator) {
     case Integrator::kBackwardEuler:
       return StepBackwardEuler(f, jacobian, t, y, h, newton, report);
+    case Integrator::kImplicitMidpoint:
+      return StepImplicitMidpoint(f, jacobian, t, y, h, newton, report);
     case Integrator::kForwardEuler:
     case Integrator::kMidpoint:
     case Integrator::kRk4:
@@ -455,10 +510,11 @@ struct AccelerationCache {
 //   a:  `VecN<T,N> a(const VecN<T,N>& x, const VecN<T,N>& v, T t)`
 //   da: `void da(const VecN<T,N>& x, const VecN<T,N>& v, T t,
 //                MatN<T,N>* da_dx, MatN<T,N>* da_dv)`, writing both
-//       Jacobians; only backward Euler calls it.
-// euler, backward-euler, midpoint and rk4 step the first-order system
-// y = (x, v), y' = (v, a(x, v, t)) of size 2N (Jacobian [[0, I], [da_dx,
-// da_dv]]); symplectic-euler and leapfrog use their dedicated steppers.
+//       Jacobians; only the implicit methods call it.
+// euler, backward-euler, midpoint, rk4 and implicit-midpoint step the
+// first-order system y = (x, v), y' = (v, a(x, v, t)) of size 2N (Jacobian
+// [[0, I], [da_dx, da_dv]]); symplectic-euler and leapfrog use their
+// dedicated steppers.
 // Leapfrog calls a(x, 0, t) (zero velocity: the force must not depend on
 // it) and, if `cache` is non-null, uses and refreshes it: one evaluation
 // per step once warm, two on the first step (or always with a null cache).
@@ -496,7 +552,8 @@ void StepSecondOrder(Integrator integrator, A&& a, DA&& da, T t, VecN<T, N>* x, 
     case Integrator::kForwardEuler:
     case Integrator::kBackwardEuler:
     case Integrator::kMidpoint:
-    case Integrator::kRk4: {
+    case Integrator::kRk4:
+    case Integrator::kImplicitMidpoint: {
       auto f = [&a](T tt, const Y& y) {
         V xx, vv;
         Split<T, N, N>(y, &xx, &vv);
