@@ -25,8 +25,10 @@
 #ifndef EDDY_SERVER_INTEGRATE_INTEGRATORS_H_
 #define EDDY_SERVER_INTEGRATE_INTEGRATORS_H_
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <string>
 
 #include "absl/status/status.h"
@@ -298,8 +300,12 @@ State StepRk4(F&& f, T t, const State& y, T h) {
 // then z <- z + dz, until the update is below the tolerance (NewtonOptions).
 
 struct NewtonOptions {
-  // Converged when |dz| <= tolerance * (1 + |z|) for the Newton update dz
-  // and the updated iterate z (Euclidean norms). Typical 1e-12; in (0, 1).
+  // Converged when |dz| <= tol * (1 + |z|) for the Newton update dz and the
+  // updated iterate z (Euclidean norms), where tol = max(tolerance,
+  // kNewtonRoundingFloor · ε of the arithmetic): an update below a few
+  // roundings cannot shrink further, so float steps with the default 1e-12
+  // (below float's ε = 1.2e-7) converge instead of running to the cap.
+  // Typical 1e-12; in (0, 1).
   double tolerance = 1e-12;
   // Cap on Newton iterations (each costs one f and one Jacobian
   // evaluation plus an N x N solve). >= 1.
@@ -320,6 +326,10 @@ struct NewtonReport {
   double residual_norm = 0;
 };
 
+// See NewtonOptions::tolerance: the smallest effective tolerance, in units
+// of the arithmetic's machine epsilon (float 4.8e-7, double 8.9e-16).
+inline constexpr double kNewtonRoundingFloor = 4;
+
 namespace integrators_internal {
 
 // Where an implicit one-stage method evaluates f: at the new state
@@ -337,6 +347,8 @@ VecN<T, N> SolveImplicitStage(ImplicitStage stage, F&& f, J&& jacobian, T t, con
   const T ts = midpoint ? t + h / T(2) : t + h;
   // d(stage point)/dz: the Newton matrix is I - h_slope J.
   const T h_slope = midpoint ? h / T(2) : h;
+  const T tolerance = std::max(T(options.tolerance),
+                               T(kNewtonRoundingFloor) * std::numeric_limits<T>::epsilon());
   NewtonReport r;
   VecN<T, N> z = y;
   for (int it = 0; it < options.max_iterations; ++it) {
@@ -351,7 +363,7 @@ VecN<T, N> SolveImplicitStage(ImplicitStage stage, F&& f, J&& jacobian, T t, con
     if (!SolveLinear(MatN<T, N>::Identity() - h_slope * js, -residual, &dz)) break;
     z += dz;
     ++r.iterations;
-    if (Norm(dz) <= T(options.tolerance) * (T(1) + Norm(z))) {
+    if (Norm(dz) <= tolerance * (T(1) + Norm(z))) {
       r.converged = true;
       break;
     }

@@ -382,6 +382,38 @@ TEST(ImplicitMidpoint, LinearDecayClosedForm) {
   }
 }
 
+// The Newton tolerance has a floor of a few ε of the arithmetic: float
+// steps of a nonlinear problem converge with the default 1e-12 (below
+// float's ε) instead of running to the cap; in double the tolerance the
+// caller asks for still decides.
+TEST(NewtonTolerance, FloatStepsConvergeWithTheDefaultTolerance) {
+  using F2 = VecN<float, 2>;
+  auto f = [](float, const F2& y) { return F2{{-y[1] - y[0] * y[0] * y[0], y[0]}}; };
+  auto j = [](float, const F2& y) { return MatN<float, 2>{{-3 * y[0] * y[0], -1, 1, 0}}; };
+  for (Integrator method : {Integrator::kBackwardEuler, Integrator::kImplicitMidpoint}) {
+    F2 y{{0.8f, -0.3f}};
+    for (int step = 0; step < 200; ++step) {
+      NewtonReport report;
+      y = StepFirstOrder(method, f, j, 0.0f, y, 0.05f, NewtonOptions(), &report);
+      ASSERT_TRUE(report.converged) << IntegratorName(method) << " step " << step;
+      EXPECT_LT(report.iterations, 10) << IntegratorName(method);
+    }
+  }
+  // Double: 1e-12 takes more iterations than 1e-3 (the floor, 8.9e-16, is
+  // below both).
+  auto fd = [](double, const V2& y) { return V2{{-y[1] - y[0] * y[0] * y[0], y[0]}}; };
+  auto jd = [](double, const V2& y) { return M2{{-3 * y[0] * y[0], -1, 1, 0}}; };
+  NewtonOptions loose;
+  loose.tolerance = 1e-3;
+  NewtonReport tight_report, loose_report;
+  StepFirstOrder(Integrator::kBackwardEuler, fd, jd, 0.0, V2{{0.8, -0.3}}, 0.3, NewtonOptions(),
+                 &tight_report);
+  StepFirstOrder(Integrator::kBackwardEuler, fd, jd, 0.0, V2{{0.8, -0.3}}, 0.3, loose,
+                 &loose_report);
+  EXPECT_TRUE(tight_report.converged);
+  EXPECT_GT(tight_report.iterations, loose_report.iterations);
+}
+
 TEST(ImplicitMidpoint, RotationIsTheCayleyTransform) {
   // y' = A y, A = [[0, -1], [1, 0]]: y1 = (I - hA/2)^-1 (I + hA/2) y, a
   // rotation by 2 atan(h/2) with cos = (1 - h^2/4) / (1 + h^2/4) and
