@@ -238,7 +238,7 @@ render::LogLogPlot WorkPrecisionPlot(const v1::RunConvergenceRequest& request,
 void PrintRows(std::ostream& out, const v1::RunConvergenceResponse& response) {
   Table rows;
   rows.AddRow({"INTEGRATOR", "STEPS", "H(s)", "F EVALS", "NS/STEP", "FINAL ERROR", "DRIFT",
-               "E-T CORR", "RETURN", "AREA FACTOR", "UNSTABLE", "REGIME"});
+               "E-T CORR", "RETURN", "VOLUME", "AREA FACTOR", "UNSTABLE", "REGIME"});
   for (const v1::StudyRow& row : response.rows()) {
     rows.AddRow({IntegratorName(row.integrator()), absl::StrCat(row.steps()), FormatNumber(row.h()),
                  absl::StrCat(row.force_evaluations()), absl::StrFormat("%.1f", row.ns_per_step()),
@@ -248,6 +248,7 @@ void PrintRows(std::ostream& out, const v1::RunConvergenceResponse& response) {
                      ? absl::StrFormat("%+.3f", row.energy_time_correlation())
                      : "-",
                  row.has_return_error() ? absl::StrFormat("%.1e", row.return_error()) : "-",
+                 row.has_volume_error() ? absl::StrFormat("%.1e", row.volume_error()) : "-",
                  absl::StrFormat("%.6f", row.area_factor()), row.unstable() ? "yes" : "no",
                  RegimeLabel(row.regime())});
   }

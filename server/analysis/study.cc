@@ -28,9 +28,10 @@ constexpr int kMaxStepsPerRow = 10'000'000;
 constexpr int kMaxStepEntries = 64;
 // The kField reference uses this many times the finest row's step count.
 constexpr int64_t kReferenceRefinement = 16;
-// A row's step count is taken this many times: forward, back (return_error)
-// and the timing run (ns_per_step).
-constexpr int64_t kPassesPerRow = 3;
+// A row's step count is taken this many times: forward, back (return_error),
+// the timing run (ns_per_step) and twice for volume_error (the linear
+// problems' two basis runs; the field's variational run, 12 unknowns).
+constexpr int64_t kPassesPerRow = 5;
 // Poll should_cancel every this many steps inside a run: 4096 steps of a
 // 12-octave implicit step through curl noise take ~10 ms (1 s under ASan at
 // 2^16), and a poll costs ~0.1 us.
@@ -531,8 +532,96 @@ std::vector<Integrator> Selected(const StudyConfig& config) {
   return std::vector<Integrator>(std::begin(kAllIntegrators), std::end(kAllIntegrators));
 }
 
-// Runs one row of `integrator` with `n` steps; false if cancelled.
-bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double duration,
+// det of the N-step map of a linear problem: the map applied to each basis
+// vector (Newton-based steppers are linear up to their tolerance).
+template <int M, typename MakeStepper>
+double LinearMapDeterminant(const MakeStepper& make_stepper, int64_t n, double duration) {
+  const double h = duration / static_cast<double>(n);
+  MatN<double, M> map;
+  for (int j = 0; j < M; ++j) {
+    State<M> y = State<M>::Zero();
+    y[j] = 1;
+    auto step = make_stepper();
+    for (int64_t k = 1; k <= n; ++k) {
+      NewtonReport ignored;
+      step(static_cast<double>(k - 1) * h, &y, h, &ignored);
+    }
+    for (int i = 0; i < M; ++i) map(i, j) = y[i];
+  }
+  return Determinant(map);
+}
+
+// det of D Φ_h^N along the field problem's path: the row's method on the
+// augmented system (x, Y), x' = v(x), Y' = J(x) Y, Y(0) = I (3 + 9
+// unknowns). Runge-Kutta methods commute with this linearisation, so Y_N
+// is the discrete map's derivative. The implicit methods' Newton uses the
+// block-diagonal part of the augmented Jacobian (the J'(x) Y coupling left
+// out): the solution is the same, only its convergence is slower.
+double FieldMapDeterminant(const FieldVelocityFn* field, Integrator integrator,
+                           const NewtonOptions& newton, const State<3>& x0, int64_t n,
+                           double duration, const std::function<bool()>& should_cancel,
+                           bool* cancelled) {
+  using A = State<12>;
+  auto velocity_and_jacobian = [field](double t, const A& z, State<3>* v, MatN<double, 3>* j) {
+    const double x[3] = {z[0], z[1], z[2]};
+    double jac[3][3];
+    (*field)(t, x, v->c.data(), jac);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) (*j)(r, c) = jac[r][c];
+    }
+  };
+  auto f = [&](double t, const A& z) {
+    State<3> v;
+    MatN<double, 3> j;
+    velocity_and_jacobian(t, z, &v, &j);
+    A out;
+    for (int r = 0; r < 3; ++r) {
+      out[r] = v[r];
+      for (int c = 0; c < 3; ++c) {  // (J Y)(r, c), Y row-major in z[3..11]
+        double sum = 0;
+        for (int k = 0; k < 3; ++k) sum += j(r, k) * z[3 + 3 * k + c];
+        out[3 + 3 * r + c] = sum;
+      }
+    }
+    return out;
+  };
+  auto jac = [&](double t, const A& z) {
+    State<3> v;
+    MatN<double, 3> j;
+    velocity_and_jacobian(t, z, &v, &j);
+    MatN<double, 12> m;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        m(r, c) = j(r, c);
+        for (int col = 0; col < 3; ++col) m(3 + 3 * r + col, 3 + 3 * c + col) = j(r, c);
+      }
+    }
+    return m;
+  };
+  A z = A::Zero();
+  for (int i = 0; i < 3; ++i) {
+    z[i] = x0[i];
+    z[3 + 4 * i] = 1;  // Y = I
+  }
+  const double h = duration / static_cast<double>(n);
+  for (int64_t k = 1; k <= n; ++k) {
+    NewtonReport ignored;
+    z = StepFirstOrder(integrator, f, jac, static_cast<double>(k - 1) * h, z, h, newton, &ignored);
+    if ((k & kCancelPollMask) == 0 && Cancelled(should_cancel)) {
+      *cancelled = true;
+      return 0;
+    }
+  }
+  MatN<double, 3> y;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) y(r, c) = z[3 + 3 * r + c];
+  }
+  return Determinant(y);
+}
+
+// The row's paths (forward, back, timed; self: the twin) without its
+// volume; false if cancelled.
+bool RunPaths(const StudyConfig& config, Integrator integrator, int64_t n, double duration,
             const FieldReference& reference, int64_t reference_points,
             const std::function<bool()>& should_cancel, StudyRow* row) {
   const NewtonOptions& newton = config.newton;
@@ -592,6 +681,45 @@ bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double 
           should_cancel, row);
     }
   }
+  return true;
+}
+
+// Runs one row of `integrator` with `n` steps; false if cancelled.
+bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double duration,
+            const FieldReference& reference, int64_t reference_points,
+            const std::function<bool()>& should_cancel, StudyRow* row) {
+  if (!RunPaths(config, integrator, n, duration, reference, reference_points, should_cancel,
+                row)) {
+    return false;
+  }
+  if (row->blow_up_step.has_value()) return true;
+  const NewtonOptions& newton = config.newton;
+  double det = 1;
+  switch (config.problem) {
+    case StudyProblem::kCircle:
+      if (!IsSecondOrderOnly(integrator)) {
+        auto f = [](double, const State<2>& y) { return State<2>{{-y[1], y[0]}}; };
+        auto jac = [](double, const State<2>&) { return MatN<double, 2>{{0, -1, 1, 0}}; };
+        det = LinearMapDeterminant<2>(FirstOrderStepper<2>(integrator, newton, f, jac), n,
+                                      duration);
+        break;
+      }
+      [[fallthrough]];  // (q, v) = (x, −y): the same determinant
+    case StudyProblem::kOscillator:
+      det = LinearMapDeterminant<2>(HarmonicSecondOrderStepper(integrator, newton), n, duration);
+      break;
+    case StudyProblem::kDecay:
+      return true;
+    case StudyProblem::kField: {
+      bool cancelled = false;
+      const State<3> x0{{config.field_start[0], config.field_start[1], config.field_start[2]}};
+      det = FieldMapDeterminant(&config.field_velocity, integrator, newton, x0, n, duration,
+                                should_cancel, &cancelled);
+      if (cancelled) return false;
+      break;
+    }
+  }
+  if (std::isfinite(det)) row->volume_error = std::abs(det - 1);
   return true;
 }
 
@@ -748,9 +876,9 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
   int64_t per_integrator = 0;
   int64_t finest = 0;
   for (int n : config.steps) {
-    // Each row runs forward, back (reversibility) and once more for its
-    // timing (the repeats within 1 ms are bounded by time); self: and its
-    // 2N-step twin.
+    // Each row runs forward, back (reversibility), once more for its
+    // timing (the repeats within 1 ms are bounded by time) and twice for its
+    // volume; self: and its 2N-step twin.
     per_integrator += (self ? kPassesPerRow + 2 : kPassesPerRow) * RowSteps(config, n);
     finest = std::max<int64_t>(finest, n);
   }
@@ -760,8 +888,9 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
   if (total > config.max_total_steps) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "the study needs ", total, " steps (", applicable, " integrator(s) x ", per_integrator,
-        self ? ": each row forward, back, timed, and its twin at half the step"
-             : ": each row forward, back and timed",
+        self ? ": each row forward, back, timed, twice for its volume, and its twin at half the "
+               "step"
+             : ": each row forward, back, timed and twice for its volume",
         reference_steps > 0 ? absl::StrCat(" + reference ", reference_steps) : "",
         "), more than max_total_steps = ", config.max_total_steps));
   }

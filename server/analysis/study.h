@@ -114,9 +114,9 @@ struct StudyConfig {
   // max_iterations in [1, 1000].
   NewtonOptions newton;
   // Cap on the steps taken over all integrators and rows, including the
-  // kField reference; in [1, 10^12]. Each row counts 3 times its steps
-  // (forward, back for return_error, the timing run for ns_per_step; 5 with
-  // kSelf: its 2N-step twin). Exceeding it is RESOURCE_EXHAUSTED, before
+  // kField reference; in [1, 10^12]. Each row counts 5 times its steps
+  // (forward, back for return_error, the timing run for ns_per_step, 2 for
+  // volume_error; 7 with kSelf: its 2N-step twin). Exceeding it is RESOURCE_EXHAUSTED, before
   // any work.
   int64_t max_total_steps = 50'000'000;
   // What errors are measured against (see StudyReference). kExact with
@@ -184,6 +184,15 @@ struct StudyRow {
   // distance to the start. Rounding for leapfrog and symplectic Euler,
   // O(h^p)·T for the non-symmetric methods. None for a row that blew up.
   std::optional<double> return_error;
+  // Volume: |det(D Φ_h^N) − 1| for the row's N-step map Φ_h^N, which the
+  // exact flow keeps at 1 (a divergence-free field, a Hamiltonian system).
+  // Circle and oscillator (linear): the map applied to the basis vectors;
+  // kField: the variational equation Y' = J(x) Y (exact Jacobian) stepped
+  // with the row's method beside the path, so Y_N is the discrete map's
+  // own derivative. None for kDecay (its flow contracts: det = e^{−λT}),
+  // for a row that blew up, and for a field that is not divergence-free
+  // (kField assumes it is: eddy's curl noise, with obstacles, is).
+  std::optional<double> volume_error;
   // The row blew up (blow_up_step is set) or Newton failed on some step.
   bool unstable = false;
   // The first step (1-based) whose state was not finite or left the

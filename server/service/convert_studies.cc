@@ -110,6 +110,7 @@ void StudyResultToProto(const StudyResult& result, v1::RunConvergenceResponse* r
       out->set_energy_time_correlation(*row.energy_time_correlation);
     }
     if (row.return_error.has_value()) out->set_return_error(*row.return_error);
+    if (row.volume_error.has_value()) out->set_volume_error(*row.volume_error);
     out->set_unstable(row.unstable);
     out->set_newton_failures(row.newton_failures);
     if (row.blow_up_step.has_value()) out->set_blow_up_step(*row.blow_up_step);

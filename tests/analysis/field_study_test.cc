@@ -191,6 +191,65 @@ TEST(FieldStudy, SelfConvergenceShowsRk4OrderFourWithTheNonicFadeAndTheQuinticsL
   EXPECT_EQ(RunConvergenceStudy(config).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
+TEST(FieldStudy, Rk4VolumeErrorFallsAsH4InCurlNoise) {
+  // The variational equation along the path: the discrete map's det.
+  CurlNoiseParams params = OneOctave();
+  params.fbm.fade = NoiseFade::kNonic;
+  StudyConfig config;
+  ASSERT_TRUE(UseCurlNoiseField(params, &config).ok());
+  config.integrators = {Integrator::kRk4};
+  config.field_start = {0.5, 0.5, 0.5};
+  config.duration = 3;
+  // Coarser steps are pre-asymptotic (|det − 1| changes sign near 256);
+  // finer ones reach the rounding of the 12-unknown variational run.
+  config.steps = {1024, 2048, 4096};
+  const StudyResult r = MustRun(config);
+  std::vector<double> h, err;
+  for (const StudyRow& row : r.rows) {
+    ASSERT_TRUE(row.volume_error.has_value());
+    h.push_back(row.h);
+    err.push_back(*row.volume_error);
+  }
+  EXPECT_NEAR(ObservedOrder(h, err).value_or(kNaN), 4, 0.3);  // measured 3.78
+  EXPECT_LT(err.back(), 1e-10);
+}
+
+TEST(FieldStudy, ImplicitMidpointPreservesAreaIn2DAdvection) {
+  // The cellular flow ψ = sin x sin y in the plane z = const: u = ψ_y,
+  // v = −ψ_x, w = 0. The stream function is a Hamiltonian with x, y
+  // conjugate, so implicit midpoint's map keeps area (to its Newton
+  // tolerance); RK4's does not.
+  StudyConfig config;
+  config.problem = StudyProblem::kField;
+  config.field_velocity = [](double, const double x[3], double v[3], double jac[3][3]) {
+    const double sx = std::sin(x[0]), cx = std::cos(x[0]), sy = std::sin(x[1]),
+                 cy = std::cos(x[1]);
+    v[0] = sx * cy;
+    v[1] = -cx * sy;
+    v[2] = 0;
+    if (jac != nullptr) {
+      const double j[3][3] = {{cx * cy, -sx * sy, 0}, {sx * sy, -cx * cy, 0}, {0, 0, 0}};
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) jac[r][c] = j[r][c];
+      }
+    }
+  };
+  config.field_start = {0.3, 0.9, 0};
+  config.duration = 4;
+  config.steps = {16, 32, 64};
+  config.integrators = {Integrator::kImplicitMidpoint, Integrator::kRk4};
+  config.newton.tolerance = 1e-12;
+  const StudyResult r = MustRun(config);
+  for (const StudyRow& row : r.rows) {
+    ASSERT_TRUE(row.volume_error.has_value());
+    if (row.integrator == Integrator::kImplicitMidpoint) {
+      EXPECT_LT(*row.volume_error, 1e-9) << row.steps;
+    } else {
+      EXPECT_GT(*row.volume_error, 1e-8) << row.steps;  // RK4 at h >= 1/16
+    }
+  }
+}
+
 TEST(FieldStudy, JacobianIsRowMajorAndMatchesTheField) {
   const auto field = std::make_shared<const CurlNoise3<double>>(SmoothNoise());
   const FieldVelocityFn fn = MakeFieldVelocityFn(field);

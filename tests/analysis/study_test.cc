@@ -87,7 +87,7 @@ void ExpectTrustedOrders(StudyProblem problem) {
   config.problem = problem;
   config.laps = 1.25;
   config.steps = GeometricSteps(16, 16384, 11).value();
-  config.max_total_steps = 1'000'000;
+  config.max_total_steps = 2'000'000;
   const StudyResult r = MustRun(config);
   ASSERT_EQ(r.summaries.size(), kIntegratorCount);  // all apply
   for (const IntegratorSummary& s : r.summaries) {
@@ -210,13 +210,14 @@ TEST(StudySelf, CountsItsTwinsAgainstTheBudgetAndRefusesWrongReferences) {
   config.problem = StudyProblem::kOscillator;
   config.integrators = {Integrator::kRk4};
   config.steps = {1000};
-  // The row forward, back and timed (3000) and its twin (2000): 5000.
-  config.max_total_steps = 4999;
+  // The row forward, back, timed and twice for its volume (5000) and its
+  // twin (2000): 7000.
+  config.max_total_steps = 6999;
   config.reference = StudyReference::kSelf;
   const absl::StatusOr<StudyResult> over = RunConvergenceStudy(config);
   EXPECT_EQ(over.status().code(), absl::StatusCode::kResourceExhausted);
-  EXPECT_NE(over.status().message().find("5000"), std::string::npos) << over.status();
-  config.max_total_steps = 5000;
+  EXPECT_NE(over.status().message().find("7000"), std::string::npos) << over.status();
+  config.max_total_steps = 7000;
   EXPECT_TRUE(RunConvergenceStudy(config).ok());
   config.reference = StudyReference::kFineRk4;  // the oscillator has an exact solution
   const absl::StatusOr<StudyResult> wrong = RunConvergenceStudy(config);
@@ -236,6 +237,12 @@ TEST(StudyGeometry, EnergyErrorIsUncorrelatedWithTimeOnlyForSymplecticMethods) {
   const StudyResult r = MustRun(config);
   for (const StudyRow& row : r.rows) {
     const std::string name(IntegratorName(row.integrator));
+    if (row.integrator == Integrator::kImplicitMidpoint) {
+      // It conserves the quadratic energy exactly: its drift is rounding
+      // (and Newton's tolerance), whose correlation says nothing.
+      EXPECT_LT(row.max_drift.value_or(1), 1e-11) << name;
+      continue;
+    }
     ASSERT_TRUE(row.energy_time_correlation.has_value()) << name;
     const double c = *row.energy_time_correlation;
     switch (row.integrator) {
@@ -277,6 +284,9 @@ TEST(StudyGeometry, LeapfrogAndSymplecticEulerPairsAreReversibleToRoundingRk4IsN
         row.integrator == Integrator::kSymplecticEuler) {
       // A few hundred steps each way of O(1) states: rounding, ~1e-15.
       EXPECT_LT(e, 1e-13) << name;
+    } else if (row.integrator == Integrator::kImplicitMidpoint) {
+      // Symmetric: back to the start up to Newton's tolerance (1e-12 a step).
+      EXPECT_LT(e, 1e-9) << name;
     } else {
       // RK4 at h = 2π/64: the round trip misses by ~1e-7, far above rounding.
       EXPECT_GT(e, 1e-10) << name;
@@ -301,6 +311,44 @@ TEST(StudyGeometry, NsPerStepIsMeasuredForEveryRow) {
     // The timing run steps only; the row's own run also measures errors.
     EXPECT_GT(row.wall_seconds, 0);
   }
+}
+
+// Volume on the circle, in closed form: forward Euler's step map is
+// sqrt(1 + h²) R, det (1 + h²); RK4's is its stability polynomial R(ih),
+// det |R(ih)|² = (1 − h²/2 + h⁴/24)² + (h − h³/6)² = 1 − h⁶/72 + h⁸/576;
+// implicit midpoint's is a rotation (the Cayley transform), det 1.
+TEST(StudyGeometry, CircleVolumeErrorsMatchTheClosedForms) {
+  StudyConfig config;
+  config.problem = StudyProblem::kCircle;
+  config.laps = 1.25;
+  config.integrators = {Integrator::kForwardEuler, Integrator::kRk4,
+                        Integrator::kImplicitMidpoint, Integrator::kLeapfrog};
+  config.steps = {32, 64, 128};
+  const StudyResult r = MustRun(config);
+  for (const StudyRow& row : r.rows) {
+    const std::string name(IntegratorName(row.integrator));
+    ASSERT_TRUE(row.volume_error.has_value()) << name;
+    const double h = row.h, n = static_cast<double>(row.steps);
+    switch (row.integrator) {
+      case Integrator::kForwardEuler: {
+        const double exact = std::pow(1 + h * h, n) - 1;
+        EXPECT_NEAR(*row.volume_error, exact, 1e-12 * exact) << n;
+        break;
+      }
+      case Integrator::kRk4: {
+        const double per_step = 1 - std::pow(h, 6) / 72 + std::pow(h, 8) / 576;
+        const double exact = 1 - std::pow(per_step, n);
+        // The N-step map's rounding: ~N ε.
+        EXPECT_NEAR(*row.volume_error, exact, 1e-9 * exact + 1e-13) << n;
+        break;
+      }
+      default:  // implicit midpoint, leapfrog: area-preserving maps
+        EXPECT_LT(*row.volume_error, 1e-12) << name << " " << n;
+    }
+  }
+  config.problem = StudyProblem::kDecay;  // no volume to keep
+  config.integrators = {Integrator::kForwardEuler, Integrator::kRk4};
+  for (const StudyRow& row : MustRun(config).rows) EXPECT_FALSE(row.volume_error.has_value());
 }
 
 TEST(GeometricSteps, RoundsAGeometricSequenceWithBothEnds) {
@@ -916,12 +964,12 @@ TEST(StudyValidation, TooManyStepsIsResourceExhaustedBeforeAnyWork) {
   EXPECT_EQ(polls, 0);
 
   config.steps = {16, 32};
-  // circle: (1600 + 3200) x 7 = 33600 steps, each row forward, back and
-  // timed: 100800.
+  // circle: (1600 + 3200) x 7 = 33600 steps, each row forward, back, timed
+  // and twice for its volume: 168000.
   config.laps = 100;
-  config.max_total_steps = 100'799;
+  config.max_total_steps = 167'999;
   EXPECT_EQ(RunConvergenceStudy(config).status().code(), absl::StatusCode::kResourceExhausted);
-  config.max_total_steps = 100'800;
+  config.max_total_steps = 168'000;
   EXPECT_TRUE(RunConvergenceStudy(config).ok());
 }
 

@@ -814,6 +814,40 @@ TEST_F(CliTest, ConvergePrintsTheTableAndObservedOrders) {
   }
 }
 
+TEST_F(CliTest, ConvergeDrawsWorkPrecisionCurvesAndShowsTheGeometryColumns) {
+  const std::string svg = TempPath("work.svg");
+  Result r = Run({"converge", "--problem", "oscillator", "--laps", "1.25", "--steps",
+                  "32,64,128", "--integrators", "euler,rk4,leapfrog", "--plot-work", svg,
+                  "--work-axis", "evaluations"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* header : {"NS/STEP", "E-T CORR", "RETURN"}) {
+    EXPECT_NE(r.out.find(header), std::string::npos) << header;
+  }
+  EXPECT_NE(r.out.find("wrote " + svg), std::string::npos) << r.out;
+  const std::string text = ReadFile(svg);
+  EXPECT_NE(text.find("work-precision"), std::string::npos);
+  EXPECT_NE(text.find("log10 evaluations of f"), std::string::npos);
+  for (const char* name : {"euler (", "rk4 (", "leapfrog ("}) {
+    EXPECT_NE(text.find(std::string("<polyline data-series=\"") + name), std::string::npos) << name;
+  }
+  EXPECT_EQ(text.find("class=\"reference\""), std::string::npos) << "no slope references";
+  // JSON carries the new row fields.
+  r = Run({"--json", "converge", "--problem", "oscillator", "--laps", "1.25", "--steps", "32,64",
+           "--integrators", "leapfrog"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::RunConvergenceResponse study = ParseJson<v1::RunConvergenceResponse>(r.out);
+  ASSERT_EQ(study.rows_size(), 2);
+  EXPECT_GT(study.rows(0).ns_per_step(), 0);
+  EXPECT_TRUE(study.rows(0).has_energy_time_correlation());
+  EXPECT_LT(study.rows(0).return_error(), 1e-13);  // leapfrog is reversible
+  r = Run({"converge", "--plot-work", TempPath("work.gif")});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--plot-work"), std::string::npos) << r.err;
+  r = Run({"converge", "--work-axis", "joules"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("seconds or evaluations"), std::string::npos) << r.err;
+}
+
 TEST_F(CliTest, ConvergeSvgPlotHasOneCurvePerIntegrator) {
   const std::string svg = TempPath("converge.svg");
   const std::vector<std::string> names = {

@@ -371,8 +371,11 @@ TEST(RunConvergenceLimits, OverMaxStudyStepsIsResourceExhausted) {
   ExpectError(server.Run(request, &response), grpc::StatusCode::RESOURCE_EXHAUSTED,
               "max_study_steps");
   request.set_problem(v1::STUDY_PROBLEM_CIRCLE);
-  request.set_steps(0, 10000);  // at the limit
+  request.set_steps(0, 2000);  // at the limit: forward, back, timed, 2 for the volume
   EXPECT_TRUE(server.Run(request, &response).ok());
+  request.set_steps(0, 2001);
+  ExpectError(server.Run(request, &response), grpc::StatusCode::RESOURCE_EXHAUSTED,
+              "max_study_steps");
 }
 
 constexpr double kPromptSeconds = 3;
