@@ -748,9 +748,11 @@ IntegratorSummary Summarize(const StudyConfig& config, double duration, Integrat
   s.order_r2 = fit.r2;
   std::vector<std::string> notes;
   if (!s.observed_order.has_value()) {
+    int above = 0;
+    for (Regime r : fit.regimes) above += r == Regime::kAsymptotic || r == Regime::kPreAsymptotic;
     notes.push_back(absl::StrFormat(
         "no observed order: %d stable row(s) above the round-off floor (need 2 with distinct h)",
-        s.rows_used));
+        above));
   }
   if (!fit.note.empty()) notes.push_back(fit.note);
   if (blown_rows > 0) {
