@@ -156,11 +156,13 @@ bool RunRow(Integrator integrator, int64_t n, double duration, const State<M>& y
     }
     if (IsFinite(z)) row->return_error = Norm(z - y0);
   }
-  // Work: the stepping alone, the fastest of runs repeated within 1 ms.
+  // Work: the stepping alone, the fastest of runs repeated within 0.1 ms
+  // (a row of 16 steps takes ~0.2 µs: hundreds of runs; a study of 64 rows
+  // x 7 integrators adds 45 ms at most).
   {
     absl::Duration best = absl::InfiniteDuration(), spent;
     State<M> sink = State<M>::Zero();
-    for (int run = 0; run < 1000 && (run == 0 || spent < absl::Milliseconds(1)); ++run) {
+    for (int run = 0; run < 1000 && (run == 0 || spent < absl::Microseconds(100)); ++run) {
       const absl::Time begin = absl::Now();
       auto timed = make_stepper();
       State<M> x = y0;
@@ -879,7 +881,7 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
   int64_t finest = 0;
   for (int n : config.steps) {
     // Each row runs forward, back (reversibility), once more for its
-    // timing (the repeats within 1 ms are bounded by time) and twice for its
+    // timing (the repeats within 0.1 ms are bounded by time) and twice for its
     // volume; self: and its 2N-step twin.
     per_integrator += (self ? kPassesPerRow + 2 : kPassesPerRow) * RowSteps(config, n);
     finest = std::max<int64_t>(finest, n);

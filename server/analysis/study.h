@@ -171,7 +171,7 @@ struct StudyRow {
   double wall_seconds = 0;  // wall time of the run (absl::Now), error measures included
   // Work: nanoseconds per step of the stepping alone (no error measure),
   // the fastest of repeated runs of the row's steps (as many as fit in
-  // 1 ms, at least one, at most 1000), for work-precision curves.
+  // 0.1 ms, at least one, at most 1000), for work-precision curves.
   double ns_per_step = 0;
   // Pearson correlation of the invariant's drift (oscillator: energy;
   // circle: radius) with time over the row's steps (Principia's test):
