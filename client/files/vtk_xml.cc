@@ -4,9 +4,12 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "client/common/xml_escape.h"
 #include "client/files/little_endian.h"
 
 namespace eddy::files {
+
+using client::XmlEscape;
 namespace {
 
 constexpr char kFileHeader[] = "<?xml version=\"1.0\"?>\n";
@@ -123,29 +126,6 @@ VtkDataArray VtkFloat32Array(std::string name, int components, const std::vector
 
 VtkDataArray VtkFloat64Array(std::string name, int components, const std::vector<double>& values) {
   return {std::move(name), VtkType::kFloat64, components, Bytes(values.data(), values.size())};
-}
-
-std::string XmlEscape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
 }
 
 std::string VtkPolyDataFile(const VtkDataArray& points, const std::vector<VtkDataArray>& point_data,

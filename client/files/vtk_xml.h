@@ -80,9 +80,6 @@ struct PvdDataSet {
 // A .pvd collection of `datasets` in order.
 std::string PvdCollection(const std::vector<PvdDataSet>& datasets);
 
-// `text` with & < > " escaped for an XML attribute value.
-std::string XmlEscape(const std::string& text);
-
 }  // namespace eddy::files
 
 #endif  // EDDY_CLIENT_FILES_VTK_XML_H_

@@ -5,10 +5,13 @@
 #include <cstdio>
 #include <sstream>
 
+#include "client/common/xml_escape.h"
 #include "client/render/font.h"
 #include "client/render/raster.h"
 
 namespace eddy::render {
+
+using client::XmlEscape;
 namespace {
 
 // Okabe & Ito (2008), without the yellow that vanishes on white.
@@ -172,29 +175,6 @@ std::string Hex(Rgb c) {
   return buffer;
 }
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 }  // namespace
 
 Rgb SeriesColor(size_t index) { return kPalette[index % (sizeof kPalette / sizeof kPalette[0])]; }
@@ -211,7 +191,7 @@ std::string RenderPlotSvg(const LogLogPlot& plot) {
     << l.right - l.left << "\" height=\"" << l.bottom - l.top << "\"/></clipPath></defs>\n";
   if (!plot.title.empty()) {
     s << "<text x=\"" << (l.left + l.right) / 2 << "\" y=\"26\" text-anchor=\"middle\" "
-      << "font-size=\"16\" font-weight=\"bold\">" << Escape(plot.title) << "</text>\n";
+      << "font-size=\"16\" font-weight=\"bold\">" << XmlEscape(plot.title) << "</text>\n";
   }
   // Grid and ticks.
   s << "<g stroke=\"" << Hex(kGrid) << "\" stroke-width=\"1\">\n";
@@ -233,9 +213,9 @@ std::string RenderPlotSvg(const LogLogPlot& plot) {
       << FormatTick(t) << "</text>\n";
   }
   s << "<text x=\"" << (l.left + l.right) / 2 << "\" y=\"" << plot.height - 14
-    << "\" text-anchor=\"middle\">" << Escape(plot.x_label) << "</text>\n";
+    << "\" text-anchor=\"middle\">" << XmlEscape(plot.x_label) << "</text>\n";
   s << "<text transform=\"translate(20," << (l.top + l.bottom) / 2
-    << ") rotate(-90)\" text-anchor=\"middle\">" << Escape(plot.y_label) << "</text>\n";
+    << ") rotate(-90)\" text-anchor=\"middle\">" << XmlEscape(plot.y_label) << "</text>\n";
   s << "</g>\n";
   s << "<rect x=\"" << l.left << "\" y=\"" << l.top << "\" width=\"" << l.right - l.left
     << "\" height=\"" << l.bottom - l.top << "\" fill=\"none\" stroke=\"" << Hex(kInk) << "\"/>\n";
@@ -259,11 +239,11 @@ std::string RenderPlotSvg(const LogLogPlot& plot) {
   for (size_t i = 0; i < l.series.size(); ++i) {
     const LogSeries& ls = l.series[i];
     const std::string color = Hex(SeriesColor(i));
-    s << "<polyline data-series=\"" << Escape(ls.name) << "\" stroke=\"" << color << "\" points=\"";
+    s << "<polyline data-series=\"" << XmlEscape(ls.name) << "\" stroke=\"" << color << "\" points=\"";
     for (size_t k = 0; k < ls.lx.size(); ++k) {
       s << (k ? " " : "") << l.PixelX(ls.lx[k]) << ',' << l.PixelY(ls.ly[k]);
     }
-    s << "\"><title>" << Escape(ls.name) << "</title></polyline>\n";
+    s << "\"><title>" << XmlEscape(ls.name) << "</title></polyline>\n";
     for (size_t k = 0; k < ls.lx.size(); ++k) {
       s << "<circle cx=\"" << l.PixelX(ls.lx[k]) << "\" cy=\"" << l.PixelY(ls.ly[k])
         << (ls.hollow[k] ? "\" r=\"3.5\" data-hollow=\"1\" fill=\"#ffffff\" stroke-width=\"1.5\" stroke=\""
@@ -281,7 +261,7 @@ std::string RenderPlotSvg(const LogLogPlot& plot) {
     s << "<line x1=\"" << lx << "\" y1=\"" << y << "\" x2=\"" << lx + 24 << "\" y2=\"" << y
       << "\" stroke=\"" << Hex(SeriesColor(i)) << "\" stroke-width=\"2.5\"/>\n";
     s << "<text x=\"" << lx + 32 << "\" y=\"" << y + 4 << "\" fill=\"" << Hex(kInk) << "\">"
-      << Escape(l.series[i].name) << "</text>\n";
+      << XmlEscape(l.series[i].name) << "</text>\n";
   }
   s << "</g>\n</svg>\n";
   return s.str();
