@@ -248,50 +248,57 @@ class MetricsState : public prometheus::Collectable {
 };
 
 void MetricsState::AppendServiceMetrics(std::vector<MetricFamily>* out) const {
-  const ServiceStats& s = manager_->stats();
-  auto read = [](const ServiceStats::Counter& c) {
-    return static_cast<double>(ServiceStats::Read(c));
+  // ServiceStats' counters: one row each (name, help, field, unit scale).
+  struct CounterRow {
+    const char* name;
+    const char* help;
+    ServiceStats::Counter ServiceStats::*field;
+    double scale;
   };
-  out->push_back(Counter("eddy_steps_total", "Simulation steps taken over all sessions.",
-                         read(s.steps)));
-  out->push_back(Counter("eddy_particle_steps_total",
-                         "Particle steps taken (each step counts its particles); its rate is "
-                         "particle-steps per second.",
-                         read(s.particle_steps)));
-  out->push_back(Counter("eddy_worker_busy_seconds_total",
-                         "Time the simulation workers spent stepping (and publishing), seconds; "
-                         "its rate divided by eddy_workers is their utilisation.",
-                         read(s.worker_busy_ns) * 1e-9));
+  static constexpr CounterRow kCounters[] = {
+      {"eddy_steps_total", "Simulation steps taken over all sessions.", &ServiceStats::steps, 1},
+      {"eddy_particle_steps_total",
+       "Particle steps taken (each step counts its particles); its rate is particle-steps per "
+       "second.",
+       &ServiceStats::particle_steps, 1},
+      {"eddy_worker_busy_seconds_total",
+       "Time the simulation workers spent stepping (and publishing), seconds; its rate divided "
+       "by eddy_workers is their utilisation.",
+       &ServiceStats::worker_busy_ns, 1e-9},
+      {"eddy_snapshots_published_total",
+       "Snapshots made for viewers (one per publication, whatever the viewer count).",
+       &ServiceStats::snapshots_published, 1},
+      {"eddy_snapshots_sent_total", "Snapshots a viewer's stream took whole (each viewer counts).",
+       &ServiceStats::snapshots_sent, 1},
+      {"eddy_snapshots_skipped_total",
+       "Snapshots viewers missed because a newer one replaced them (slow viewers, or rates below "
+       "the session's).",
+       &ServiceStats::snapshots_skipped, 1},
+      {"eddy_stream_messages_sent_total",
+       "WatchSession messages written (a chunked snapshot counts each chunk).",
+       &ServiceStats::messages_sent, 1},
+      {"eddy_stream_sent_bytes_total",
+       "Bytes of WatchSession messages written, before gRPC's framing.", &ServiceStats::bytes_sent,
+       1},
+      {"eddy_streams_opened_total", "WatchSession streams accepted.",
+       &ServiceStats::streams_opened, 1},
+      {"eddy_streams_refused_total",
+       "WatchSession streams refused at --max_viewers or --max_total_viewers.",
+       &ServiceStats::streams_refused, 1},
+      {"eddy_checkpoints_written_total", "Session checkpoints written.",
+       &ServiceStats::checkpoints_written, 1},
+      {"eddy_checkpoint_failures_total",
+       "Session checkpoint writes that failed (the previous one stays).",
+       &ServiceStats::checkpoint_failures, 1},
+      {"eddy_checkpoint_written_bytes_total", "Bytes of checkpoints written.",
+       &ServiceStats::checkpoint_bytes, 1},
+  };
+  const ServiceStats& stats = manager_->stats();
+  for (const CounterRow& c : kCounters) {
+    out->push_back(
+        Counter(c.name, c.help, static_cast<double>(ServiceStats::Read(stats.*c.field)) * c.scale));
+  }
   out->push_back(Gauge("eddy_workers", "Simulation worker threads.", manager_->workers()));
-  out->push_back(Counter("eddy_snapshots_published_total",
-                         "Snapshots made for viewers (one per publication, whatever the viewer "
-                         "count).",
-                         read(s.snapshots_published)));
-  out->push_back(Counter("eddy_snapshots_sent_total",
-                         "Snapshots a viewer's stream took whole (each viewer counts).",
-                         read(s.snapshots_sent)));
-  out->push_back(Counter("eddy_snapshots_skipped_total",
-                         "Snapshots viewers missed because a newer one replaced them (slow "
-                         "viewers, or rates below the session's).",
-                         read(s.snapshots_skipped)));
-  out->push_back(Counter("eddy_stream_messages_sent_total",
-                         "WatchSession messages written (a chunked snapshot counts each chunk).",
-                         read(s.messages_sent)));
-  out->push_back(Counter("eddy_stream_sent_bytes_total",
-                         "Bytes of WatchSession messages written, before gRPC's framing.",
-                         read(s.bytes_sent)));
-  out->push_back(Counter("eddy_streams_opened_total", "WatchSession streams accepted.",
-                         read(s.streams_opened)));
-  out->push_back(Counter("eddy_streams_refused_total",
-                         "WatchSession streams refused at --max_viewers or --max_total_viewers.",
-                         read(s.streams_refused)));
-  out->push_back(Counter("eddy_checkpoints_written_total", "Session checkpoints written.",
-                         read(s.checkpoints_written)));
-  out->push_back(Counter("eddy_checkpoint_failures_total",
-                         "Session checkpoint writes that failed (the previous one stays).",
-                         read(s.checkpoint_failures)));
-  out->push_back(Counter("eddy_checkpoint_written_bytes_total", "Bytes of checkpoints written.",
-                         read(s.checkpoint_bytes)));
 
   // What is true now.
   std::map<v1::RunState, int> by_state;
