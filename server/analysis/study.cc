@@ -329,6 +329,10 @@ bool RunRowWith(bool self, Integrator integrator, int64_t n, double duration, co
   return true;
 }
 
+// The circle (x, y)' = (−y, x) for the first-order integrators.
+State<2> CircleRhs(double, const State<2>& y) { return State<2>{{-y[1], y[0]}}; }
+MatN<double, 2> CircleJacobian(double, const State<2>&) { return MatN<double, 2>{{0, -1, 1, 0}}; }
+
 // Steppers for x'' = −x in 1D through the second-order dispatcher, on the
 // phase state (x, v). With `adjoint`, symplectic Euler steps as its
 // adjoint (kick, then drift), which with step −h inverts a step of the
@@ -637,11 +641,9 @@ bool RunPaths(const StudyConfig& config, Integrator integrator, int64_t n, doubl
                              HarmonicSecondOrderStepper(integrator, newton, /*adjoint=*/true),
                              HarmonicObserver{}, /*fd_delta=*/1.0, should_cancel, row);
       } else {
-        auto f = [](double, const State<2>& y) { return State<2>{{-y[1], y[0]}}; };
-        auto jac = [](double, const State<2>&) { return MatN<double, 2>{{0, -1, 1, 0}}; };
         return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
-                             FirstOrderStepper<2>(integrator, newton, f, jac),
-                             FirstOrderStepper<2>(integrator, newton, f, jac),
+                             FirstOrderStepper<2>(integrator, newton, CircleRhs, CircleJacobian),
+                             FirstOrderStepper<2>(integrator, newton, CircleRhs, CircleJacobian),
                              HarmonicObserver{/*circle_xy=*/true}, 1.0, should_cancel, row);
       }
     case StudyProblem::kOscillator:
@@ -700,9 +702,7 @@ bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double 
   switch (config.problem) {
     case StudyProblem::kCircle:
       if (!IsSecondOrderOnly(integrator)) {
-        auto f = [](double, const State<2>& y) { return State<2>{{-y[1], y[0]}}; };
-        auto jac = [](double, const State<2>&) { return MatN<double, 2>{{0, -1, 1, 0}}; };
-        det = LinearMapDeterminant<2>(FirstOrderStepper<2>(integrator, newton, f, jac), n,
+        det = LinearMapDeterminant<2>(FirstOrderStepper<2>(integrator, newton, CircleRhs, CircleJacobian), n,
                                       duration);
         break;
       }

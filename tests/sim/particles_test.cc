@@ -17,6 +17,29 @@
 namespace eddy {
 namespace {
 
+// f(t, x) and its Jacobian (row-major, J(r, c) = ∂v_r/∂x_c) of a 2D field,
+// for stepping one tracer with the integrators directly.
+template <typename Field>
+auto VelocityOf(const Field& field) {
+  return [&field](double t, const VecN<double, 2>& x) {
+    const glm::dvec2 u = field.Velocity(glm::dvec2(x[0], x[1]), t);
+    return VecN<double, 2>{{u.x, u.y}};
+  };
+}
+
+template <typename Field>
+auto JacobianOf(const Field& field) {
+  return [&field](double t, const VecN<double, 2>& x) {
+    glm::dmat2 j;
+    field.VelocityJacobian(glm::dvec2(x[0], x[1]), t, &j);
+    MatN<double, 2> m;
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 2; ++c) m(r, c) = j[c][r];  // glm is column-major
+    }
+    return m;
+  };
+}
+
 SimulationConfig CurlConfig(Integrator integrator, Dynamics dynamics, Precision precision) {
   SimulationConfig c = DefaultSimulationConfig();
   c.particles.count = 1001;  // not a multiple of any chunk or block size
@@ -128,19 +151,8 @@ TEST(ParticleSystem, EveryFirstOrderMethodAdvectsAsItsOwnStepper) {
   params.terms.push_back(FieldTerm::Rotation({0.2, -0.1, 0}, 1.5));
   const auto field = MakeField<double, 2>(params);
   using V = VecN<double, 2>;
-  auto f = [&field](double t, const V& x) {
-    const glm::dvec2 u = field->Velocity(glm::dvec2(x[0], x[1]), t);
-    return V{{u.x, u.y}};
-  };
-  auto jac = [&field](double t, const V& x) {
-    glm::dmat2 j;
-    field->VelocityJacobian(glm::dvec2(x[0], x[1]), t, &j);
-    MatN<double, 2> m;
-    for (int r = 0; r < 2; ++r) {
-      for (int c = 0; c < 2; ++c) m(r, c) = j[c][r];
-    }
-    return m;
-  };
+  const auto f = VelocityOf(*field);
+  const auto jac = JacobianOf(*field);
   std::vector<double> first_x;  // tracer 0's x after the steps, per method
   for (const IntegratorInfo& info : kIntegrators) {
     if (IsSecondOrderOnly(info.integrator)) continue;
@@ -275,19 +287,8 @@ TEST(ParticleSystem, ImplicitMidpointPreservesAreaIn2DCurlNoise) {
   params.terms[0].curl.fbm.octaves = 2;
   const auto field = MakeField<double, 2>(params);
   using V = VecN<double, 2>;
-  auto f = [&field](double t, const V& x) {
-    const glm::dvec2 u = field->Velocity(glm::dvec2(x[0], x[1]), t);
-    return V{{u.x, u.y}};
-  };
-  auto jac = [&field](double t, const V& x) {
-    glm::dmat2 j;
-    field->VelocityJacobian(glm::dvec2(x[0], x[1]), t, &j);
-    MatN<double, 2> m;
-    for (int r = 0; r < 2; ++r) {
-      for (int c = 0; c < 2; ++c) m(r, c) = j[c][r];
-    }
-    return m;
-  };
+  const auto f = VelocityOf(*field);
+  const auto jac = JacobianOf(*field);
   NewtonOptions newton;
   newton.tolerance = 1e-12;
   const double delta = 1e-5;
