@@ -7,21 +7,39 @@
 
 namespace eddy {
 
-FieldVelocityFn MakeFieldVelocityFn(std::shared_ptr<const VelocityField<double, 3>> field) {
-  return [field = std::move(field)](double t, const double x[3], double v[3], double jac[3][3]) {
-    const glm::dvec3 p(x[0], x[1], x[2]);
-    glm::dvec3 u;
+namespace {
+
+// One adapter for both dimensions: D = 2 writes the embedding's zeros.
+template <int D>
+FieldVelocityFn MakeFn(std::shared_ptr<const VelocityField<double, D>> field, double start_time) {
+  return [field = std::move(field), start_time](double t, const double x[3], double v[3],
+                                                double jac[3][3]) {
+    glm::vec<D, double> p;
+    for (int k = 0; k < D; ++k) p[k] = x[k];
+    glm::vec<D, double> u;
     if (jac == nullptr) {
-      u = field->Velocity(p, t);
+      u = field->Velocity(p, start_time + t);
     } else {
-      glm::dmat3 j;
-      u = field->VelocityJacobian(p, t, &j);
+      glm::mat<D, D, double> j;
+      u = field->VelocityJacobian(p, start_time + t, &j);
       for (int row = 0; row < 3; ++row) {
-        for (int col = 0; col < 3; ++col) jac[row][col] = j[col][row];
+        for (int col = 0; col < 3; ++col) jac[row][col] = row < D && col < D ? j[col][row] : 0;
       }
     }
-    for (int k = 0; k < 3; ++k) v[k] = u[k];
+    for (int k = 0; k < 3; ++k) v[k] = k < D ? u[k] : 0;
   };
+}
+
+}  // namespace
+
+FieldVelocityFn MakeFieldVelocityFn(std::shared_ptr<const VelocityField<double, 3>> field,
+                                    double start_time) {
+  return MakeFn<3>(std::move(field), start_time);
+}
+
+FieldVelocityFn MakeFieldVelocityFn(std::shared_ptr<const VelocityField<double, 2>> field,
+                                    double start_time) {
+  return MakeFn<2>(std::move(field), start_time);
 }
 
 absl::Status UseCurlNoiseField(const CurlNoiseParams& params, StudyConfig* config) {
@@ -31,15 +49,18 @@ absl::Status UseCurlNoiseField(const CurlNoiseParams& params, StudyConfig* confi
   return absl::OkStatus();
 }
 
-absl::Status UseField(const FieldParams& params, StudyConfig* config) {
+absl::Status UseField(const FieldParams& params, StudyConfig* config, double start_time) {
   EDDY_RETURN_IF_ERROR(ValidateFieldParams(params, "field."));
-  if (params.dimension != 3) {
-    return absl::InvalidArgumentError(absl::StrCat("field.dimension = ", params.dimension,
-                                                   " is out of range [3, 3] for a field study"));
-  }
+  EDDY_RETURN_IF_ERROR(CheckRange("field_time", start_time, -kMaxFieldTime, kMaxFieldTime));
   config->problem = StudyProblem::kField;
-  config->field_velocity = MakeFieldVelocityFn(
-      std::shared_ptr<const VelocityField<double, 3>>(MakeField<double, 3>(params)));
+  if (params.dimension == 2) {
+    config->field_velocity = MakeFieldVelocityFn(
+        std::shared_ptr<const VelocityField<double, 2>>(MakeField<double, 2>(params)), start_time);
+  } else {
+    config->field_velocity = MakeFieldVelocityFn(
+        std::shared_ptr<const VelocityField<double, 3>>(MakeField<double, 3>(params)), start_time);
+  }
+  config->field_divergence_free = true;  // every FieldKind is divergence-free
   return absl::OkStatus();
 }
 

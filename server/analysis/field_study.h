@@ -1,6 +1,11 @@
 // The field convergence problem (StudyProblem::kField) with real eddy
-// fields: adapters from a VelocityField<double, 3> to the study's
+// fields: adapters from a VelocityField<double, 2 or 3> to the study's
 // FieldVelocityFn (velocity plus the row-major analytic Jacobian).
+//
+// A 2D field u(x, y) is studied as the 3D field (u_x, u_y, 0) with the
+// Jacobian's third row and column 0. Its z component never changes (every
+// integrator adds h·0), the 3D errors are the 2D ones, and the variational
+// matrix keeps Y_zz = 1, Y_zi = Y_iz = 0, so det(D Φ) is the 2D map's.
 //
 // Example:
 //   StudyConfig config;
@@ -24,11 +29,16 @@
 namespace eddy {
 
 // FieldVelocityFn over `field` (shared: the function keeps it alive, so the
-// config may outlive the caller's pointer). Writes v = field.Velocity(x, t)
-// and, when jac is non-null, jac[i][j] = ∂v_i/∂x_j from VelocityJacobian
-// (the transpose of GLM's column-major layout).
+// config may outlive the caller's pointer). Writes v = field.Velocity(x,
+// start_time + t) and, when jac is non-null, jac[i][j] = ∂v_i/∂x_j from
+// VelocityJacobian (the transpose of GLM's column-major layout). The study's
+// time t runs from 0, so `start_time` is when in the field's life it starts.
 // REQUIRES: field != nullptr.
-FieldVelocityFn MakeFieldVelocityFn(std::shared_ptr<const VelocityField<double, 3>> field);
+FieldVelocityFn MakeFieldVelocityFn(std::shared_ptr<const VelocityField<double, 3>> field,
+                                    double start_time = 0);
+// The same for a 2D field, embedded as described above (x[2] is ignored).
+FieldVelocityFn MakeFieldVelocityFn(std::shared_ptr<const VelocityField<double, 2>> field,
+                                    double start_time = 0);
 
 // UseCurlNoiseField sets config->problem = kField and config->field_velocity
 // to a CurlNoise3<double>(params) with its exact (Jet2) Jacobian. Other
@@ -37,11 +47,13 @@ FieldVelocityFn MakeFieldVelocityFn(std::shared_ptr<const VelocityField<double, 
 // REQUIRES: config != nullptr.
 absl::Status UseCurlNoiseField(const CurlNoiseParams& params, StudyConfig* config);
 
-// UseField: the same for any 3D field description (e.g. curl noise plus a
-// uniform wind). INVALID_ARGUMENT ("field...") if params are invalid or
-// params.dimension != 3.
+// UseField: the same for any field description, 2D or 3D (e.g. curl noise
+// with obstacles plus a uniform wind), starting at the field's time
+// `start_time` (seconds, |t| <= 1e9). Also sets
+// config->field_divergence_free. INVALID_ARGUMENT ("field...", or
+// "field_time") if params are invalid; *config is then unchanged.
 // REQUIRES: config != nullptr.
-absl::Status UseField(const FieldParams& params, StudyConfig* config);
+absl::Status UseField(const FieldParams& params, StudyConfig* config, double start_time = 0);
 
 }  // namespace eddy
 

@@ -713,6 +713,7 @@ bool RunOne(const StudyConfig& config, Integrator integrator, int64_t n, double 
     case StudyProblem::kDecay:
       return true;
     case StudyProblem::kField: {
+      if (!config.field_divergence_free) return true;
       bool cancelled = false;
       const State<3> x0{{config.field_start[0], config.field_start[1], config.field_start[2]}};
       det = FieldMapDeterminant(&config.field_velocity, integrator, newton, x0, n, duration,

@@ -123,9 +123,15 @@ struct StudyConfig {
   // kField, or kFineRk4 with another problem, is INVALID_ARGUMENT.
   StudyReference reference = StudyReference::kDefault;
   // kField only: the velocity field (required) and the start position
-  // (finite, each |x_i| <= 10^6).
+  // (finite, each |x_i| <= 10^6). A 2D field is studied as the 3D field
+  // (u, v, 0) whose Jacobian's third row and column are 0 (field_study.h):
+  // z stays at its start, and every error, determinant and return distance
+  // is the 2D one.
   FieldVelocityFn field_velocity;
   std::array<double, 3> field_start = {0, 0, 0};
+  // Whether the field is divergence-free, so that its exact flow keeps
+  // volume and volume_error means something (false: rows leave it unset).
+  bool field_divergence_free = true;
 };
 
 // One (integrator, step count) run. Every number is finite (see Blow-up
@@ -191,7 +197,7 @@ struct StudyRow {
   // with the row's method beside the path, so Y_N is the discrete map's
   // own derivative. None for kDecay (its flow contracts: det = e^{−λT}),
   // for a row that blew up, and for a field that is not divergence-free
-  // (kField assumes it is: eddy's curl noise, with obstacles, is).
+  // (config.field_divergence_free is false).
   std::optional<double> volume_error;
   // The row blew up (blow_up_step is set) or Newton failed on some step.
   bool unstable = false;

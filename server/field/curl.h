@@ -45,10 +45,12 @@
 
 namespace eddy {
 
-// The smallest non-zero time scale τ, seconds. With |t| <= 1e9 (requests)
-// the noise time axis w = t/τ stays below 1e15 in magnitude, so 1/τ and w
-// are finite in float as in double (a subnormal τ made 1/τ = inf and the
-// velocity NaN).
+// The largest |t| a request may evaluate a field at, seconds.
+inline constexpr double kMaxFieldTime = 1e9;
+// The smallest non-zero time scale τ, seconds. With |t| <= kMaxFieldTime
+// (plus a study's duration, <= 1e6) the noise time axis w = t/τ stays below
+// about 1e15 in magnitude, so 1/τ and w are finite in float as in double (a
+// subnormal τ made 1/τ = inf and the velocity NaN).
 inline constexpr double kMinTimeScale = 1e-6;
 inline constexpr double kMaxTimeScale = 1e6;
 

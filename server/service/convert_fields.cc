@@ -18,7 +18,6 @@
 namespace eddy::service {
 namespace {
 
-constexpr double kMaxTime = 1e9;  // |t|, seconds (fields.proto)
 constexpr int kDefaultNoiseDimension = 3;
 constexpr double kLicContrastStd = 0.15;  // `contrast`: LicParams::contrast_std
 
@@ -131,7 +130,7 @@ absl::StatusOr<SampleSet> SampleSetFromProto(const Request& request, int dimensi
   return absl::InvalidArgumentError("points or grid is required (neither is set)");
 }
 
-absl::Status CheckTime(double time) { return CheckRange("time", time, -kMaxTime, kMaxTime); }
+absl::Status CheckTime(double time) { return CheckRange("time", time, -kMaxFieldTime, kMaxFieldTime); }
 
 absl::Status CheckVec3(const std::string& name, const v1::Vec3& v) {
   EDDY_RETURN_IF_ERROR(CheckRange(name + ".x", v.x(), -kMaxLicCoordinate, kMaxLicCoordinate));

@@ -281,7 +281,7 @@ TEST(FieldStudy, JacobianOfANonSymmetricFieldIsNotTransposed) {
   EXPECT_EQ(jac[1][0], 1);
 }
 
-TEST(FieldStudy, UseFieldAcceptsSumsAndRejects2d) {
+TEST(FieldStudy, UseFieldAcceptsSums) {
   FieldParams params;
   params.dimension = 3;
   params.terms.push_back(FieldTerm::CurlNoise(SmoothNoise()));
@@ -302,13 +302,154 @@ TEST(FieldStudy, UseFieldAcceptsSumsAndRejects2d) {
   config.steps = {16, 32};
   EXPECT_TRUE(RunConvergenceStudy(config).ok());
 
-  params.dimension = 2;
+  // An out-of-range start time leaves the config as it was.
   StudyConfig untouched;
-  const absl::Status s = UseField(params, &untouched);
+  const absl::Status s = UseField(params, &untouched, 2e9);
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(s.message(), "field.dimension = 2 is out of range [3, 3] for a field study");
+  EXPECT_EQ(s.message(), "field_time = 2e+09 is out of range [-1e+09, 1e+09]");
   EXPECT_EQ(untouched.problem, StudyProblem::kCircle);
   EXPECT_FALSE(untouched.field_velocity);
+}
+
+// A 2D field is the 3D field (u, v, 0) with the Jacobian's third row and
+// column zero: the study's adapter writes exactly that.
+TEST(FieldStudy, TwoDimensionalFieldIsEmbeddedWithZeroThirdRowAndColumn) {
+  CurlNoiseParams noise = SmoothNoise();
+  noise.fbm.fade = NoiseFade::kNonic;
+  FieldParams params;
+  params.dimension = 2;
+  params.terms.push_back(FieldTerm::CurlNoise(noise));
+  StudyConfig config;
+  ASSERT_TRUE(UseField(params, &config).ok());
+  const CurlNoise2<double> field(noise);
+  const double x[3] = {0.3, -0.7, 123.0};  // z is ignored
+  double v[3], jac[3][3];
+  config.field_velocity(0, x, v, jac);
+  glm::dmat2 j;
+  const glm::dvec2 u = field.VelocityJacobian(glm::dvec2(0.3, -0.7), 0, &j);
+  EXPECT_EQ(v[0], u.x);
+  EXPECT_EQ(v[1], u.y);
+  EXPECT_EQ(v[2], 0);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ(jac[r][c], r < 2 && c < 2 ? j[c][r] : 0) << r << "," << c;
+    }
+  }
+}
+
+// The rigid rotation v = ω (−y, x) in 2D, through UseField: its exact flow
+// is a rotation, and each method's N-step map has a closed-form
+// determinant. Forward Euler's step is [[1, −ωh], [ωh, 1]]: det 1 + (ωh)²;
+// RK4's step multiplies by R(iωh) = 1 + z + z²/2 + z³/6 + z⁴/24, so det =
+// |R|² = 1 − (ωh)⁶/72 + (ωh)⁸/576; implicit midpoint's Cayley map keeps it
+// at 1. So the 2D study's volume_error is the 2D map's, not a 3D artefact.
+TEST(FieldStudy, TwoDimensionalRotationHasTheClosedFormVolumeErrors) {
+  const double omega = 1.5, duration = 2;
+  FieldParams params;
+  params.dimension = 2;
+  params.terms.push_back(FieldTerm::Rotation({0, 0, 0}, omega));
+  StudyConfig config;
+  ASSERT_TRUE(UseField(params, &config).ok());
+  config.field_start = {1, 0, 0};
+  config.duration = duration;
+  config.steps = {32, 64, 128, 256};
+  config.integrators = {Integrator::kForwardEuler, Integrator::kRk4, Integrator::kImplicitMidpoint};
+  config.newton.tolerance = 1e-13;
+  const StudyResult r = MustRun(config);
+  ASSERT_EQ(r.rows.size(), 12u);
+  for (const StudyRow& row : r.rows) {
+    ASSERT_TRUE(row.volume_error.has_value());
+    const double x = omega * row.h;
+    const double n = static_cast<double>(row.steps);
+    switch (row.integrator) {
+      case Integrator::kForwardEuler:
+        // Relative to the value: the product of N factors carries ~N ε.
+        EXPECT_NEAR(*row.volume_error, std::pow(1 + x * x, n) - 1,
+                    1e-12 * std::pow(1 + x * x, n)) << row.steps;
+        break;
+      case Integrator::kRk4: {
+        const double det = std::pow(1 - std::pow(x, 6) / 72 + std::pow(x, 8) / 576, n);
+        // |det − 1| is ~1e-8 to 1e-13 here; rounding in the Y chain adds
+        // about N·ε ≈ 6e-14 at most.
+        EXPECT_NEAR(*row.volume_error, 1 - det, 1e-13 + 1e-6 * (1 - det)) << row.steps;
+        break;
+      }
+      default:
+        EXPECT_LT(*row.volume_error, 1e-11) << row.steps;  // Newton tolerance 1e-13, N steps
+    }
+  }
+  // The orders are the methods' own (errors against the fine RK4 path).
+  EXPECT_NEAR(FindSummary(r, Integrator::kForwardEuler)->observed_order.value_or(kNaN), 1, 0.1);
+  EXPECT_NEAR(FindSummary(r, Integrator::kRk4)->observed_order.value_or(kNaN), 4, 0.1);
+  EXPECT_NEAR(FindSummary(r, Integrator::kImplicitMidpoint)->observed_order.value_or(kNaN), 2, 0.1);
+}
+
+// A true 2D study in 2D curl noise with the nonic fade (C4 noise, C3
+// velocity): self-convergence shows RK4's fourth order, as in 3D.
+TEST(FieldStudy, TwoDimensionalCurlNoiseSelfConvergenceShowsRk4OrderFour) {
+  CurlNoiseParams noise = SmoothNoise();
+  noise.fbm.fade = NoiseFade::kNonic;
+  FieldParams params;
+  params.dimension = 2;
+  params.terms.push_back(FieldTerm::CurlNoise(noise));
+  StudyConfig config;
+  ASSERT_TRUE(UseField(params, &config).ok());
+  config.field_start = {0.1, 0.2, 0};
+  config.reference = StudyReference::kSelf;
+  config.steps = {16, 32, 64, 128, 256};
+  config.integrators = {Integrator::kMidpoint, Integrator::kRk4};
+  const StudyResult r = MustRun(config);
+  EXPECT_NEAR(FindSummary(r, Integrator::kMidpoint)->observed_order.value_or(kNaN), 2, 0.3);
+  EXPECT_NEAR(FindSummary(r, Integrator::kRk4)->observed_order.value_or(kNaN), 4, 0.3);
+  for (const StudyRow& row : r.rows) {
+    ASSERT_TRUE(row.volume_error.has_value());  // curl noise is divergence-free
+  }
+}
+
+// The field's clock starts at start_time: a time-dependent field is
+// evaluated at start_time + t.
+TEST(FieldStudy, StartTimeShiftsTheFieldsClock) {
+  CurlNoiseParams noise = SmoothNoise();
+  noise.time_scale = 0.5;
+  FieldParams params;
+  params.dimension = 3;
+  params.terms.push_back(FieldTerm::CurlNoise(noise));
+  StudyConfig config;
+  ASSERT_TRUE(UseField(params, &config, /*start_time=*/7.25).ok());
+  const CurlNoise3<double> field(noise);
+  const double x[3] = {0.3, -0.7, 1.1};
+  double v[3];
+  config.field_velocity(0.5, x, v, nullptr);
+  const glm::dvec3 u = field.Velocity(glm::dvec3(0.3, -0.7, 1.1), 7.75);
+  EXPECT_EQ(v[0], u.x);
+  EXPECT_EQ(v[1], u.y);
+  EXPECT_EQ(v[2], u.z);
+  const glm::dvec3 at_zero = field.Velocity(glm::dvec3(0.3, -0.7, 1.1), 0.5);
+  EXPECT_NE(v[0], at_zero.x);  // the shift matters for this field
+}
+
+// A field whose flow does not keep volume gets no volume_error.
+TEST(FieldStudy, FieldThatIsNotDivergenceFreeHasNoVolumeError) {
+  StudyConfig config;
+  config.problem = StudyProblem::kField;
+  config.field_velocity = [](double, const double x[3], double v[3], double jac[3][3]) {
+    for (int k = 0; k < 3; ++k) v[k] = -x[k];  // a sink: det DΦ = e^{−3t}
+    if (jac != nullptr) {
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) jac[r][c] = r == c ? -1 : 0;
+      }
+    }
+  };
+  config.field_divergence_free = false;
+  config.field_start = {1, 0, 0};
+  config.steps = {16, 32};
+  config.integrators = {Integrator::kRk4};
+  const StudyResult r = MustRun(config);
+  ASSERT_EQ(r.rows.size(), 2u);
+  for (const StudyRow& row : r.rows) {
+    EXPECT_FALSE(row.volume_error.has_value());
+    EXPECT_TRUE(row.return_error.has_value());  // the rest is measured as before
+  }
 }
 
 TEST(FieldStudy, RejectsInvalidNoiseAndLeavesConfigUnchanged) {
