@@ -1,6 +1,8 @@
 #include "server/service/convert_studies.h"
 
+#include <array>
 #include <string>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "server/analysis/field_study.h"
@@ -10,13 +12,78 @@
 
 namespace eddy::service {
 
+namespace {
+
+// The field problem's field, start and time: from field_spec, the session,
+// or the original curl-noise `field` (studies.proto has the rules).
+absl::Status FieldFromRequest(const v1::RunConvergenceRequest& request,
+                              const v1::Session* session, StudyRequest* out) {
+  StudyConfig& config = out->config;
+  const int ways = request.has_field() + request.has_field_spec() + (session != nullptr);
+  if (ways > 1) {
+    return absl::InvalidArgumentError(
+        "field, field_spec and session_id are three ways to give the field problem's field; "
+        "use one");
+  }
+  if (config.problem != StudyProblem::kField) {
+    // `field` and `field_start` were always ignored by the other problems.
+    for (const auto& [name, set] : {std::pair<const char*, bool>{"field_spec", request.has_field_spec()},
+                                    {"session_id", session != nullptr},
+                                    {"field_time", request.has_field_time()}}) {
+      if (set) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(name, " applies to problem STUDY_PROBLEM_FIELD only"));
+      }
+    }
+    return absl::OkStatus();
+  }
+  FieldParams field;
+  std::array<double, 3> start = {0, 0, 0};
+  double time = 0;
+  if (session != nullptr) {
+    EDDY_ASSIGN_OR_RETURN(field, FieldFromProto(session->config().field(), "session field."));
+    const v1::Box& box = session->config().domain_box();
+    start = {(box.min().x() + box.max().x()) / 2, (box.min().y() + box.max().y()) / 2,
+             field.dimension == 2 ? 0 : (box.min().z() + box.max().z()) / 2};
+    time = session->time();
+  } else if (request.has_field_spec()) {
+    EDDY_ASSIGN_OR_RETURN(field, FieldFromProto(request.field_spec(), "field_spec."));
+  } else {
+    EDDY_ASSIGN_OR_RETURN(const CurlNoiseParams noise,
+                          CurlNoiseFromProto(request.field(), 3, "field."));
+    field.dimension = 3;
+    field.terms = {FieldTerm::CurlNoise(noise)};
+  }
+  if (request.has_field_start()) {
+    const v1::Vec3& s = request.field_start();
+    EDDY_RETURN_IF_ERROR(CheckRange("field_start.x", s.x(), -1e6, 1e6));
+    EDDY_RETURN_IF_ERROR(CheckRange("field_start.y", s.y(), -1e6, 1e6));
+    EDDY_RETURN_IF_ERROR(CheckRange("field_start.z", s.z(), -1e6, 1e6));
+    start = FromProto(s);
+  }
+  if (field.dimension == 2 && start[2] != 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "field_start.z = ", start[2], " must be 0 for a 2D field (it is studied in its plane)"));
+  }
+  if (request.has_field_time()) time = request.field_time();
+  EDDY_RETURN_IF_ERROR(UseField(field, &config, time));
+  config.field_start = start;
+  out->field = std::move(field);
+  out->field_time = time;
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 // Fields whose request names differ from the core's are checked here; the
 // rest (steps, laps, decay_rate, duplicate integrators, integrators that do
 // not apply) by RunConvergenceStudy, whose names are the request's.
-absl::StatusOr<StudyConfig> StudyConfigFromProto(const v1::RunConvergenceRequest& request,
-                                                 const ServerLimits& limits) {
+absl::StatusOr<StudyRequest> StudyRequestFromProto(const v1::RunConvergenceRequest& request,
+                                                   const ServerLimits& limits,
+                                                   const v1::Session* session) {
   EDDY_RETURN_IF_ERROR(CheckFiniteNumbers(request, ""));
-  StudyConfig config;
+  StudyRequest out;
+  StudyConfig& config = out.config;
   EDDY_ASSIGN_OR_RETURN(config.problem, EnumFromProto(kStudyProblemTable, request.problem(),
                                                       "problem", StudyProblem::kCircle));
   for (int i = 0; i < request.integrators_size(); ++i) {
@@ -68,18 +135,10 @@ absl::StatusOr<StudyConfig> StudyConfigFromProto(const v1::RunConvergenceRequest
                         EnumFromProto(kStudyReferenceTable, request.reference(), "reference",
                                       StudyReference::kDefault));
   config.max_total_steps = limits.max_study_steps;
-  if (config.problem == StudyProblem::kField) {
-    EDDY_ASSIGN_OR_RETURN(const CurlNoiseParams noise,
-                          CurlNoiseFromProto(request.field(), 3, "field."));
-    EDDY_RETURN_IF_ERROR(UseCurlNoiseField(noise, &config));
-    const v1::Vec3& s = request.field_start();
-    EDDY_RETURN_IF_ERROR(CheckRange("field_start.x", s.x(), -1e6, 1e6));
-    EDDY_RETURN_IF_ERROR(CheckRange("field_start.y", s.y(), -1e6, 1e6));
-    EDDY_RETURN_IF_ERROR(CheckRange("field_start.z", s.z(), -1e6, 1e6));
-    config.field_start = FromProto(s);
-  }
-  return config;
+  EDDY_RETURN_IF_ERROR(FieldFromRequest(request, session, &out));
+  return out;
 }
+
 
 // The core names its own cap (max_total_steps); the client needs the flag.
 absl::Status NameStudyStepsFlag(const absl::Status& status) {
@@ -87,7 +146,13 @@ absl::Status NameStudyStepsFlag(const absl::Status& status) {
   return absl::ResourceExhaustedError(absl::StrCat(status.message(), " (eddyd --max_study_steps)"));
 }
 
-void StudyResultToProto(const StudyResult& result, v1::RunConvergenceResponse* response) {
+void StudyResultToProto(const StudyResult& result, const StudyRequest& request,
+                        v1::RunConvergenceResponse* response) {
+  if (request.field.has_value()) {
+    ToProto(*request.field, response->mutable_field_spec());
+    ToProto(request.config.field_start, response->mutable_field_start());
+    response->set_field_time(request.field_time);
+  }
   response->set_problem(EnumToProto(kStudyProblemTable, result.problem));
   response->set_duration(result.duration);
   response->set_reference_steps(result.reference_steps);

@@ -103,7 +103,7 @@ absl::StatusOr<std::unique_ptr<EddyServer>> EddyServer::Start(const Options& opt
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
   s->sessions_service_ = std::make_unique<SessionsService>(s->manager_.get(), s->auth_.get());
   s->fields_service_ = std::make_unique<FieldsService>(options.limits, s->auth_.get());
-  s->studies_service_ = std::make_unique<StudiesService>(options.limits, s->auth_.get());
+  s->studies_service_ = std::make_unique<StudiesService>(options.limits, s->auth_.get(), s->manager_.get());
   builder.RegisterService(s->sessions_service_.get());
   builder.RegisterService(s->fields_service_.get());
   builder.RegisterService(s->studies_service_.get());

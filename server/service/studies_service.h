@@ -8,9 +8,10 @@
 // --max_study_steps (RESOURCE_EXHAUSTED, before any work).
 //
 // Request mapping (studies.proto has the contract): the field problem
-// integrates a particle in the 3D curl-noise field `field`
-// (UseCurlNoiseField) from `field_start`; `field` and `field_start` are
-// ignored by the other problems. INTEGRATOR_UNSPECIFIED entries in
+// integrates a particle in `field_spec`, the 3D curl noise `field`, or the
+// field of the session `session_id` names (read with SessionManager::Get, a
+// copy taken between its steps; the session is not otherwise touched) from
+// `field_start` (UseField). INTEGRATOR_UNSPECIFIED entries in
 // `integrators` are rejected (an empty list means all that apply).
 //
 // Example:
@@ -24,16 +25,19 @@
 #include "eddy/v1/studies.grpc.pb.h"
 #include "server/service/auth.h"
 #include "server/service/limits.h"
+#include "server/service/session_manager.h"
 
 namespace eddy::service {
 
 // Every RPC needs the viewer role (auth.h). Thread-safe: handlers share only
-// the immutable limits and the thread-safe Authorizer.
+// the immutable limits, the thread-safe Authorizer and SessionManager.
 class StudiesService final : public eddy::v1::Studies::Service {
  public:
-  // `auth` must outlive the service; null allows every call.
-  explicit StudiesService(const ServerLimits& limits, const Authorizer* auth = nullptr)
-      : limits_(limits), auth_(auth) {}
+  // `auth` and `sessions` must outlive the service; null auth allows every
+  // call, null sessions rejects session_id (FAILED_PRECONDITION).
+  explicit StudiesService(const ServerLimits& limits, const Authorizer* auth = nullptr,
+                          SessionManager* sessions = nullptr)
+      : limits_(limits), auth_(auth), sessions_(sessions) {}
 
   grpc::Status RunConvergence(grpc::ServerContext* context,
                               const v1::RunConvergenceRequest* request,
@@ -42,6 +46,7 @@ class StudiesService final : public eddy::v1::Studies::Service {
  private:
   const ServerLimits limits_;
   const Authorizer* const auth_;
+  SessionManager* const sessions_;
 };
 
 }  // namespace eddy::service

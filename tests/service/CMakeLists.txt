@@ -25,6 +25,8 @@ eddy_add_test(convert_test SOURCES convert_test.cc LIBS eddy_service)
 
 # The whole EddyServer: rules shared by every RPC.
 eddy_add_test(server_test SOURCES server_test.cc LIBS eddy_service)
+# RunConvergence on a live session's field (session_id).
+eddy_add_test(session_study_test SOURCES session_study_test.cc LIBS eddy_service)
 
 # Durable sessions: in-process servers sharing a state directory.
 eddy_add_test(durability_test SOURCES durability_test.cc LIBS eddy_service eddy_test_support)

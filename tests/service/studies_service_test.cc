@@ -124,6 +124,91 @@ TEST(RunConvergence, FieldProblemObservesRk4OrderFour) {
   EXPECT_NEAR(response.summaries(0).observed_order(), 4, 0.3);
 }
 
+// field_spec: any FieldSpec. The 2D rotation v = ω (−y, x) from (1, 0) is
+// a circle of radius 1; the response echoes the field with its defaults.
+TEST(RunConvergence, FieldSpecStudiesA2DFieldInItsPlane) {
+  StudiesServer server;
+  v1::RunConvergenceRequest request;
+  request.set_problem(v1::STUDY_PROBLEM_FIELD);
+  request.add_integrators(v1::INTEGRATOR_MIDPOINT);
+  request.add_integrators(v1::INTEGRATOR_RK4);
+  for (int n : {32, 64, 128, 256}) request.add_steps(n);
+  request.set_duration(2);
+  v1::FieldSpec* field = request.mutable_field_spec();
+  field->set_dimension(2);
+  v1::FieldTerm* term = field->add_terms();
+  term->set_kind(v1::FIELD_KIND_ROTATION);
+  term->set_rate(1.5);
+  request.mutable_field_start()->set_x(1);
+  v1::RunConvergenceResponse response;
+  const grpc::Status status = server.Run(request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(response.field_spec().dimension(), 2);
+  ASSERT_EQ(response.field_spec().terms_size(), 1);
+  EXPECT_EQ(response.field_spec().terms(0).kind(), v1::FIELD_KIND_ROTATION);
+  EXPECT_EQ(response.field_spec().terms(0).rate(), 1.5);
+  EXPECT_EQ(response.field_start().x(), 1);
+  EXPECT_EQ(response.field_time(), 0);
+  EXPECT_NEAR(Summary(response, v1::INTEGRATOR_MIDPOINT)->observed_order(), 2, 0.1);
+  EXPECT_NEAR(Summary(response, v1::INTEGRATOR_RK4)->observed_order(), 4, 0.1);
+  for (const v1::StudyRow& row : response.rows()) {
+    // Midpoint's one-step map on a rotation: det = 1 + (ωh)⁴/4 (|R(iωh)|²
+    // with R(z) = 1 + z + z²/2), so after N steps (1 + (ωh)⁴/4)^N − 1.
+    if (row.integrator() != v1::INTEGRATOR_MIDPOINT) continue;
+    const double x = 1.5 * row.h();
+    const double expected = std::pow(1 + std::pow(x, 4) / 4, row.steps()) - 1;
+    EXPECT_NEAR(row.volume_error(), expected, 1e-13 + 1e-9 * expected) << row.steps();
+  }
+}
+
+// The old 3D curl-noise `field` is echoed as a one-term FieldSpec.
+TEST(RunConvergence, CurlNoiseFieldIsEchoedAsAFieldSpec) {
+  StudiesServer server;
+  v1::RunConvergenceRequest request;
+  request.set_problem(v1::STUDY_PROBLEM_FIELD);
+  request.add_integrators(v1::INTEGRATOR_RK4);
+  request.add_steps(8);
+  request.add_steps(16);
+  request.mutable_field()->set_seed(11);
+  v1::RunConvergenceResponse response;
+  const grpc::Status status = server.Run(request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(response.field_spec().dimension(), 3);
+  ASSERT_EQ(response.field_spec().terms_size(), 1);
+  EXPECT_EQ(response.field_spec().terms(0).kind(), v1::FIELD_KIND_CURL_NOISE);
+  EXPECT_EQ(response.field_spec().terms(0).curl().seed(), 11u);
+}
+
+// Curl noise with a sphere obstacle plus a wind, in 3D: the study runs, and
+// the field is still divergence-free, so every row has a volume error.
+TEST(RunConvergence, FieldSpecWithObstaclesAndAnalyticTermsRuns) {
+  StudiesServer server;
+  v1::RunConvergenceRequest request;
+  request.set_problem(v1::STUDY_PROBLEM_FIELD);
+  request.add_integrators(v1::INTEGRATOR_RK4);
+  request.set_reference(v1::REFERENCE_SELF);
+  for (int n : {16, 32, 64}) request.add_steps(n);
+  v1::FieldSpec* field = request.mutable_field_spec();
+  v1::FieldTerm* curl = field->add_terms();
+  curl->set_kind(v1::FIELD_KIND_CURL_NOISE);
+  v1::Shape* sphere = curl->mutable_curl()->mutable_obstacles()->add_shapes();
+  sphere->set_kind(v1::SHAPE_KIND_SPHERE);
+  sphere->mutable_center()->set_x(0.8);
+  sphere->set_radius(0.3);
+  v1::FieldTerm* wind = field->add_terms();
+  wind->set_kind(v1::FIELD_KIND_UNIFORM);
+  wind->mutable_velocity()->set_x(0.5);
+  v1::RunConvergenceResponse response;
+  const grpc::Status status = server.Run(request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_EQ(response.rows_size(), 3);
+  for (const v1::StudyRow& row : response.rows()) {
+    EXPECT_TRUE(row.has_volume_error()) << row.steps();
+  }
+  EXPECT_LT(response.rows(2).volume_error(), response.rows(0).volume_error());  // falls with h
+  EXPECT_EQ(response.field_spec().terms_size(), 2);
+}
+
 TEST(RunConvergence, DecayMapsInstabilitySkipsAndUnsetOrders) {
   StudiesServer server;
   v1::RunConvergenceRequest request;  // all integrators that apply
@@ -346,6 +431,56 @@ TEST(RunConvergenceValidation, BadInputsNameTheirField) {
     r.set_problem(v1::STUDY_PROBLEM_FIELD);
     r.mutable_field()->mutable_fbm()->set_octaves(50);
     ExpectError(server.Run(r, &response), kInvalid, "field.fbm.octaves");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(v1::STUDY_PROBLEM_FIELD);
+    r.mutable_field()->set_seed(1);
+    r.mutable_field_spec()->set_dimension(3);
+    ExpectError(server.Run(r, &response), kInvalid, "field, field_spec and session_id");
+  }
+  {
+    v1::RunConvergenceRequest r;  // the new field forms need the field problem
+    r.mutable_field_spec()->set_dimension(3);
+    ExpectError(server.Run(r, &response), kInvalid, "field_spec applies to problem");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(v1::STUDY_PROBLEM_OSCILLATOR);
+    r.set_field_time(1);
+    ExpectError(server.Run(r, &response), kInvalid, "field_time applies to problem");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(v1::STUDY_PROBLEM_FIELD);
+    r.mutable_field_spec()->set_dimension(4);
+    ExpectError(server.Run(r, &response), kInvalid, "field_spec.dimension");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(v1::STUDY_PROBLEM_FIELD);
+    r.mutable_field_spec()->add_terms()->set_kind(v1::FIELD_KIND_POINT_VORTEX);
+    r.mutable_field_spec()->mutable_terms(0)->set_core_radius(-1);
+    ExpectError(server.Run(r, &response), kInvalid, "field_spec.terms[0].core_radius");
+  }
+  {
+    v1::RunConvergenceRequest r;  // a 2D field is studied in its plane
+    r.set_problem(v1::STUDY_PROBLEM_FIELD);
+    r.mutable_field_spec()->set_dimension(2);
+    r.mutable_field_start()->set_z(0.5);
+    ExpectError(server.Run(r, &response), kInvalid, "field_start.z = 0.5 must be 0");
+  }
+  {
+    v1::RunConvergenceRequest r;
+    r.set_problem(v1::STUDY_PROBLEM_FIELD);
+    r.set_field_time(-2e9);
+    ExpectError(server.Run(r, &response), kInvalid, "field_time");
+  }
+  {
+    v1::RunConvergenceRequest r;  // this StudiesService hosts no sessions
+    r.set_problem(v1::STUDY_PROBLEM_FIELD);
+    r.set_session_id("s-0123456789ab");
+    ExpectError(server.Run(r, &response), grpc::StatusCode::FAILED_PRECONDITION, "no sessions");
   }
   {
     v1::RunConvergenceRequest r;  // leapfrog needs x'' = a; decay is first-order
