@@ -31,11 +31,11 @@ void SetVec3(v1::Vec3* out, double x, double y, double z) {
   out->set_z(z);
 }
 
+}  // namespace
+
 std::string Vec3Text(const v1::Vec3& v) {
   return absl::StrFormat("(%g, %g, %g)", v.x(), v.y(), v.z());
 }
-
-}  // namespace
 
 void AddFbmFlags(FlagSet& flags, FbmFlags* v) {
   flags.AddInt("octaves", &v->octaves, "fBm bands, [1, 12]", "N");

@@ -71,6 +71,9 @@ bool AnyFieldFlagSet(const FlagSet& flags);
 // (the server's default field).
 absl::Status BuildField(const FlagSet& flags, const FieldFlags& values, v1::FieldSpec* field);
 
+// "(x, y, z)", each %g.
+std::string Vec3Text(const v1::Vec3& v);
+
 // A one-line description of a field for people ("3D curl noise (seed 0,
 // 4 octaves, f0 0.5) + uniform (0, 0.5, 0)").
 std::string DescribeField(const v1::FieldSpec& field);

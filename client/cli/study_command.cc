@@ -28,7 +28,8 @@ std::string PlotTitle(const v1::RunConvergenceResponse& r, const v1::RunConverge
       return absl::StrFormat("stiff decay, lambda = %g /s, T = %.3g s",
                              q.has_decay_rate() ? q.decay_rate() : 50.0, r.duration());
     case v1::STUDY_PROBLEM_FIELD:
-      return absl::StrFormat("particle in curl noise, T = %.3g s", r.duration());
+      return absl::StrFormat("particle in %s, T = %.3g s", DescribeField(r.field_spec()),
+                             r.duration());
     default:
       return ProblemName(r.problem());
   }
@@ -40,7 +41,9 @@ struct ConvergeFlags {
   std::string steps;
   int32_t steps_min = 0, steps_max = 0, steps_count = 0;
   double laps = 1, duration = 1, decay_rate = 50;
-  CurlFlags curl;
+  FieldFlags field;
+  std::string session;
+  double field_time = 0;
   std::string start = "0,0,0";
   double newton_tolerance = 1e-10;
   int32_t newton_max_iterations = 20;
@@ -68,8 +71,17 @@ void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
   flags.AddDouble("duration", &f->duration, "oscillator, decay, field: simulated seconds",
                   "SECONDS", "problem default");
   flags.AddDouble("decay-rate", &f->decay_rate, "decay: lambda", "PER_SECOND");
-  AddCurlFlags(flags, &f->curl);
-  flags.AddString("start", &f->start, "field problem: start position", "X,Y,Z");
+  AddFieldFlags(flags, &f->field);
+  flags.AddString("session", &f->session,
+                  "field problem: study this live session's field as it is now (a copy; the "
+                  "session is not touched), from its current time",
+                  "ID");
+  flags.AddDouble("field-time", &f->field_time,
+                  "field problem: the field's time at the start (time-dependent fields)", "SECONDS",
+                  "0, or the session's time");
+  flags.AddString("start", &f->start,
+                  "field problem: start position (2D: z must be 0)", "X,Y,Z",
+                  "the origin, or the centre of the session's domain box");
   flags.AddDouble("newton-tolerance", &f->newton_tolerance,
                   "backward-euler and implicit-midpoint Newton tolerance", "TOL", "server default");
   flags.AddInt("newton-max-iterations", &f->newton_max_iterations,
@@ -137,9 +149,27 @@ absl::Status BuildConvergenceRequest(const FlagSet& flags, const ConvergeFlags& 
   if (flags.IsSet("laps")) request->set_laps(f.laps);
   if (flags.IsSet("duration")) request->set_duration(f.duration);
   if (flags.IsSet("decay-rate")) request->set_decay_rate(f.decay_rate);
-  if (*problem == v1::STUDY_PROBLEM_FIELD || AnyCurlFlagSet(flags)) {
-    if (absl::Status s = BuildCurl(flags, f.curl, 3, request->mutable_field()); !s.ok()) return s;
+  const bool field = *problem == v1::STUDY_PROBLEM_FIELD;
+  for (const auto& [set, what] :
+       {std::pair<bool, const char*>{AnyFieldFlagSet(flags),
+                                     "the field flags (--field, --octaves, ...) apply"},
+        {flags.IsSet("session"), "--session applies"},
+        {flags.IsSet("field-time"), "--field-time applies"},
+        {flags.IsSet("start"), "--start applies"}}) {
+    if (set && !field) return absl::InvalidArgumentError(absl::StrCat(what, " to --problem field only"));
   }
+  if (flags.IsSet("session")) {
+    if (AnyFieldFlagSet(flags)) {
+      return absl::InvalidArgumentError(
+          "--session studies the session's own field; drop the field flags");
+    }
+    request->set_session_id(f.session);
+  } else if (AnyFieldFlagSet(flags)) {
+    if (absl::Status s = BuildField(flags, f.field, request->mutable_field_spec()); !s.ok()) {
+      return s;
+    }
+  }
+  if (flags.IsSet("field-time")) request->set_field_time(f.field_time);
   if (flags.IsSet("start")) {
     absl::StatusOr<v1::Vec3> start = ParseVec3("start", f.start);
     if (!start.ok()) return start.status();
@@ -281,6 +311,13 @@ void PrintOrders(std::ostream& out, const v1::RunConvergenceResponse& response) 
 void PrintStudy(std::ostream& out, const v1::RunConvergenceRequest& request,
                 const v1::RunConvergenceResponse& response) {
   out << PlotTitle(response, request) << ": " << FormatNumber(response.duration()) << " s per row";
+  if (response.problem() == v1::STUDY_PROBLEM_FIELD) {
+    out << " from " << Vec3Text(response.field_start());
+    if (!request.session_id().empty() || response.field_time() != 0) {
+      out << " at t = " << FormatNumber(response.field_time()) << " s";
+    }
+    if (!request.session_id().empty()) out << " (session " << request.session_id() << ")";
+  }
   if (response.reference() == v1::REFERENCE_SELF) {
     out << ", self-convergence (each row against its integrator at half the step)";
   } else if (response.reference_steps() > 0) {
@@ -311,7 +348,10 @@ int RunConverge(CommandContext& ctx, const Args& args) {
   }
 
   v1::RunConvergenceResponse response;
-  auto stub = v1::Studies::NewStub(ctx.Channel());
+  // A session's field is read where the session lives (its owner).
+  auto stub = v1::Studies::NewStub(request.session_id().empty()
+                                       ? ctx.Channel()
+                                       : ctx.SessionChannel(request.session_id()));
   grpc::Status status = ctx.CallWithProgress(
       "running study", *stub, &v1::Studies::Stub::RunConvergence, request, &response);
   if (!status.ok()) return ctx.RpcError(status);

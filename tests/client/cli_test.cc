@@ -346,6 +346,10 @@ TEST_F(CliTest, BadUsageExits2WithAHelpfulMessage) {
       {{"lic"}, "--out FILE.png is required"},
       {{"converge", "--problem", "pendulum"}, "--problem: unknown value 'pendulum'"},
       {{"converge", "--plot", "x.pdf"}, "must end in .svg or .png"},
+      {{"converge", "--problem", "circle", "--octaves", "2"}, "to --problem field only"},
+      {{"converge", "--problem", "oscillator", "--start", "1,0,0"}, "--start applies"},
+      {{"converge", "--problem", "field", "--session", "s-1", "--field", "rotation"},
+       "drop the field flags"},
       {{"render", "s-1", "--out", "x.png", "--axis", "w"}, "--axis"},
       {{"--timeout", "0", "health"}, "--timeout must be > 0"},
   };
@@ -812,6 +816,44 @@ TEST_F(CliTest, ConvergePrintsTheTableAndObservedOrders) {
   for (const v1::IntegratorSummary& s : response.summaries()) {
     EXPECT_FALSE(s.skipped()) << v1::Integrator_Name(s.integrator());
   }
+}
+
+// Any field (--field, --dimension, the curl and analytic flags) and a live
+// session's field (--session), for the field problem.
+TEST_F(CliTest, ConvergeStudiesAnyFieldAndALiveSessionsField) {
+  Result r = Run({"--json", "converge", "--problem", "field", "--field", "rotation",
+                  "--dimension", "2", "--angular-rate", "1.5", "--start", "1,0,0", "--duration",
+                  "2", "--steps", "32,64,128", "--integrators", "midpoint,rk4"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  v1::RunConvergenceResponse response = ParseJson<v1::RunConvergenceResponse>(r.out);
+  EXPECT_EQ(response.field_spec().dimension(), 2);
+  ASSERT_EQ(response.field_spec().terms_size(), 1);
+  EXPECT_EQ(response.field_spec().terms(0).rate(), 1.5);
+  ASSERT_EQ(response.summaries_size(), 2);
+  EXPECT_NEAR(response.summaries(1).observed_order(), 4, 0.1);
+  r = Run({"converge", "--problem", "field", "--field", "rotation", "--dimension", "2",
+           "--start", "1,0,0", "--steps", "16,32", "--integrators", "rk4"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("particle in 2D rotation 1 rad/s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("from (1, 0, 0)"), std::string::npos) << r.out;
+
+  r = Run({"--json", "session", "create", "--dimension", "2", "--octaves", "2", "--state",
+           "paused", "--domain-box", "0,0,0:2,4,0"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::Session session = ParseJson<v1::Session>(r.out);
+  ASSERT_EQ(Run({"session", "step", session.id(), "--steps", "5"}).code, 0);
+  r = Run({"converge", "--problem", "field", "--session", session.id(), "--steps", "16,32",
+           "--integrators", "rk4"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  // The session's field, from its domain box's centre, at its time.
+  EXPECT_NE(r.out.find("particle in 2D curl noise (seed 0, 2 octaves"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("from (1, 2, 0) at t = 0.05 s (session " + session.id() + ")"),
+            std::string::npos)
+      << r.out;
+  r = Run({"converge", "--problem", "field", "--session", "s-000000000000"});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("NOT_FOUND"), std::string::npos) << r.err;
 }
 
 TEST_F(CliTest, ConvergeDrawsWorkPrecisionCurvesAndShowsTheGeometryColumns) {
