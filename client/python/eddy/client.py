@@ -251,6 +251,9 @@ class Convergence:
             asymptotic rows), ``order_ci_low``, ``order_ci_high`` (its 95%
             interval), ``order_r2``, ``nominal_order``, ``rows_used``,
             ``note``...
+        field, field_start, field_time: the field problem's field (an
+            ``eddy.v1.FieldSpec`` with eddyd's defaults filled in), start
+            point and start time; None for the other problems.
         response: the ``eddy.v1.RunConvergenceResponse`` message.
     """
 
@@ -260,6 +263,11 @@ class Convergence:
         self.duration = response.duration
         self.rows = [_message_dict(r) for r in response.rows]
         self.summaries = [_message_dict(s) for s in response.summaries]
+        # The field problem: what was studied (FieldSpec), from where and when.
+        self.field = response.field_spec if response.HasField("field_spec") else None
+        start = response.field_start
+        self.field_start = (start.x, start.y, start.z) if self.field else None
+        self.field_time = response.field_time if self.field else None
 
     def observed_order(self, integrator: str) -> Optional[float]:
         """The fitted order of `integrator` ("rk4"...), or None."""
@@ -635,11 +643,20 @@ class Client:
                         field_start: Optional[Sequence[float]] = None,
                         sweep: Optional[Tuple[int, int, int]] = None,
                         reference: Optional[str] = None,
+                        session_id: Optional[str] = None,
+                        field_time: Optional[float] = None,
                         timeout: Optional[float] = 600.0) -> Convergence:
         """Measures integrators' errors and observed orders on a problem:
-        "circle", "oscillator", "decay" or "field" (a particle in the 3D
-        curl noise ``field``, from ``field_start``). Unset: every applicable
+        "circle", "oscillator", "decay" or "field" (a particle advected by
+        ``field`` from ``field_start``). Unset: every applicable
         integrator, eddyd's default step counts.
+
+        The field problem's ``field`` is any field, as ``create_session``
+        takes it (2D or 3D, obstacles, sums of terms); or ``session_id``
+        names a live session whose field is studied as it is now, from its
+        domain box's centre at its current time (a copy: the session is not
+        touched). ``field_time`` is the field's time at the start.
+        ``Convergence.field`` is the FieldSpec that was studied.
 
         ``sweep=(min, max, count)`` asks for a geometric sweep of step
         counts instead of ``steps`` (e.g. ``(16, 16384, 11)``). Each row's
@@ -663,12 +680,16 @@ class Client:
             if value is not None:
                 setattr(r, name, value)
         if field is not None:
-            terms = field_spec(field).terms
-            if len(terms) != 1 or terms[0].kind != types_pb2.FIELD_KIND_CURL_NOISE:
-                raise ValueError("a study's field is one curl-noise term (eddy.curl_noise)")
-            r.field.CopyFrom(terms[0].curl)
+            r.field_spec.CopyFrom(field_spec(field))
         if field_start is not None:
             r.field_start.CopyFrom(_vec3(field_start, "field_start"))
+        if field_time is not None:
+            r.field_time = field_time
+        if session_id is not None:
+            # The session's field is read where the session lives.
+            r.session_id = session_id
+            return Convergence(self._unary(_routing.session_target(self.target, session_id),
+                                           "Studies", "RunConvergence", r, timeout))
         return Convergence(self._stateless("Studies", "RunConvergence", r, timeout))
 
     def __repr__(self) -> str:

@@ -134,3 +134,34 @@ def test_a_geometric_sweep_classifies_rows_and_brackets_the_orders(client):
         client.run_convergence("circle", sweep=(1, 4, 10))
     assert e.value.code == grpc.StatusCode.INVALID_ARGUMENT
     assert "would repeat" in e.value.message
+
+
+def test_a_study_of_any_field_and_of_a_live_sessions_field(client):
+    # The 2D rotation from (1, 0): midpoint's N-step map has det
+    # (1 + (wh)^4/4)^N, so its volume error is that minus 1.
+    study = client.run_convergence("field", integrators=["midpoint", "rk4"],
+                                   steps=[32, 64, 128], duration=2,
+                                   field=eddy.rotation(1.5, dimension=2), field_start=(1, 0, 0))
+    assert study.field.dimension == 2
+    assert study.field_start == (1, 0, 0)
+    assert study.observed_order("rk4") == pytest.approx(4, abs=0.1)
+    for r in study.rows:
+        if r["integrator"] == "midpoint":
+            x = 1.5 * r["h"]
+            assert r["volume_error"] == pytest.approx((1 + x ** 4 / 4) ** r["steps"] - 1,
+                                                      rel=1e-6)
+    # A paused session's field, at its time, from its domain box's centre.
+    session = client.create_session(particles=64, run_state="paused",
+                                    field=eddy.curl_noise(octaves=2, frequency=0.5,
+                                                          time_scale=2, dimension=2),
+                                    domain_box=((0, 0, 0), (2, 4, 0)))
+    info = session.step(10)
+    study = client.run_convergence("field", integrators=["rk4"], steps=[16, 32],
+                                   session_id=session.id, reference="self")
+    assert study.field == info.config.field
+    assert study.field_start == (1, 2, 0)
+    assert study.field_time == pytest.approx(info.time)
+    assert session.info().state_hash == info.state_hash  # untouched
+    with pytest.raises(eddy.Error) as e:
+        client.run_convergence("field", session_id="s-000000000000")
+    assert e.value.code == grpc.StatusCode.NOT_FOUND
