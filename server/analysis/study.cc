@@ -221,6 +221,12 @@ const double kClosedFormBlowUpRadius = kBlowUpFactor * 1.0;
 struct HarmonicObserver {
   bool circle_xy = false;  // state is (x, y), not (q, v)
   bool energy = false;     // drift is energy (oscillator), else radius
+  bool path_from_qv = false;  // the circle run as (q, v) = (x, −y): paths show (x, y)
+
+  void AppendPath(const State<2>& y, std::vector<double>* path) const {
+    path->push_back(y[0]);
+    path->push_back(path_from_qv ? -y[1] : y[1]);
+  }
 
   bool Compared(int64_t) const { return true; }
   double Error(int64_t, double t, const State<2>& y) const {
@@ -239,6 +245,7 @@ struct HarmonicObserver {
 
 struct DecayObserver {
   double lambda;
+  void AppendPath(const State<1>& y, std::vector<double>* path) const { path->push_back(y[0]); }
   bool Compared(int64_t) const { return true; }
   double Error(int64_t, double t, const State<1>& y) const {
     return std::abs(y[0] - std::exp(-lambda * t));
@@ -265,6 +272,9 @@ struct FieldObserver {
   bool HasInvariant() const { return false; }
   double Drift(const State<3>&) const { return 0; }
   bool Blown(const State<3>& y) const { return OutsideBall(y, reference->front(), blow_up_radius); }
+  void AppendPath(const State<3>& y, std::vector<double>* path) const {
+    path->insert(path->end(), y.c.begin(), y.c.end());
+  }
 };
 
 // Self-convergence: the row's states against its 2N-step twin's, stored
@@ -275,6 +285,9 @@ struct SelfObserver {
   Inner inner;
   const std::vector<State<M>>* twin;
   int64_t valid;
+  void AppendPath(const State<M>& y, std::vector<double>* path) const {
+    inner.AppendPath(y, path);
+  }
   bool Compared(int64_t k) const { return k < valid; }
   double Error(int64_t k, double, const State<M>& y) const {
     return Norm(y - (*twin)[static_cast<size_t>(k)]);
@@ -283,6 +296,37 @@ struct SelfObserver {
   double Drift(const State<M>& y) const { return inner.Drift(y); }
   bool Blown(const State<M>& y) const { return inner.Blown(y); }
 };
+
+// How a row runs: against its 2N-step twin (kSelf), and whether it keeps
+// its path (StudyConfig::record_paths).
+struct RowOptions {
+  bool self = false;
+  bool record_path = false;
+};
+
+// The row's states y_0..y_N in the problem's coordinates (Inner::AppendPath),
+// up to its last finite state inside the blow-up ball (the state a blown
+// row reports); a separate run of the same steps, so the row's own timing
+// is unaffected. False if cancelled.
+template <int M, typename MakeStepper, typename Inner>
+bool RecordPath(int64_t n, double duration, const State<M>& y0, const MakeStepper& make_stepper,
+                const Inner& inner, const std::function<bool()>& should_cancel,
+                std::vector<double>* path) {
+  path->reserve(static_cast<size_t>((n + 1) * M));
+  inner.AppendPath(y0, path);
+  const double h = duration / static_cast<double>(n);
+  auto step = make_stepper();
+  State<M> y = y0;
+  for (int64_t k = 1; k <= n; ++k) {
+    NewtonReport ignored;
+    step(static_cast<double>(k - 1) * h, &y, h, &ignored);
+    if (!IsFinite(y)) break;
+    inner.AppendPath(y, path);
+    if (inner.Blown(y)) break;
+    if ((k & kCancelPollMask) == 0 && Cancelled(should_cancel)) return false;
+  }
+  return true;
+}
 
 // Runs 2n steps and keeps every second state (n + 1 of them, the start
 // first); stops at the first state that is not finite or blown. Returns
@@ -310,10 +354,16 @@ int64_t RecordTwin(int64_t n, double duration, const State<M>& y0, const MakeSte
 // A row against the problem's own observer, or (self) against its twin;
 // false if cancelled.
 template <int M, typename MakeStepper, typename MakeBack, typename Inner>
-bool RunRowWith(bool self, Integrator integrator, int64_t n, double duration, const State<M>& y0,
-                const MakeStepper& make_stepper, const MakeBack& make_back, const Inner& inner,
-                double fd_delta, const std::function<bool()>& should_cancel, StudyRow* row) {
-  if (!self) {
+bool RunRowWith(const RowOptions& options, Integrator integrator, int64_t n, double duration,
+                const State<M>& y0, const MakeStepper& make_stepper, const MakeBack& make_back,
+                const Inner& inner, double fd_delta, const std::function<bool()>& should_cancel,
+                StudyRow* row) {
+  if (options.record_path) {
+    if (!RecordPath<M>(n, duration, y0, make_stepper, inner, should_cancel, &row->path)) {
+      return false;
+    }
+  }
+  if (!options.self) {
     return RunRow<M>(integrator, n, duration, y0, make_stepper, make_back, inner, fd_delta,
                      should_cancel, row);
   }
@@ -631,7 +681,7 @@ bool RunPaths(const StudyConfig& config, Integrator integrator, int64_t n, doubl
             const FieldReference& reference, int64_t reference_points,
             const std::function<bool()>& should_cancel, StudyRow* row) {
   const NewtonOptions& newton = config.newton;
-  const bool self = config.reference == StudyReference::kSelf;
+  const RowOptions self{config.reference == StudyReference::kSelf, config.record_paths};
   switch (config.problem) {
     case StudyProblem::kCircle:
       if (IsSecondOrderOnly(integrator)) {
@@ -639,7 +689,8 @@ bool RunPaths(const StudyConfig& config, Integrator integrator, int64_t n, doubl
         return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
                              HarmonicSecondOrderStepper(integrator, newton),
                              HarmonicSecondOrderStepper(integrator, newton, /*adjoint=*/true),
-                             HarmonicObserver{}, /*fd_delta=*/1.0, should_cancel, row);
+                             HarmonicObserver{false, false, /*path_from_qv=*/true},
+                             /*fd_delta=*/1.0, should_cancel, row);
       } else {
         return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
                              FirstOrderStepper<2>(integrator, newton, CircleRhs, CircleJacobian),
@@ -884,12 +935,23 @@ absl::StatusOr<StudyResult> RunConvergenceStudy(const StudyConfig& config,
     // Each row runs forward, back (reversibility), once more for its
     // timing (the repeats within 0.1 ms are bounded by time) and twice for its
     // volume; self: and its 2N-step twin.
-    per_integrator += (self ? kPassesPerRow + 2 : kPassesPerRow) * RowSteps(config, n);
+    per_integrator += (kPassesPerRow + (self ? 2 : 0) + (config.record_paths ? 1 : 0)) *
+                      RowSteps(config, n);
     finest = std::max<int64_t>(finest, n);
   }
   const int64_t refinement = self ? 1 : kReferenceRefinement;
   const int64_t reference_steps = config.problem == StudyProblem::kField ? refinement * finest : 0;
   const int64_t total = applicable * per_integrator + reference_steps;
+  if (config.record_paths) {
+    int64_t states = 0;
+    for (int n : config.steps) states += applicable * (RowSteps(config, n) + 1);
+    if (states > kMaxPathStates) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "record_paths: the rows' paths would hold ", states, " states (", applicable,
+          " integrator(s), every step of every row, the start included); at most ",
+          kMaxPathStates, ": fewer or smaller step counts"));
+    }
+  }
   if (total > config.max_total_steps) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "the study needs ", total, " steps (", applicable, " integrator(s) x ", per_integrator,

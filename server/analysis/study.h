@@ -132,7 +132,15 @@ struct StudyConfig {
   // Whether the field is divergence-free, so that its exact flow keeps
   // volume and volume_error means something (false: rows leave it unset).
   bool field_divergence_free = true;
+  // Also keep every row's path (StudyRow::path): one more run of its steps
+  // (counted against max_total_steps). At most kMaxPathStates states over
+  // all rows, else INVALID_ARGUMENT before any work.
+  bool record_paths = false;
 };
+
+// The most states record_paths returns in one study (with the field's 3
+// coordinates, 2.4 MB of doubles).
+inline constexpr int64_t kMaxPathStates = 100'000;
 
 // One (integrator, step count) run. Every number is finite (see Blow-up
 // in the overview).
@@ -208,6 +216,12 @@ struct StudyRow {
   // Where the row stands in its integrator's sweep (order_fit.h): only
   // kAsymptotic rows enter the observed order. kNone: unstable.
   Regime regime = Regime::kNone;
+  // With StudyConfig::record_paths: the states y_0 (the start), y_1, ...
+  // flattened, in the problem's coordinates: kCircle (x, y) (also for the
+  // second-order integrators, which run (q, v) = (x, −y)), kOscillator
+  // (x, v), kDecay (y), kField (x, y, z). A row that blew up ends at its
+  // last finite state (inside the blow-up ball, or the first outside it).
+  std::vector<double> path;
 };
 
 // Per-integrator outcome.

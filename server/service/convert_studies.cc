@@ -135,6 +135,7 @@ absl::StatusOr<StudyRequest> StudyRequestFromProto(const v1::RunConvergenceReque
                         EnumFromProto(kStudyReferenceTable, request.reference(), "reference",
                                       StudyReference::kDefault));
   config.max_total_steps = limits.max_study_steps;
+  config.record_paths = request.record_paths();
   EDDY_RETURN_IF_ERROR(FieldFromRequest(request, session, &out));
   return out;
 }
@@ -180,6 +181,7 @@ void StudyResultToProto(const StudyResult& result, const StudyRequest& request,
     out->set_newton_failures(row.newton_failures);
     if (row.blow_up_step.has_value()) out->set_blow_up_step(*row.blow_up_step);
     // kNone (an unstable row) is the proto's REGIME_UNSPECIFIED.
+    out->mutable_path()->Add(row.path.begin(), row.path.end());
     out->set_regime(row.regime == Regime::kNone ? v1::REGIME_UNSPECIFIED
                                                 : EnumToProto(kRegimeTable, row.regime));
   }

@@ -488,6 +488,96 @@ TEST(StudyCircle, ForwardEulerRadiusMatchesClosedForm) {
   EXPECT_FALSE(r.rows[1].blow_up_step.has_value());  // 32 per lap: radius 5.6
 }
 
+// record_paths: every state of the row, in the problem's coordinates. On
+// the circle forward Euler multiplies (x + iy) by (1 + ih) each step, so
+// y_k = (1 + h²)^(k/2) (cos kθ, sin kθ), θ = atan h; symplectic Euler runs
+// (q, v) = (x, −y) with q' = q + h v, v' = v − h q'; and the last state is
+// the one whose error the row reports.
+TEST(StudyPaths, CirclePathsFollowTheStepMapsAndEndAtTheReportedState) {
+  StudyConfig config;
+  config.problem = StudyProblem::kCircle;
+  config.integrators = {Integrator::kForwardEuler, Integrator::kSymplecticEuler};
+  config.steps = {16};
+  config.laps = 3;  // forward Euler's spiral leaves the ball: radius 31 > 10
+  config.record_paths = true;
+  const StudyResult r = MustRun(config);
+  ASSERT_EQ(r.rows.size(), 2u);
+  const StudyRow& euler = r.rows[0];
+  ASSERT_TRUE(euler.blow_up_step.has_value());
+  ASSERT_EQ(euler.path.size(), 2 * static_cast<size_t>(*euler.blow_up_step + 1));
+  const double h = euler.h, theta = std::atan(h);
+  for (size_t k = 0; 2 * k < euler.path.size(); ++k) {
+    const double radius = std::pow(1 + h * h, k / 2.0);
+    // k rounded products: a few ε per step, relative to the radius.
+    EXPECT_NEAR(euler.path[2 * k], radius * std::cos(k * theta), 1e-13 * radius * (k + 1)) << k;
+    EXPECT_NEAR(euler.path[2 * k + 1], radius * std::sin(k * theta), 1e-13 * radius * (k + 1))
+        << k;
+  }
+  const StudyRow& symplectic = r.rows[1];
+  ASSERT_EQ(symplectic.path.size(), 2 * static_cast<size_t>(symplectic.steps + 1));
+  double q = 1, v = 0;
+  for (size_t k = 0; 2 * k < symplectic.path.size(); ++k) {
+    EXPECT_NEAR(symplectic.path[2 * k], q, 1e-13) << k;
+    EXPECT_NEAR(symplectic.path[2 * k + 1], -v, 1e-13) << k;
+    q += h * v;
+    v -= h * q;
+  }
+  const size_t end = symplectic.path.size() - 2;
+  const double t = r.duration;
+  EXPECT_DOUBLE_EQ(std::hypot(symplectic.path[end] - std::cos(t),
+                              symplectic.path[end + 1] - std::sin(t)),
+                   symplectic.final_error);
+  // Without record_paths, no path.
+  config.record_paths = false;
+  EXPECT_TRUE(MustRun(config).rows[1].path.empty());
+}
+
+TEST(StudyPaths, DecayAndFieldPathsHaveOneAndThreeCoordinates) {
+  StudyConfig config;
+  config.problem = StudyProblem::kDecay;
+  config.decay_rate = 2;
+  config.integrators = {Integrator::kForwardEuler};
+  config.steps = {8};
+  config.record_paths = true;
+  StudyResult r = MustRun(config);
+  ASSERT_EQ(r.rows[0].path.size(), 9u);
+  for (size_t k = 0; k < 9; ++k) {
+    EXPECT_NEAR(r.rows[0].path[k], std::pow(1 - 2 * r.rows[0].h, k), 1e-15) << k;
+  }
+  config.problem = StudyProblem::kField;
+  config.field_velocity = [](double, const double x[3], double v[3], double jac[3][3]) {
+    v[0] = 1;  // x' = (1, 0, 0): x_k = x_0 + k h
+    v[1] = v[2] = 0;
+    if (jac != nullptr) {
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) jac[i][j] = 0;
+      }
+    }
+    (void)x;
+  };
+  config.field_start = {0.5, 2, 3};
+  r = MustRun(config);
+  ASSERT_EQ(r.rows[0].path.size(), 27u);
+  for (size_t k = 0; k < 9; ++k) {
+    EXPECT_DOUBLE_EQ(r.rows[0].path[3 * k], 0.5 + k * r.rows[0].h) << k;
+    EXPECT_EQ(r.rows[0].path[3 * k + 1], 2);
+    EXPECT_EQ(r.rows[0].path[3 * k + 2], 3);
+  }
+}
+
+TEST(StudyPaths, TooManyStatesIsInvalidArgumentBeforeAnyWork) {
+  StudyConfig config;
+  config.problem = StudyProblem::kOscillator;
+  config.integrators = {Integrator::kRk4, Integrator::kMidpoint};
+  config.steps = {50'000};  // 2 × 50,001 states > 100,000
+  config.record_paths = true;
+  const absl::StatusOr<StudyResult> r = RunConvergenceStudy(config);
+  ASSERT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("100002 states"), std::string::npos) << r.status();
+  config.steps = {49'998};  // 99,998 states: accepted
+  EXPECT_TRUE(RunConvergenceStudy(config).ok());
+}
+
 // One-step area factors on x'' = -x: symplectic maps 1; forward Euler
 // 1 + h²; backward Euler 1 / (1 + h²); midpoint |1 + ih - h²/2|² = 1 + h⁴/4;
 // implicit midpoint |(1 + ih/2) / (1 - ih/2)|² = 1 (the Cayley transform of

@@ -161,6 +161,36 @@ TEST(RunConvergence, FieldSpecStudiesA2DFieldInItsPlane) {
   }
 }
 
+// record_paths: the rows' states reach the client; RK4's circle path stays
+// on the unit circle to its O(h^4) error, its last point is where its error
+// is measured, and the state cap is an INVALID_ARGUMENT naming the field.
+TEST(RunConvergence, RecordPathsReturnsEveryRowsStates) {
+  StudiesServer server;
+  v1::RunConvergenceRequest request;
+  request.add_integrators(v1::INTEGRATOR_RK4);
+  request.add_steps(32);
+  request.set_record_paths(true);
+  v1::RunConvergenceResponse response;
+  grpc::Status status = server.Run(request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  const v1::StudyRow& row = response.rows(0);
+  ASSERT_EQ(row.path_size(), 2 * 33);
+  EXPECT_EQ(row.path(0), 1);
+  EXPECT_EQ(row.path(1), 0);
+  for (int k = 0; k <= 32; ++k) {
+    // RK4's step scales the radius by |R(ih)| ≈ 1 − h⁶/144: 32 steps of
+    // h = 2π/32 lose 1.3e-5.
+    EXPECT_NEAR(std::hypot(row.path(2 * k), row.path(2 * k + 1)), 1, 2e-5) << k;
+  }
+  const double t = response.duration();
+  EXPECT_DOUBLE_EQ(std::hypot(row.path(64) - std::cos(t), row.path(65) - std::sin(t)),
+                   row.final_error());
+  request.clear_steps();
+  request.add_steps(200'000);
+  status = server.Run(request, &response);
+  ExpectError(status, grpc::StatusCode::INVALID_ARGUMENT, "record_paths");
+}
+
 // The old 3D curl-noise `field` is echoed as a one-term FieldSpec.
 TEST(RunConvergence, CurlNoiseFieldIsEchoedAsAFieldSpec) {
   StudiesServer server;
