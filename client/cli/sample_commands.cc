@@ -3,6 +3,7 @@
 // flags -> query (the request and how to show its answer) -> call -> output.
 
 #include <cmath>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -33,7 +34,10 @@ struct NoiseFlags {
 };
 
 void AddNoiseFlags(FlagSet& flags, NoiseFlags* f) {
-  flags.AddString("kind", &f->kind, "perlin or fbm (any fBm flag implies fbm)", "KIND");
+  flags.AddString("kind", &f->kind,
+                  "perlin, fbm (any fBm flag implies fbm) or nearest (each point the linear "
+                  "function of its nearest lattice point's gradient: no interpolation)",
+                  "KIND");
   flags.AddInt("dimension", &f->dimension, "2, 3 or 4 (3D + time)", "D");
   flags.AddInt("seed", &f->seed, "noise seed; 0 = Perlin's reference permutation");
   AddFbmFlags(flags, &f->fbm);
@@ -60,10 +64,22 @@ absl::Status BuildNoiseQuery(const FlagSet& flags, const NoiseFlags& f, NoiseQue
     return absl::InvalidArgumentError(
         absl::StrCat("--dimension must be 2, 3 or 4, got ", f.dimension));
   }
-  if (f.kind != "perlin" && f.kind != "fbm") {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--kind: unknown value '", f.kind, "'; expected perlin or fbm"));
+  static constexpr std::pair<const char*, v1::NoiseKind> kKinds[] = {
+      {"perlin", v1::NOISE_KIND_PERLIN},
+      {"fbm", v1::NOISE_KIND_FBM},
+      {"nearest", v1::NOISE_KIND_NEAREST_GRADIENT}};
+  v1::NoiseKind kind = v1::NOISE_KIND_UNSPECIFIED;
+  for (const auto& [name, value] : kKinds) {
+    if (f.kind == name) kind = value;
   }
+  if (kind == v1::NOISE_KIND_UNSPECIFIED) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--kind: unknown value '", f.kind, "'; expected perlin, fbm or nearest"));
+  }
+  if (kind == v1::NOISE_KIND_NEAREST_GRADIENT && AnyFbmFlagSet(flags)) {
+    return absl::InvalidArgumentError("--kind nearest takes no fBm flags (it is one octave)");
+  }
+  if (kind == v1::NOISE_KIND_PERLIN && AnyFbmFlagSet(flags)) kind = v1::NOISE_KIND_FBM;
   if (!render::ParseColorMap(f.colormap, &q->map)) {
     return absl::InvalidArgumentError(
         absl::StrCat("--colormap: unknown value '", f.colormap, "'; expected gray or viridis"));
@@ -75,8 +91,7 @@ absl::Status BuildNoiseQuery(const FlagSet& flags, const NoiseFlags& f, NoiseQue
     q->range = *range;
   }
   v1::SampleNoiseRequest& r = q->request;
-  const bool fbm = f.kind == "fbm" || AnyFbmFlagSet(flags);
-  r.set_kind(fbm ? v1::NOISE_KIND_FBM : v1::NOISE_KIND_PERLIN);
+  r.set_kind(kind);
   r.set_dimension(f.dimension);
   r.set_seed(f.seed);
   r.set_gradient(f.gradient);
@@ -135,7 +150,10 @@ std::vector<SampleColumn> NoiseColumns(const NoiseQuery& q, const v1::SampleNois
 std::string NoiseSummary(const NoiseQuery& q, const v1::SampleNoiseResponse& r) {
   const ValueStats stats = NoiseStats(r);
   return absl::StrFormat("%d %s samples%s: min %.4f, mean %.4f, max %.4f", r.count(),
-                         q.request.kind() == v1::NOISE_KIND_FBM ? "fBm" : "Perlin",
+                         q.request.kind() == v1::NOISE_KIND_FBM ? "fBm"
+                         : q.request.kind() == v1::NOISE_KIND_NEAREST_GRADIENT
+                             ? "nearest-gradient"
+                             : "Perlin",
                          q.where.is_grid ? " on a " + GridText(q.where) : "", stats.lo, stats.mean,
                          stats.hi);
 }

@@ -50,6 +50,24 @@ class Perlin4Sampler {
   Permutation perm_;
 };
 
+template <int D>
+class NearestGradientSampler {
+ public:
+  explicit NearestGradientSampler(uint64_t seed) : perm_(seed) {}
+  double operator()(const double* x, double* gradient) const {
+    std::array<double, D> p, g;
+    for (int k = 0; k < D; ++k) p[k] = x[k];
+    const double value = NearestGradientNoise<D>(perm_, p, gradient != nullptr ? &g : nullptr);
+    if (gradient != nullptr) {
+      for (int k = 0; k < D; ++k) gradient[k] = g[k];
+    }
+    return value;
+  }
+
+ private:
+  Permutation perm_;
+};
+
 // FbmNoise4: values on plain doubles; gradients from Jet1 (the same value
 // arithmetic).
 class Fbm4Sampler {
@@ -120,6 +138,10 @@ absl::Status SampleNoiseByKernel(const FbmParams& fbm, uint64_t seed, const Samp
 template <int D>
 absl::Status SampleNoiseD(const NoiseParams& params, const SampleSet& where, double* values,
                           double* gradients, const std::function<bool()>& should_cancel) {
+  if (params.kind == NoiseKind::kNearestGradient) {
+    return SampleWith(NearestGradientSampler<D>(params.seed), where, values, gradients,
+                      should_cancel);
+  }
   if constexpr (D == 4) {
     switch (params.kind) {
       case NoiseKind::kPerlin:
@@ -127,6 +149,8 @@ absl::Status SampleNoiseD(const NoiseParams& params, const SampleSet& where, dou
       case NoiseKind::kFbm:
         return SampleWith(Fbm4Sampler(params.fbm, params.seed), where, values, gradients,
                           should_cancel);
+      case NoiseKind::kNearestGradient:
+        break;  // above
     }
     return absl::InternalError("SampleNoise: unknown noise kind");
   } else {
@@ -259,6 +283,7 @@ absl::Status ValidateNoiseParams(const NoiseParams& params, const std::string& p
   EDDY_RETURN_IF_ERROR(CheckIntRange(prefix + "dimension", params.dimension, 2, 4));
   switch (params.kind) {
     case NoiseKind::kPerlin:
+    case NoiseKind::kNearestGradient:
       return absl::OkStatus();
     case NoiseKind::kFbm:
       return ValidateFbmParams(params.fbm, prefix + "fbm.");

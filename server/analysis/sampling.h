@@ -63,6 +63,9 @@ struct SampleSet {
 enum class NoiseKind {
   kPerlin,  // one octave of Perlin noise at unit frequency
   kFbm,     // fBm bands (FbmParams) of Perlin noise
+  // Unit frequency, no interpolation: NearestGradientNoise (noise.h), the
+  // lecture's "nearest-neighbor linear gradients"; discontinuous.
+  kNearestGradient,
 };
 
 struct NoiseParams {

@@ -195,6 +195,51 @@ inline S Noise(const Permutation& p, const std::array<S, D>& x,
   }
 }
 
+// NearestGradientNoise<D>: the first step of Perlin's construction as the
+// lecture shows it, "nearest-neighbor linear gradients": at x, the linear
+// function g_p · (x − p) of the lattice point p nearest x (per axis the
+// cell's lower corner when the fraction is below 1/2, else the upper), with
+// the gradient g_p Noise<D> gives that corner (the same hash chain and
+// Grad2/3/4). Zero at lattice points, linear within each half-cell square,
+// discontinuous across the cells' mid-lines: what interpolating with a fade
+// smooths out. Near a lattice point it equals noise's first-order Taylor
+// expansion there, since every fade has f(0) = f'(0) = 0. If `gradient` is
+// not null, writes g_p (the derivative away from the mid-lines).
+template <int D>
+double NearestGradientNoise(const Permutation& p, const std::array<double, D>& x,
+                            std::array<double, D>* gradient = nullptr) {
+  using namespace noise_internal;
+  static_assert(D >= 2 && D <= 4, "noise is 2D, 3D or 4D");
+  std::array<double, D> offset;
+  int hash = 0;
+  for (int k = 0; k < D; ++k) {
+    double frac;
+    const int cell = Cell(x[k], &frac);
+    const int upper = frac >= 0.5 ? 1 : 0;
+    offset[k] = frac - upper;
+    hash = k == 0 ? cell + upper : p[hash] + cell + upper;  // p[p[X + i] + Y + j]...
+  }
+  hash = p[hash];
+  // The corner's gradient: Grad of the unit vectors (it is linear).
+  auto grad = [hash](const std::array<double, D>& v) {
+    if constexpr (D == 2) {
+      return Grad2(hash, v[0], v[1]);
+    } else if constexpr (D == 3) {
+      return Grad3(hash, v[0], v[1], v[2]);
+    } else {
+      return Grad4(hash, v[0], v[1], v[2], v[3]);
+    }
+  };
+  if (gradient != nullptr) {
+    for (int k = 0; k < D; ++k) {
+      std::array<double, D> e{};
+      e[k] = 1;
+      (*gradient)[k] = grad(e);
+    }
+  }
+  return grad(offset);
+}
+
 // Noise2, Noise3, Noise4 on GLM vectors (quintic fade): return the noise at
 // x and, if `gradient` is not null, write its analytic gradient. The values
 // equal the scalar forms' bit for bit: 2D and 4D run the scalar forms on

@@ -27,6 +27,7 @@ namespace eddy::service {
 inline constexpr EnumPair<v1::NoiseKind, NoiseKind> kNoiseKindTable[] = {
     {v1::NOISE_KIND_PERLIN, NoiseKind::kPerlin},
     {v1::NOISE_KIND_FBM, NoiseKind::kFbm},
+    {v1::NOISE_KIND_NEAREST_GRADIENT, NoiseKind::kNearestGradient},
 };
 inline constexpr EnumPair<v1::LicKernel, LicKernel> kLicKernelTable[] = {
     {v1::LIC_KERNEL_BOX, LicKernel::kBox},

@@ -341,6 +341,8 @@ TEST_F(CliTest, BadUsageExits2WithAHelpfulMessage) {
       {{"watch", "s-1", "--out", "x.txt"}, "use .ndjson, .csv, .bin, .pvd, .npz or .ply"},
       {{"watch", "s-1", "--out", "x.ply", "--frames", "2"}, "holds 1 snapshot"},
       {{"sample", "noise", "--grid", "12xq"}, "--grid"},
+      {{"sample", "noise", "--kind", "worley"}, "expected perlin, fbm or nearest"},
+      {{"sample", "noise", "--kind", "nearest", "--octaves", "3"}, "takes no fBm flags"},
       {{"sample", "noise", "--grid", "8x8x8", "--out", "x.png"}, "exactly two axes"},
       {{"sample", "velocity", "--bounds", "0,0"}, "--bounds"},
       {{"lic"}, "--out FILE.png is required"},
@@ -663,6 +665,13 @@ TEST_F(CliTest, SampleNoisePngIsTheGridSizeAndNotBlank) {
   r = Run({"sample", "noise", "--grid", "40x1x30", "--bounds", "0,0,0:4,0,3", "--out", slice});
   ASSERT_EQ(r.code, 0) << r.err;
   ExpectPicture(slice, 40, 30, 1);
+  // The lecture's first panel: nearest-neighbour linear gradients.
+  const std::string nearest = TempPath("nearest.png");
+  r = Run({"sample", "noise", "--kind", "nearest", "--dimension", "2", "--grid", "64x64",
+           "--bounds", "0,0:4,4", "--out", nearest});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("4096 nearest-gradient samples"), std::string::npos) << r.out;
+  ExpectPicture(nearest, 64, 64, 1);
 }
 
 // --range sets the PNG's colour scale; the summary used to print the range

@@ -369,3 +369,68 @@ TEST(Noise, NonFiniteCoordinatesHaveCellZeroAndNanNoise) {
 
 }  // namespace
 }  // namespace eddy
+
+namespace eddy {
+namespace {
+
+// The lecture's "nearest-neighbor linear gradients" against noise itself:
+// every fade has f(0) = f'(0) = 0, so at a lattice point p the noise's
+// analytic gradient is g_p, the corner's gradient; near p (within the
+// half-cell around it) the nearest-gradient noise is exactly g_p · (x − p).
+template <int D>
+void CheckNearestGradientAgainstNoiseAtLatticePoints() {
+  const Permutation perm(7);
+  SplitMix64 rng(11);
+  auto uniform = [&rng](double lo, double hi) { return lo + (hi - lo) * rng.NextDouble(); };
+  for (int trial = 0; trial < 200; ++trial) {
+    glm::vec<D, double> p;
+    std::array<double, D> x;
+    glm::vec<D, double> dx;
+    for (int k = 0; k < D; ++k) {
+      p[k] = std::floor(uniform(-300, 300));
+      dx[k] = uniform(-0.49, 0.49);
+      x[k] = p[k] + dx[k];
+    }
+    glm::vec<D, double> g;
+    EXPECT_EQ(Noise<D>(perm, p, &g), 0);  // noise vanishes at lattice points
+    std::array<double, D> gradient;
+    const double value = NearestGradientNoise<D>(perm, x, &gradient);
+    double expected = 0;
+    for (int k = 0; k < D; ++k) {
+      expected += g[k] * dx[k];
+      EXPECT_EQ(gradient[k], g[k]) << D << "D, trial " << trial << ", axis " << k;
+    }
+    // x = p + dx rounds dx by up to half an ulp of |p| <= 300 (3e-14).
+    EXPECT_NEAR(value, expected, 1e-12) << D << "D, trial " << trial;
+  }
+}
+
+TEST(NearestGradientNoise, IsTheCornerGradientsLinearFunctionIn2D3D4D) {
+  CheckNearestGradientAgainstNoiseAtLatticePoints<2>();
+  CheckNearestGradientAgainstNoiseAtLatticePoints<3>();
+  CheckNearestGradientAgainstNoiseAtLatticePoints<4>();
+}
+
+// Zero at lattice points, and discontinuous across a cell's mid-line:
+// the limits from either side are g_p · (x − p) and g_q · (x − q) for the
+// two different nearest points, while Perlin noise (any fade) is continuous.
+TEST(NearestGradientNoise, JumpsAcrossMidLinesWhereNoiseIsContinuous) {
+  const Permutation perm(0);
+  int jumps = 0;
+  for (int cell = 0; cell < 64; ++cell) {
+    const double y = 0.3 + cell;  // a row across the mid-line x = cell + 1/2
+    const double eps = 1e-9;
+    const double left = NearestGradientNoise<2>(perm, {cell + 0.5 - eps, y});
+    const double right = NearestGradientNoise<2>(perm, {cell + 0.5 + eps, y});
+    if (std::abs(right - left) > 0.05) ++jumps;
+    const double smooth_left = Noise2(perm, cell + 0.5 - eps, y);
+    const double smooth_right = Noise2(perm, cell + 0.5 + eps, y);
+    EXPECT_NEAR(smooth_left, smooth_right, 1e-8);  // |∇noise| <= ~3: O(eps)
+    EXPECT_EQ(NearestGradientNoise<2>(perm, {static_cast<double>(cell), 5.0}), 0);
+  }
+  // The two corners' gradients differ at most mid-lines (8 directions).
+  EXPECT_GT(jumps, 40);
+}
+
+}  // namespace
+}  // namespace eddy

@@ -153,6 +153,31 @@ TEST(SampleNoise, PerlinGridIsAxisZeroFastestWithInclusiveBounds) {
   }
 }
 
+TEST(SampleNoise, NearestGradientMatchesTheCoreIn2D) {
+  FieldsServer server;
+  v1::SampleNoiseRequest request;
+  request.set_kind(v1::NOISE_KIND_NEAREST_GRADIENT);
+  request.set_dimension(2);
+  request.set_seed(3);
+  request.set_gradient(true);
+  SetPoints(2, {0.3, 0.7, -2.5, 1.25, 4.0, 9.0}, request.mutable_points());
+  v1::SampleNoiseResponse response;
+  grpc::ClientContext context;
+  const grpc::Status status = server.stub().SampleNoise(&context, request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  const Permutation perm(3);
+  const double points[3][2] = {{0.3, 0.7}, {-2.5, 1.25}, {4.0, 9.0}};
+  for (int i = 0; i < 3; ++i) {
+    std::array<double, 2> g;
+    EXPECT_EQ(response.values(i),
+              NearestGradientNoise<2>(perm, {points[i][0], points[i][1]}, &g))
+        << i;
+    EXPECT_EQ(response.gradients(2 * i), g[0]);
+    EXPECT_EQ(response.gradients(2 * i + 1), g[1]);
+  }
+  EXPECT_EQ(response.values(2), 0);  // a lattice point
+}
+
 TEST(SampleNoise, GridCountOneSamplesMinOnly) {
   FieldsServer server;
   v1::SampleNoiseRequest request;
