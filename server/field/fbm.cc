@@ -21,7 +21,7 @@ absl::Status ValidateFbmParams(const FbmParams& p, const std::string& prefix) {
         absl::StrCat(prefix, "spectrum = ", static_cast<int>(p.spectrum), " is unknown"));
   }
   EDDY_RETURN_IF_ERROR(CheckRange(prefix + "amplitude", p.amplitude, 0, 1e6));
-  if (p.fade != NoiseFade::kQuintic && p.fade != NoiseFade::kNonic) {
+  if (p.fade != NoiseFade::kQuintic && p.fade != NoiseFade::kNonic && p.fade != NoiseFade::kCubic) {
     return absl::InvalidArgumentError(
         absl::StrCat(prefix, "fade = ", static_cast<int>(p.fade), " is unknown"));
   }

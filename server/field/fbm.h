@@ -95,7 +95,9 @@ struct FbmParams {
   std::vector<double> band_weights;  // c_i: empty = all 1; else one per octave, [0, 100]
   TurbulenceRegion region;
   // The lattice interpolant (fade.h): kQuintic is Perlin 2002 (C2 noise);
-  // kNonic gives C4 noise, so integrators keep their order on curl noise.
+  // kNonic gives C4 noise, so integrators keep their order on curl noise;
+  // kCubic (Perlin 1985) gives C1 noise: curl-noise velocity is then only
+  // C0 (its Jacobian jumps across lattice faces).
   NoiseFade fade = NoiseFade::kQuintic;
 };
 

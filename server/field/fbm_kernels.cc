@@ -134,7 +134,7 @@ struct Axis {
 };
 
 template <int kOrder, class D>
-HWY_INLINE Axis<D> SetAxis(D d, V<D> q, bool nonic) {
+HWY_INLINE Axis<D> SetAxis(D d, V<D> q, NoiseFade fade) {
   using T = hn::TFromD<D>;
   const IndexTag<D> di;
   Axis<D> a;
@@ -157,7 +157,15 @@ HWY_INLINE Axis<D> SetAxis(D d, V<D> q, bool nonic) {
   a.cell = hn::And(ToIndex(d, wrapped), hn::Set(di, 255));
   const V<D> t = a.frac;
   const V<D> one = hn::Set(d, T(1));
-  if (nonic) {
+  if (fade == NoiseFade::kCubic) {
+    // CubicFade, DCubicFade and DDCubicFade (fade.h), operation for
+    // operation: (t t)(3 - 2t), (6t)(1 - t), 6 - 12t.
+    a.fade = hn::Mul(hn::Mul(t, t), hn::Sub(hn::Set(d, T(3)), hn::Mul(hn::Set(d, T(2)), t)));
+    a.dfade = hn::Mul(hn::Mul(hn::Set(d, T(6)), t), hn::Sub(one, t));
+    if constexpr (kOrder == 2) {
+      a.ddfade = hn::Sub(hn::Set(d, T(6)), hn::Mul(hn::Set(d, T(12)), t));
+    }
+  } else if (fade == NoiseFade::kNonic) {
     // NonicFade and DNonicFade (fade.h), operation for operation.
     V<D> poly = hn::Add(hn::Set(d, T(-315)), hn::Mul(t, hn::Set(d, T(70))));
     poly = hn::Add(hn::Set(d, T(540)), hn::Mul(t, poly));
@@ -765,7 +773,7 @@ template <int kDims, bool kTime, int kOrder, class D, typename T = hn::TFromD<D>
 HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
   const FbmBands<T>& bands = *args.bands;
   FbmBlock<T>* blk = args.block;
-  const bool nonic = bands.fade == NoiseFade::kNonic;
+  const NoiseFade fade = bands.fade;
   const int channels = args.channels;
   for (int c = 0; c < channels; ++c) {
     hn::Store(hn::Zero(d), d, blk->value[c] + i);
@@ -782,11 +790,11 @@ HWY_INLINE void Group(D d, const Args<T>& args, size_t i) {
     Axis<D> axes[kDims + 1];
     for (int k = 0; k < kDims; ++k) {
       const T s = shift * T(kFbmOctaveShift[k]);
-      axes[k] = SetAxis<kOrder>(d, hn::Add(hn::Mul(x[k], hn::Set(d, f)), hn::Set(d, s)), nonic);
+      axes[k] = SetAxis<kOrder>(d, hn::Add(hn::Mul(x[k], hn::Set(d, f)), hn::Set(d, s)), fade);
     }
     if constexpr (kTime) {
       const T q = args.time_coord + shift * T(kFbmOctaveShift[kDims]);
-      axes[kDims] = SetAxis<kOrder>(d, hn::Set(d, q), nonic);
+      axes[kDims] = SetAxis<kOrder>(d, hn::Set(d, q), fade);
     }
     const ByteCells<D> cells = MakeByteCells<kDims + (kTime ? 1 : 0)>(d, axes);
     if constexpr (kDims == 3 && kTime) {

@@ -23,8 +23,8 @@
 // exact for every finite coordinate, so noise anywhere is finite and equals
 // the noise at the wrapped coordinate (beyond 2^53 for doubles and 2^24 for
 // floats every coordinate is an integer: its fraction is 0). Noise is zero
-// at integer lattice points, C2 with the quintic fade and C4 with the nonic
-// one.
+// at integer lattice points, C1 with the cubic fade (Perlin 1985), C2 with
+// the quintic and C4 with the nonic one.
 
 #ifndef EDDY_SERVER_FIELD_NOISE_H_
 #define EDDY_SERVER_FIELD_NOISE_H_

@@ -142,6 +142,70 @@ TEST(CurlNoise3, NonicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
   EXPECT_NE(quintic.Velocity(glm::vec3(b.x[0], b.y[0], b.z[0]), 0.f).x, b.u[0]);
 }
 
+// With Perlin's 1985 fade the potential is C1 only, so the velocity is
+// continuous across a lattice face but its Jacobian jumps there; with the
+// quintic both are continuous. One octave at frequency 1: the lattice faces
+// of band 0 are the planes x_k = integer (band 0 has no shift).
+TEST(CurlNoise3, CubicFadeVelocityIsContinuousButItsJacobianJumpsAcrossLatticeFaces) {
+  CurlNoiseParams p;
+  p.seed = 11;
+  p.fbm.octaves = 1;
+  p.fbm.frequency = 1;
+  CurlNoiseParams quintic_params = p;
+  p.fbm.fade = NoiseFade::kCubic;
+  const CurlNoise3<double> cubic(p), quintic(quintic_params);
+  SplitMix64 rng(11);
+  const double eps = 1e-9;
+  double worst_velocity_jump = 0, sum_jacobian_jump2 = 0, worst_quintic_jump = 0;
+  const int kPoints = 200;
+  for (int i = 0; i < kPoints; ++i) {
+    Vec3 x = RandomPoint(rng, 6);
+    const int axis = i % 3;
+    x[axis] = std::round(x[axis]);
+    Vec3 lo = x, hi = x;
+    lo[axis] -= eps;
+    hi[axis] += eps;
+    Mat3 jlo, jhi, qlo, qhi;
+    const Vec3 vlo = cubic.VelocityJacobian(lo, 0, &jlo), vhi = cubic.VelocityJacobian(hi, 0, &jhi);
+    quintic.VelocityJacobian(lo, 0, &qlo);
+    quintic.VelocityJacobian(hi, 0, &qhi);
+    for (int k = 0; k < 3; ++k) {
+      worst_velocity_jump = std::max(worst_velocity_jump, std::abs(vhi[k] - vlo[k]));
+    }
+    const double jump = FrobeniusNorm(jhi - jlo);
+    sum_jacobian_jump2 += jump * jump;
+    worst_quintic_jump = std::max(worst_quintic_jump, FrobeniusNorm(qhi - qlo));
+    // The jump is in the derivatives along the face normal only: the
+    // columns j != axis (derivatives within the face) stay continuous.
+    for (int j = 0; j < 3; ++j) {
+      if (j == axis) continue;
+      for (int k = 0; k < 3; ++k) ASSERT_NEAR(jhi[j][k], jlo[j][k], 1e-6) << i;
+    }
+  }
+  // C0 velocity: it moves by |J| 2 eps ~ 1e-8 across the face.
+  EXPECT_LT(worst_velocity_jump, 1e-6);
+  // The Jacobian's RMS jump is O(6 |g|) (measured 7.5); the quintic's is
+  // |v''| 2 eps ~ 1e-7.
+  EXPECT_GT(std::sqrt(sum_jacobian_jump2 / kPoints), 1.0);
+  EXPECT_LT(worst_quintic_jump, 1e-5);
+}
+
+TEST(CurlNoise3, CubicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
+  CurlNoiseParams p = FourOctaves(12);
+  p.fbm.fade = NoiseFade::kCubic;
+  const CurlNoise3<float> field(p);
+  const CurlNoise3<double> exact(p);
+  const FloatBatch b(field, 12, 130);
+  for (size_t i = 0; i < b.x.size(); ++i) {
+    const Vec3 q(b.x[i], b.y[i], b.z[i]);
+    Mat3 j;
+    exact.VelocityJacobian(q, 0, &j);
+    ASSERT_LT(std::abs(j[0][0] + j[1][1] + j[2][2]), 1e-12 * (1 + FrobeniusNorm(j)));
+  }
+  const CurlNoise3<float> quintic(FourOctaves(12));
+  EXPECT_NE(quintic.Velocity(glm::vec3(b.x[0], b.y[0], b.z[0]), 0.f).x, b.u[0]);
+}
+
 TEST(CurlNoise3, FloatAgreesWithDouble) {
   const CurlNoise3<float> f(FourOctaves(8));
   const CurlNoise3<double> d(FourOctaves(8));

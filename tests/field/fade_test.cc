@@ -55,6 +55,40 @@ TEST(Fade, QuinticIsPerlinsC2InterpolantWithConsistentDerivatives) {
   EXPECT_NEAR(DDQuinticFade(1e-4) / 1e-4, 60.0, 0.02);
 }
 
+TEST(Fade, CubicIsPerlins1985SmoothstepAndOnlyC1) {
+  // 3t^2 - 2t^3: values at 0, 1/2, 1 are exact in binary.
+  EXPECT_EQ(CubicFade(0.0), 0.0);
+  EXPECT_EQ(CubicFade(0.5), 0.5);
+  EXPECT_EQ(CubicFade(1.0), 1.0);
+  // S'(t) = 6t(1 - t): 0 at both ends, 3/2 at the middle.
+  EXPECT_EQ(DCubicFade(0.0), 0.0);
+  EXPECT_EQ(DCubicFade(1.0), 0.0);
+  EXPECT_EQ(DCubicFade(0.5), 1.5);
+  // S''(t) = 6 - 12t: +6 and -6 at the ends (not 0: the noise is C1, not
+  // C2), 0 at the middle.
+  EXPECT_EQ(DDCubicFade(0.0), 6.0);
+  EXPECT_EQ(DDCubicFade(1.0), -6.0);
+  EXPECT_EQ(DDCubicFade(0.5), 0.0);
+  const double h = 1e-5;
+  for (double t = 0.05; t < 1; t += 0.05) {
+    // The expanded polynomial, independently of the factored form: terms up
+    // to 3 cancel, a few ulps of 3.
+    EXPECT_NEAR(CubicFade(t), 3 * t * t - 2 * t * t * t, 1e-15);
+    // Central differences of a cubic: the error is h^2/6 S''' = 2e-10
+    // (S''' = -12), plus rounding 1e-16/h = 1e-11.
+    EXPECT_NEAR(DCubicFade(t), (CubicFade(t + h) - CubicFade(t - h)) / (2 * h), 1e-9);
+    // S' is quadratic: its central difference is exact up to rounding.
+    EXPECT_NEAR(DDCubicFade(t), (DCubicFade(t + h) - DCubicFade(t - h)) / (2 * h), 1e-9);
+    EXPECT_NEAR(CubicFade(1 - t), 1 - CubicFade(t), 1e-15);
+  }
+  // One-sided second differences at t = 0 see S''(0+): 6 - 12e exactly for
+  // the cubic (so within 2e-3 at e = 1e-4), 60e for the quintic (its
+  // S''(0) = 0), the values the noise's Hessian jumps by across a face.
+  const double e = 1e-4;
+  EXPECT_NEAR((CubicFade(2 * e) - 2 * CubicFade(e) + CubicFade(0.0)) / (e * e), 6.0, 2e-3);
+  EXPECT_NEAR((QuinticFade(2 * e) - 2 * QuinticFade(e) + QuinticFade(0.0)) / (e * e), 0.0, 1e-2);
+}
+
 TEST(Fade, KindChoosesTheInterpolantOnScalarsAndJets) {
   using J2 = Jet2<double, 1>;
   for (double t = 0.1; t < 1; t += 0.2) {
@@ -64,10 +98,13 @@ TEST(Fade, KindChoosesTheInterpolantOnScalarsAndJets) {
     EXPECT_EQ(Fade(NoiseFade::kNonic, t), NonicFade(t));
     EXPECT_EQ(DFade(NoiseFade::kNonic, t), DNonicFade(t));
     EXPECT_EQ(DDFade(NoiseFade::kNonic, t), DDNonicFade(t));
+    EXPECT_EQ(Fade(NoiseFade::kCubic, t), CubicFade(t));
+    EXPECT_EQ(DFade(NoiseFade::kCubic, t), DCubicFade(t));
+    EXPECT_EQ(DDFade(NoiseFade::kCubic, t), DDCubicFade(t));
     // A jet in s with t(s) = 3s: the chain rule scales the first derivative
     // by 3 and the second by 9.
     const J2 s = J2::Variable(t / 3, 0) * 3.0;
-    for (const NoiseFade kind : {NoiseFade::kQuintic, NoiseFade::kNonic}) {
+    for (const NoiseFade kind : {NoiseFade::kQuintic, NoiseFade::kNonic, NoiseFade::kCubic}) {
       const J2 f = Fade(kind, s);
       EXPECT_EQ(f.v, Fade(kind, s.v));
       EXPECT_NEAR(f.d[0], 3 * DFade(kind, s.v), 1e-12);

@@ -55,6 +55,30 @@ class ReferenceNoise {
              lerp(u, grad(p[AB + 1], x, y - 1, z - 1), grad(p[BB + 1], x - 1, y - 1, z - 1))));
   }
 
+  // Perlin 1985's interpolation on the same lattice, table and gradients,
+  // written independently of noise.h's nested lerps: the sum over the eight
+  // corners c of the tensor-product weight prod_k s_k(c) (s_k = S(f_k) if
+  // c_k = 1, else 1 - S(f_k), S(t) = 3t^2 - 2t^3) times the corner's
+  // gradient dotted with f - c. Equal to the lerps up to rounding.
+  double noise_1985(double x, double y, double z) const {
+    const double f[3] = {x - std::floor(x), y - std::floor(y), z - std::floor(z)};
+    const int cell[3] = {(int)std::floor(x) & 255, (int)std::floor(y) & 255,
+                         (int)std::floor(z) & 255};
+    double sum = 0;
+    for (int c = 0; c < 8; ++c) {
+      const int i = c & 1, j = (c >> 1) & 1, k = (c >> 2) & 1;
+      const int hash = p[p[p[cell[0] + i] + cell[1] + j] + cell[2] + k];
+      double weight = 1;
+      const int bits[3] = {i, j, k};
+      for (int a = 0; a < 3; ++a) {
+        const double s = 3 * f[a] * f[a] - 2 * f[a] * f[a] * f[a];
+        weight *= bits[a] ? s : 1 - s;
+      }
+      sum += weight * grad(hash, f[0] - i, f[1] - j, f[2] - k);
+    }
+    return sum;
+  }
+
  private:
   static double fade(double t) { return t * t * t * (t * (t * 6 - 15) + 10); }
   static double lerp(double t, double a, double b) { return a + t * (b - a); }
@@ -232,6 +256,103 @@ TEST(Noise3, NonicNoiseGradientAndHessianAreExactAndThirdDerivativeContinuous) {
   }
   EXPECT_LT(worst_jump_nonic, 0.05);    // O(d) from the one-sided differences
   EXPECT_GT(worst_jump_quintic, 10.0);  // the quintic's third derivative jumps (±60 f')
+}
+
+TEST(Noise3, CubicFadeEqualsAnIndependentPerlin1985Interpolation) {
+  const ReferenceNoise ref;
+  const Permutation p(0);  // the reference's table
+  SplitMix64 rng(85);
+  double worst = 0;
+  for (int i = 0; i < 5000; ++i) {
+    const glm::dvec3 x = RandomPoint(rng, i < 2500 ? 8.0 : 600.0);
+    const double r = ref.noise_1985(x.x, x.y, x.z);
+    worst = std::max(worst, std::abs(Noise3(p, x.x, x.y, x.z, NoiseFade::kCubic) - r));
+    glm::dvec3 g;
+    worst = std::max(worst,
+                     std::abs(Noise3Gradient(p, Noise3Cell<double>(x, NoiseFade::kCubic), &g) - r));
+  }
+  // Two orders of summation of terms of size <= 3, at fractions computed
+  // from coordinates up to 600 (the fraction's own rounding is shared): a
+  // few ulps of 3.
+  EXPECT_LT(worst, 1e-14);
+  // Different from the quintic's noise (the fade matters): at 3.14, 42, 7
+  // only the x fade is not 0 or 1, and at 0.14 the fades differ by 0.031
+  // (cubic 0.0533, quintic 0.0220).
+  EXPECT_GT(std::abs(Noise3(p, 3.14, 42.0, 7.0, NoiseFade::kCubic) - 0.13691995878400012), 1e-3);
+  // Zero at lattice points, as every gradient noise.
+  for (int i = 0; i < 100; ++i) {
+    const glm::dvec3 x = glm::round(RandomPoint(rng, 300));
+    ASSERT_EQ(Noise3(p, x.x, x.y, x.z, NoiseFade::kCubic), 0.0) << i;
+    ASSERT_EQ(Noise2(p, x.x, x.y, NoiseFade::kCubic), 0.0) << i;
+    ASSERT_EQ(Noise4(p, x.x, x.y, x.z, x.x + x.y, NoiseFade::kCubic), 0.0) << i;
+  }
+}
+
+TEST(Noise3, CubicFadeNoiseIsC1ItsHessianJumpsAcrossLatticeFaces) {
+  const Permutation p(3);
+  SplitMix64 rng(31);
+  using J2 = Jet2<double, 3>;
+  auto jet = [&](const glm::dvec3& q, NoiseFade fade) {
+    return Noise3(p, J2::Variable(q.x, 0), J2::Variable(q.y, 1), J2::Variable(q.z, 2), fade);
+  };
+  auto value = [&](const glm::dvec3& q) { return Noise3(p, q.x, q.y, q.z, NoiseFade::kCubic); };
+  const double h = 1e-6;
+  double sum_jump2_cubic = 0, worst_jump_quintic = 0, worst_gradient_jump = 0;
+  double worst_one_sided = 0;
+  const int kPoints = 300;
+  for (int i = 0; i < kPoints; ++i) {
+    glm::dvec3 x = RandomPoint(rng, 10);
+    // Inside a cell: the jets' gradient and Hessian are the derivatives of
+    // the value (central differences, error h^2 |n'''| ~ 1e-11 plus
+    // rounding 1e-16/h = 1e-10 and 1e-16/h^2... of the gradient: 1e-10).
+    const J2 n = jet(x, NoiseFade::kCubic);
+    glm::dvec3 g;
+    ASSERT_NEAR(n.v, Noise3Gradient(p, Noise3Cell<double>(x, NoiseFade::kCubic), &g), 1e-14);
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_NEAR(n.d[k], g[k], 1e-13);
+      glm::dvec3 xp = x, xm = x;
+      xp[k] += h;
+      xm[k] -= h;
+      ASSERT_NEAR(n.d[k], (value(xp) - value(xm)) / (2 * h), 1e-8);
+      const J2 np = jet(xp, NoiseFade::kCubic), nm = jet(xm, NoiseFade::kCubic);
+      for (int j = 0; j < 3; ++j) ASSERT_NEAR(n.h[j][k], (np.d[j] - nm.d[j]) / (2 * h), 1e-7);
+    }
+    // On a lattice face x_axis = integer.
+    const int axis = i % 3;
+    x[axis] = std::round(x[axis]);
+    const double eps = 1e-9;
+    glm::dvec3 lo = x, hi = x;
+    lo[axis] -= eps;
+    hi[axis] += eps;
+    const J2 below = jet(lo, NoiseFade::kCubic), above = jet(hi, NoiseFade::kCubic);
+    // C1: the exact gradient is continuous (it moves by |H| 2 eps ~ 1e-8).
+    for (int k = 0; k < 3; ++k) {
+      worst_gradient_jump = std::max(worst_gradient_jump, std::abs(below.d[k] - above.d[k]));
+    }
+    // One-sided differences of the value agree: each is ∂n/∂x_axis at the
+    // face plus O(d) |n''| / 2 with |n''| <= ~20.
+    const double d = 1e-5;
+    glm::dvec3 xf = x, xb = x;
+    xf[axis] += d;
+    xb[axis] -= d;
+    const double forward = (value(xf) - value(x)) / d, backward = (value(x) - value(xb)) / d;
+    worst_one_sided = std::max(worst_one_sided, std::abs(forward - backward));
+    // Not C2: ∂²n/∂x_axis² jumps. In the cell above the face the fade's
+    // S''(0) = 6 multiplies the difference of the two corner layers, below
+    // S''(1) = -6 does: a jump of O(6 |g|) that vanishes only by accident.
+    const double jump = above.h[axis][axis] - below.h[axis][axis];
+    sum_jump2_cubic += jump * jump;
+    const J2 qa = jet(hi, NoiseFade::kQuintic), qb = jet(lo, NoiseFade::kQuintic);
+    worst_jump_quintic =
+        std::max(worst_jump_quintic, std::abs(qa.h[axis][axis] - qb.h[axis][axis]));
+  }
+  EXPECT_LT(worst_gradient_jump, 1e-6);
+  EXPECT_LT(worst_one_sided, 1e-3);  // 2 * d * 20 / 2 = 2e-4, with margin
+  // The RMS jump is O(1) (measured 5.5); 1 is far above anything continuous
+  // could give (the quintic's below: its S''(0) = S''(1) = 0, so its
+  // Hessian moves by |n'''| 2 eps ~ 1e-7).
+  EXPECT_GT(std::sqrt(sum_jump2_cubic / kPoints), 1.0);
+  EXPECT_LT(worst_jump_quintic, 1e-5);
 }
 
 TEST(Noise3, ContinuousAcrossLatticeCells) {

@@ -52,11 +52,23 @@ struct Case {
   bool region = false;
 };
 
+std::string FadeName(NoiseFade fade) {
+  switch (fade) {
+    case NoiseFade::kQuintic:
+      return " quintic";
+    case NoiseFade::kNonic:
+      return " nonic";
+    case NoiseFade::kCubic:
+      return " cubic";
+  }
+  return " ?";
+}
+
 std::vector<Case> Cases() {
   std::vector<Case> cases;
   for (int dims : {2, 3}) {
     for (bool time : {false, true}) {
-      for (NoiseFade fade : {NoiseFade::kQuintic, NoiseFade::kNonic}) {
+      for (NoiseFade fade : {NoiseFade::kQuintic, NoiseFade::kNonic, NoiseFade::kCubic}) {
         for (bool region : {false, true}) {
           Case c;
           c.dims = dims;
@@ -64,8 +76,8 @@ std::vector<Case> Cases() {
           c.has_time = time;
           c.fade = fade;
           c.region = region;
-          c.name = std::to_string(dims) + "D" + (time ? " time" : " steady") +
-                   (fade == NoiseFade::kNonic ? " nonic" : " quintic") + (region ? " region" : "");
+          c.name = std::to_string(dims) + "D" + (time ? " time" : " steady") + FadeName(fade) +
+                   (region ? " region" : "");
           cases.push_back(c);
         }
       }
@@ -252,12 +264,12 @@ void ExpectSteady3DEqualsPointKernel() {
     std::memcpy(&f, &b, sizeof f);
     if (std::isfinite(f)) pts.push_back({T(f), T(0.25), T(-0.75)});
   }
-  for (NoiseFade fade : {NoiseFade::kQuintic, NoiseFade::kNonic}) {
+  for (NoiseFade fade : {NoiseFade::kQuintic, NoiseFade::kNonic, NoiseFade::kCubic}) {
     for (bool region : {false, true}) {
       Case c;
       c.fade = fade;
       c.region = region;
-      c.name = region ? "region" : "plain";
+      c.name = std::string(region ? "region" : "plain") + FadeName(fade);
       const FbmBands<T> bands(ParamsOf(c));
       const ChannelPerms channel_perms;
       const auto& perms = channel_perms.ptr;
