@@ -191,6 +191,45 @@ TEST(FieldStudy, SelfConvergenceShowsRk4OrderFourWithTheNonicFadeAndTheQuinticsL
   EXPECT_EQ(RunConvergenceStudy(config).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
+TEST(FieldStudy, CubicFadeDropsRk4TowardsOrderTwo) {
+  // Perlin's 1985 fade makes noise C1, so curl-noise velocity is only C0:
+  // its Jacobian jumps across lattice faces. A step that crosses a face has
+  // a local error O(h^2) (the Taylor expansion breaks at v'), and the path
+  // crosses a fixed number of faces whatever h, so every method of order
+  // >= 2 is at best second order globally; the error constant depends on
+  // where in its step each crossing falls, so the local slopes wander.
+  // Measured on this path (self reference, 64..4096 steps): RK4 2.50
+  // [2.03, 2.96], midpoint 1.92, Euler 1.08 (quintic: RK4 3.32; nonic 4.04).
+  CurlNoiseParams params;
+  params.fbm.octaves = 2;
+  params.fbm.frequency = 0.5;
+  params.fbm.fade = NoiseFade::kCubic;
+  StudyConfig config;
+  ASSERT_TRUE(UseCurlNoiseField(params, &config).ok());
+  config.integrators = {Integrator::kForwardEuler, Integrator::kMidpoint, Integrator::kRk4};
+  config.reference = StudyReference::kSelf;
+  config.field_start = {0.5, 0.5, 0.5};
+  config.duration = 3;
+  config.steps = GeometricSteps(64, 4096, 7).value();
+  const StudyResult r = MustRun(config);
+  const IntegratorSummary* euler = FindSummary(r, Integrator::kForwardEuler);
+  const IntegratorSummary* midpoint = FindSummary(r, Integrator::kMidpoint);
+  const IntegratorSummary* rk4 = FindSummary(r, Integrator::kRk4);
+  ASSERT_NE(euler, nullptr);
+  ASSERT_NE(midpoint, nullptr);
+  ASSERT_NE(rk4, nullptr);
+  ASSERT_TRUE(rk4->order_ci_high.has_value()) << rk4->note;
+  // RK4: clearly below the nonic's 4 ± 0.3 (the test above) and below the
+  // quintic's ~3.3; its interval excludes 4.
+  EXPECT_LT(*rk4->observed_order, 3.0) << rk4->note;
+  EXPECT_LT(*rk4->order_ci_high, 3.5) << rk4->note;
+  EXPECT_GT(*rk4->observed_order, 1.5) << rk4->note;
+  // Second and first order are what a C0 Jacobian still allows: midpoint
+  // keeps about 2 (its wandering slopes widen the tolerance), Euler 1.
+  EXPECT_NEAR(midpoint->observed_order.value_or(kNaN), 2, 0.4) << midpoint->note;
+  EXPECT_NEAR(euler->observed_order.value_or(kNaN), 1, 0.15) << euler->note;
+}
+
 TEST(FieldStudy, Rk4VolumeErrorFallsAsH4InCurlNoise) {
   // The variational equation along the path: the discrete map's det.
   CurlNoiseParams params = OneOctave();
