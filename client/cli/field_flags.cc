@@ -55,7 +55,8 @@ void AddFbmFlags(FlagSet& flags, FbmFlags* v) {
   flags.AddDouble("region-gain", &v->region_gain, "band gain inside --region, [0, 100]");
   flags.AddString("fade", &v->fade,
                   "lattice interpolant: quintic (Perlin 2002, C2 noise) | nonic (C4 noise: "
-                  "integrators keep their order on curl noise)",
+                  "integrators keep their order on curl noise) | cubic (Perlin 1985, C1 noise: "
+                  "curl-noise velocity only C0)",
                   "KIND");
 }
 
@@ -72,9 +73,11 @@ absl::Status BuildFbm(const FlagSet& flags, const FbmFlags& v, v1::FbmSpec* fbm)
       fbm->set_fade(v1::NOISE_FADE_QUINTIC);
     } else if (v.fade == "nonic") {
       fbm->set_fade(v1::NOISE_FADE_NONIC);
+    } else if (v.fade == "cubic") {
+      fbm->set_fade(v1::NOISE_FADE_CUBIC);
     } else {
       return absl::InvalidArgumentError(
-          absl::StrCat("--fade: unknown value '", v.fade, "'; expected quintic or nonic"));
+          absl::StrCat("--fade: unknown value '", v.fade, "'; expected quintic, nonic or cubic"));
     }
   }
   if (flags.IsSet("spectrum")) {

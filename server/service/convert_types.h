@@ -41,6 +41,7 @@ inline constexpr EnumPair<v1::Spectrum, Spectrum> kSpectrumTable[] = {
 inline constexpr EnumPair<v1::NoiseFade, NoiseFade> kNoiseFadeTable[] = {
     {v1::NOISE_FADE_QUINTIC, NoiseFade::kQuintic},
     {v1::NOISE_FADE_NONIC, NoiseFade::kNonic},
+    {v1::NOISE_FADE_CUBIC, NoiseFade::kCubic},
 };
 inline constexpr EnumPair<v1::ShapeKind, ShapeKind> kShapeKindTable[] = {
     {v1::SHAPE_KIND_SPHERE, ShapeKind::kSphere},

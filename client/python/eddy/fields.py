@@ -95,7 +95,7 @@ def fbm(octaves: Optional[int] = None, frequency: Optional[float] = None,
     """An fBm of gradient noise (``eddy.v1.FbmSpec``).
 
     ``spectrum`` is "gain" (band i has amplitude * gain**i) or "power_law"
-    (velocity band amplitude ~ f**-exponent); ``fade`` "quintic" or "nonic".
+    (velocity band amplitude ~ f**-exponent); ``fade`` "quintic", "nonic" or "cubic".
     """
     f = types_pb2.FbmSpec()
     for name, value in (("octaves", octaves), ("frequency", frequency),
