@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "server/field/analytic.h"
+#include "server/field/noise_vector.h"
 #include "server/util/check.h"
 #include "server/util/status.h"
 
@@ -20,6 +21,8 @@ absl::string_view FieldKindName(FieldKind kind) {
       return "rotation";
     case FieldKind::kPointVortex:
       return "point-vortex";
+    case FieldKind::kNoiseVector:
+      return "noise-vector";
   }
   return "unknown";
 }
@@ -27,6 +30,13 @@ absl::string_view FieldKindName(FieldKind kind) {
 FieldTerm FieldTerm::CurlNoise(const CurlNoiseParams& p) {
   FieldTerm t;
   t.kind = FieldKind::kCurlNoise;
+  t.curl = p;
+  return t;
+}
+
+FieldTerm FieldTerm::NoiseVector(const CurlNoiseParams& p) {
+  FieldTerm t;
+  t.kind = FieldKind::kNoiseVector;
   t.curl = p;
   return t;
 }
@@ -91,6 +101,7 @@ absl::Status ValidateFieldTerm(const FieldTerm& t, int dimension, const std::str
   };
   switch (t.kind) {
     case FieldKind::kCurlNoise:
+    case FieldKind::kNoiseVector:
       return ValidateCurlNoiseParams(t.curl, dimension, tp + "curl.");
     case FieldKind::kUniform:
       return check_vec(t.velocity, "velocity");
@@ -145,6 +156,8 @@ std::unique_ptr<VelocityField<T, D>> MakeTerm(const FieldTerm& t) {
       } else {
         return std::make_unique<CurlNoise3<T>>(t.curl);
       }
+    case FieldKind::kNoiseVector:
+      return std::make_unique<NoiseVectorField<T, D>>(t.curl);
     case FieldKind::kUniform:
       return std::make_unique<UniformField<T, D>>(ToVec<T, D>(t.velocity));
     case FieldKind::kRotation:
@@ -159,6 +172,13 @@ std::unique_ptr<VelocityField<T, D>> MakeTerm(const FieldTerm& t) {
 }
 
 }  // namespace
+
+bool IsDivergenceFree(const FieldParams& params) {
+  for (const FieldTerm& t : params.terms) {
+    if (t.kind == FieldKind::kNoiseVector) return false;
+  }
+  return true;
+}
 
 template <typename T, int D>
 std::unique_ptr<VelocityField<T, D>> MakeField(const FieldParams& params) {

@@ -24,9 +24,11 @@
 
 namespace eddy {
 
-enum class FieldKind { kCurlNoise, kUniform, kRotation, kPointVortex };
+// kNoiseVector is the plain noise vector field of noise_vector.h (not
+// divergence-free); the others are divergence-free.
+enum class FieldKind { kCurlNoise, kUniform, kRotation, kPointVortex, kNoiseVector };
 
-// "curl-noise", "uniform", "rotation", "point-vortex".
+// "curl-noise", "uniform", "rotation", "point-vortex", "noise-vector".
 absl::string_view FieldKindName(FieldKind kind);
 
 // The smallest point-vortex core radius ε: at the vortex centre the velocity
@@ -36,7 +38,9 @@ inline constexpr double kMinCoreRadius = 1e-6;
 
 struct FieldTerm {
   FieldKind kind = FieldKind::kCurlNoise;
-  CurlNoiseParams curl;                        // kCurlNoise
+  // kCurlNoise: the potential; kNoiseVector: the velocity channels (the
+  // same seeds, bands, time scale and obstacles; noise_vector.h).
+  CurlNoiseParams curl;
   std::array<double, 3> velocity = {0, 0, 0};  // kUniform: world units/s, |each| <= 1e6
   std::array<double, 3> center = {0, 0, 0};    // kRotation, kPointVortex: world units
   std::array<double, 3> axis = {0, 0, 1};      // 3D rotation/vortex axis (normalised); 2D uses z
@@ -45,6 +49,7 @@ struct FieldTerm {
   double core_radius = 0.05;                   // kPointVortex: ε, [kMinCoreRadius, 1e6]
 
   static FieldTerm CurlNoise(const CurlNoiseParams& p);
+  static FieldTerm NoiseVector(const CurlNoiseParams& p);
   static FieldTerm Uniform(const std::array<double, 3>& v);
   static FieldTerm Rotation(const std::array<double, 3>& center, double rate);
 };
@@ -69,6 +74,10 @@ FieldParams DefaultFieldParams(int dimension = 3);
 // OK, or INVALID_ARGUMENT naming the field (e.g. "field.terms[0].curl.fbm.octaves"),
 // its value and the allowed range. `prefix` is prepended to names.
 absl::Status ValidateFieldParams(const FieldParams& params, const std::string& prefix = "field.");
+
+// IsDivergenceFree: whether every term of the field is divergence-free (so
+// its flow map preserves volume): true unless a term is kNoiseVector.
+bool IsDivergenceFree(const FieldParams& params);
 
 // REQUIRES: ValidateFieldParams(params).ok() and params.dimension == D.
 template <typename T, int D>

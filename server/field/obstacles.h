@@ -325,6 +325,20 @@ void ModulatePotential2(const Obstacles<T, 2>& obstacles, const std::array<S, 2>
   *psi = ObstacleRamp(d * (T(1) / obstacles.influence())) * *psi;
 }
 
+// The ramp applied to a plain vector field (noise_vector.h) in place:
+// v' = r(d/d0) v, each component scaled as ModulatePotential2 scales a
+// scalar potential. Zero on the surface, but not tangential there.
+template <typename T, int D, typename S, size_t N>
+void RampVector(const Obstacles<T, D>& obstacles, const std::array<S, N>& x, std::array<S, N>* v) {
+  static_assert(N == D, "one component per axis");
+  if (!obstacles.Influences(x)) return;  // r = 1: the identity
+  S d(T(0));
+  std::array<S, N> n{};
+  obstacles.Distance(x, &d, &n);
+  const S r = ObstacleRamp(d * (T(1) / obstacles.influence()));
+  for (int k = 0; k < D; ++k) (*v)[k] = r * (*v)[k];
+}
+
 }  // namespace eddy
 
 #endif  // EDDY_SERVER_FIELD_OBSTACLES_H_
