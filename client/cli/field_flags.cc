@@ -187,9 +187,11 @@ absl::Status BuildCurl(const FlagSet& flags, const CurlFlags& v, int dimension,
 }
 
 void AddFieldFlags(FlagSet& flags, FieldFlags* v) {
-  flags.AddString("field", &v->kinds,
-                  "field terms, summed: curl, uniform, rotation, vortex, plume (= curl + wind up)",
-                  "KIND[,KIND]", "server default: curl");
+  flags.AddString(
+      "field", &v->kinds,
+      "field terms, summed: curl, noise (the noise vector field: velocity = the noise "
+      "channels, not divergence-free), uniform, rotation, vortex, plume (= curl + wind up)",
+      "KIND[,KIND]", "server default: curl");
   flags.AddInt("dimension", &v->dimension, "2 or 3", "D");
   AddCurlFlags(flags, &v->curl);
   flags.AddString("wind", &v->wind, "uniform term's velocity, world units/s", "X,Y,Z",
@@ -219,11 +221,13 @@ absl::Status BuildField(const FlagSet& flags, const FieldFlags& v, v1::FieldSpec
   // Only --dimension: the server's default curl term in that dimension.
   if (!AnyCurlFlagSet(flags) && !AnySet(flags, kAnalyticFlagNames)) return absl::OkStatus();
 
-  auto add_curl = [&]() -> absl::Status {
+  // Curl noise and the noise vector field take the same noise flags.
+  auto add_noise = [&](v1::FieldKind kind) -> absl::Status {
     v1::FieldTerm* term = field->add_terms();
-    term->set_kind(v1::FIELD_KIND_CURL_NOISE);
+    term->set_kind(kind);
     return BuildCurl(flags, v.curl, dimension, term->mutable_curl());
   };
+  auto add_curl = [&]() { return add_noise(v1::FIELD_KIND_CURL_NOISE); };
   auto add_uniform = [&](const std::string& fallback) -> absl::Status {
     absl::StatusOr<v1::Vec3> wind = ParseVec3("wind", v.wind.empty() ? fallback : v.wind);
     if (!wind.ok()) return wind.status();
@@ -254,6 +258,8 @@ absl::Status BuildField(const FlagSet& flags, const FieldFlags& v, v1::FieldSpec
     absl::Status s;
     if (kind == "curl") {
       s = add_curl();
+    } else if (kind == "noise" || kind == "noise-vector") {
+      s = add_noise(v1::FIELD_KIND_NOISE_VECTOR);
     } else if (kind == "uniform") {
       s = add_uniform("1,0,0");
     } else if (kind == "rotation") {
@@ -264,9 +270,9 @@ absl::Status BuildField(const FlagSet& flags, const FieldFlags& v, v1::FieldSpec
       s = add_curl();
       if (s.ok()) s = add_uniform("0,0.5,0");
     } else {
-      return absl::InvalidArgumentError(
-          absl::StrCat("--field: unknown kind '", kind,
-                       "'; expected curl, uniform, rotation, vortex or plume (comma-separated)"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--field: unknown kind '", kind,
+          "'; expected curl, noise, uniform, rotation, vortex or plume (comma-separated)"));
     }
     if (!s.ok()) return s;
   }
@@ -283,14 +289,18 @@ std::string DescribeField(const v1::FieldSpec& field) {
     const v1::FieldTerm& t = field.terms(i);
     absl::StrAppend(&out, i == 0 ? " " : " + ");
     switch (t.kind()) {
-      case v1::FIELD_KIND_CURL_NOISE: {
+      case v1::FIELD_KIND_CURL_NOISE:
+      case v1::FIELD_KIND_NOISE_VECTOR: {
         const v1::FbmSpec& f = t.curl().fbm();
-        absl::StrAppendFormat(&out, "curl noise (seed %d, %d octaves, f0 %g", t.curl().seed(),
-                              f.has_octaves() ? f.octaves() : 4,
+        absl::StrAppendFormat(&out, "%s (seed %d, %d octaves, f0 %g",
+                              t.kind() == v1::FIELD_KIND_CURL_NOISE ? "curl noise" : "noise vector",
+                              t.curl().seed(), f.has_octaves() ? f.octaves() : 4,
                               f.has_frequency() ? f.frequency() : 1.0);
         if (f.spectrum() == v1::SPECTRUM_POWER_LAW) {
           absl::StrAppendFormat(&out, ", f^-%.3g spectrum", f.exponent());
         }
+        if (f.fade() == v1::NOISE_FADE_NONIC) absl::StrAppend(&out, ", nonic fade");
+        if (f.fade() == v1::NOISE_FADE_CUBIC) absl::StrAppend(&out, ", cubic fade");
         if (t.curl().obstacles().shapes_size() > 0) {
           absl::StrAppend(&out, ", ", t.curl().obstacles().shapes_size(), " obstacles");
         }

@@ -49,8 +49,9 @@ absl::Status BuildCurl(const FlagSet& flags, const CurlFlags& values, int dimens
                        v1::CurlNoiseSpec* curl);
 bool AnyCurlFlagSet(const FlagSet& flags);
 
-// A whole field: --field KIND[,KIND...] (curl, uniform, rotation, vortex,
-// plume = curl + an upward uniform wind), --dimension, the curl flags, and
+// A whole field: --field KIND[,KIND...] (curl, noise = the noise vector
+// field, uniform, rotation, vortex, plume = curl + an upward uniform wind),
+// --dimension, the curl flags (which the noise vector field shares), and
 // the analytic terms' --wind --center --axis --angular-rate --circulation
 // --core-radius.
 struct FieldFlags {

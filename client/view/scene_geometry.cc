@@ -165,7 +165,9 @@ std::vector<SceneVertex> OutlineVertices(const v1::SessionConfig* config, const 
   if (config == nullptr) return out;
 
   for (const v1::FieldTerm& term : config->field().terms()) {
-    if (term.kind() != v1::FIELD_KIND_CURL_NOISE) continue;
+    if (term.kind() != v1::FIELD_KIND_CURL_NOISE && term.kind() != v1::FIELD_KIND_NOISE_VECTOR) {
+      continue;
+    }
     for (const v1::Shape& shape : term.curl().obstacles().shapes()) {
       glm::vec3 center = ToVec(shape.center());
       if (flat) center.z = 0;

@@ -95,7 +95,7 @@ absl::StatusOr<FieldParams> FieldFromProto(const v1::FieldSpec& spec, const std:
     FieldTerm term;
     EDDY_ASSIGN_OR_RETURN(term.kind,
                           EnumFromProto(kFieldKindTable, t.kind(), tp + "kind", std::nullopt));
-    if (term.kind == FieldKind::kCurlNoise) {
+    if (term.kind == FieldKind::kCurlNoise || term.kind == FieldKind::kNoiseVector) {
       EDDY_ASSIGN_OR_RETURN(term.curl, CurlNoiseFromProto(t.curl(), p.dimension, tp + "curl."));
     }
     term.velocity = FromProto(t.velocity());
@@ -117,7 +117,8 @@ void ToProto(const FieldParams& params, v1::FieldSpec* spec) {
     v1::FieldTerm* out = spec->add_terms();
     out->set_kind(EnumToProto(kFieldKindTable, t.kind));
     switch (t.kind) {
-      case FieldKind::kCurlNoise: {
+      case FieldKind::kCurlNoise:
+      case FieldKind::kNoiseVector: {
         v1::CurlNoiseSpec* c = out->mutable_curl();
         c->set_seed(t.curl.seed);
         c->set_time_scale(t.curl.time_scale);

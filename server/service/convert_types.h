@@ -53,6 +53,7 @@ inline constexpr EnumPair<v1::FieldKind, FieldKind> kFieldKindTable[] = {
     {v1::FIELD_KIND_UNIFORM, FieldKind::kUniform},
     {v1::FIELD_KIND_ROTATION, FieldKind::kRotation},
     {v1::FIELD_KIND_POINT_VORTEX, FieldKind::kPointVortex},
+    {v1::FIELD_KIND_NOISE_VECTOR, FieldKind::kNoiseVector},
 };
 
 std::array<double, 3> FromProto(const v1::Vec3& v);

@@ -34,13 +34,15 @@ SimulationConfig DefaultSimulationConfig() {
 
 namespace {
 
-// Particles never start inside an obstacle of any curl-noise term (inside,
-// Bridson's modulation mirrors the flow, so they would stay trapped).
+// Particles never start inside an obstacle of any curl-noise or noise-vector
+// term (inside, Bridson's modulation mirrors the flow and the noise vector
+// field's ramp reverses it, so they would stay trapped).
 template <int D>
 typename ParticleSystem<double, D>::BlockedFn InsideObstacles(const FieldParams& field) {
   auto obstacles = std::make_shared<std::vector<Obstacles<double, D>>>();
   for (const FieldTerm& t : field.terms) {
-    if (t.kind == FieldKind::kCurlNoise && !t.curl.obstacles.shapes.empty()) {
+    const bool noise = t.kind == FieldKind::kCurlNoise || t.kind == FieldKind::kNoiseVector;
+    if (noise && !t.curl.obstacles.shapes.empty()) {
       obstacles->emplace_back(t.curl.obstacles);
     }
   }

@@ -236,6 +236,31 @@ TEST_F(CliTest, SessionCreateFlagsReachTheConfig) {
   EXPECT_EQ(Run({"session", "delete", s.id()}).code, 0);
 }
 
+TEST_F(CliTest, NoiseVectorFieldAndCubicFadeFlagsReachTheConfig) {
+  Result r = Run({"session", "create", "--json", "--field", "noise", "--seed", "4", "--octaves",
+                  "2", "--fade", "cubic", "--particles", "100", "--state", "paused"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::Session s = ParseJson<v1::Session>(r.out);
+  ASSERT_EQ(s.config().field().terms_size(), 1);
+  const v1::FieldTerm& t = s.config().field().terms(0);
+  EXPECT_EQ(t.kind(), v1::FIELD_KIND_NOISE_VECTOR);
+  EXPECT_EQ(t.curl().seed(), 4u);
+  EXPECT_EQ(t.curl().fbm().octaves(), 2);
+  EXPECT_EQ(t.curl().fbm().fade(), v1::NOISE_FADE_CUBIC);
+  r = Run({"session", "get", s.id()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("noise vector (seed 4, 2 octaves"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("cubic fade"), std::string::npos) << r.out;
+  EXPECT_EQ(Run({"session", "delete", s.id()}).code, 0);
+  // "noise-vector" is the same kind; unknown fades name the choices.
+  r = Run({"session", "create", "--field", "noise-vector", "--state", "paused"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Run({"session", "delete", r.out.substr(0, r.out.size() - 1)}).code, 0);
+  r = Run({"session", "create", "--fade", "septic"});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("expected quintic, nonic or cubic"), std::string::npos) << r.err;
+}
+
 TEST_F(CliTest, SessionLifecycle) {
   const std::string id = CreateSession({"--particles", "200", "--state", "paused"});
   Result r = Run({"session", "list"});

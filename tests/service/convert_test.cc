@@ -74,6 +74,46 @@ TEST(ConvertTypes, EmptyFieldSpecIsTheDefaultFieldInEitherDimension) {
   EXPECT_EQ(fbm->frequency, 1);
 }
 
+TEST(ConvertTypes, NoiseVectorTermAndCubicFadeRoundTrip) {
+  // A noise vector term takes its parameters from `curl`, like a curl-noise
+  // term; the fade is carried both ways.
+  v1::FieldSpec spec;
+  spec.set_dimension(2);
+  v1::FieldTerm* t = spec.add_terms();
+  t->set_kind(v1::FIELD_KIND_NOISE_VECTOR);
+  t->mutable_curl()->set_seed(17);
+  t->mutable_curl()->set_time_scale(3);
+  t->mutable_curl()->mutable_fbm()->set_octaves(2);
+  t->mutable_curl()->mutable_fbm()->set_fade(v1::NOISE_FADE_CUBIC);
+  v1::Shape* shape = t->mutable_curl()->mutable_obstacles()->add_shapes();
+  shape->set_kind(v1::SHAPE_KIND_SPHERE);
+  shape->set_radius(0.5);
+  const absl::StatusOr<FieldParams> f = FieldFromProto(spec, "field.");
+  ASSERT_TRUE(f.ok()) << f.status();
+  ASSERT_EQ(f->terms.size(), 1u);
+  EXPECT_EQ(f->terms[0].kind, FieldKind::kNoiseVector);
+  EXPECT_EQ(f->terms[0].curl.seed, 17u);
+  EXPECT_EQ(f->terms[0].curl.time_scale, 3);
+  EXPECT_EQ(f->terms[0].curl.fbm.octaves, 2);
+  EXPECT_EQ(f->terms[0].curl.fbm.fade, NoiseFade::kCubic);
+  ASSERT_EQ(f->terms[0].curl.obstacles.shapes.size(), 1u);
+  EXPECT_FALSE(IsDivergenceFree(*f));
+  v1::FieldSpec back;
+  ToProto(*f, &back);
+  EXPECT_EQ(back.terms(0).kind(), v1::FIELD_KIND_NOISE_VECTOR);
+  EXPECT_EQ(back.terms(0).curl().fbm().fade(), v1::NOISE_FADE_CUBIC);
+  const absl::StatusOr<FieldParams> again = FieldFromProto(back, "field.");
+  ASSERT_TRUE(again.ok()) << again.status();
+  v1::FieldSpec twice;
+  ToProto(*again, &twice);
+  EXPECT_EQ(twice.SerializeAsString(), back.SerializeAsString());
+  // Bad noise parameters of the term are named under `curl`.
+  t->mutable_curl()->mutable_fbm()->set_fade(static_cast<v1::NoiseFade>(9));
+  const absl::Status bad = FieldFromProto(spec, "field.").status();
+  EXPECT_EQ(bad.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.message().find("field.terms[0].curl.fbm.fade = 9"), std::string::npos) << bad;
+}
+
 TEST(ConvertFields, EmptyLicRequestUsesTheCoreDefaultsAndIsCheap) {
   const absl::StatusOr<LicQuery> q = LicQueryFromProto(v1::RenderLicRequest(), ServerLimits());
   ASSERT_TRUE(q.ok()) << q.status();

@@ -24,6 +24,7 @@
 #include "server/field/field_params.h"
 #include "server/field/jet.h"
 #include "server/field/noise.h"
+#include "server/field/noise_vector.h"
 #include "server/field/permutation.h"
 #include "server/service/convert_fields.h"
 #include "server/service/limits.h"
@@ -325,6 +326,51 @@ TEST(SampleVelocity, CurlNoiseEqualsCurlNoise3WithRowMajorJacobian) {
   }
 }
 
+TEST(SampleVelocity, NoiseVectorFieldReportsItsNonZeroDivergence) {
+  // FIELD_KIND_NOISE_VECTOR with the curl term's parameters: the velocity is
+  // curl noise's potential, bit for bit, and the divergence is the
+  // Jacobian's trace, of order |∇ψ| (curl noise's is rounding, above).
+  FieldsServer server;
+  const NoiseVectorField<double, 3> core(CurlParams());
+  v1::SampleVelocityRequest request;
+  v1::FieldTerm* term = request.mutable_field()->add_terms();
+  SetCurlTerm(term);
+  term->set_kind(v1::FIELD_KIND_NOISE_VECTOR);
+  SetPoints(3, kPoints3, request.mutable_points());
+  request.set_jacobian(true);
+  request.set_divergence(true);
+  v1::SampleVelocityResponse response;
+  grpc::ClientContext context;
+  ASSERT_TRUE(server.stub().SampleVelocity(&context, request, &response).ok());
+  ASSERT_EQ(response.velocities_size(), 12);
+  ASSERT_EQ(response.jacobians_size(), 36);
+  ASSERT_EQ(response.divergence_size(), 4);
+  double sum_div2 = 0;
+  for (int i = 0; i < 4; ++i) {
+    glm::dmat3 jac;
+    const glm::dvec3 x(kPoints3[3 * i], kPoints3[3 * i + 1], kPoints3[3 * i + 2]);
+    const glm::dvec3 v = core.VelocityJacobian(x, 0, &jac);
+    for (int r = 0; r < 3; ++r) {
+      EXPECT_EQ(response.velocities(3 * i + r), v[r]);
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(response.jacobians(9 * i + 3 * r + c), jac[c][r]);
+    }
+    const double trace = jac[0][0] + jac[1][1] + jac[2][2];
+    EXPECT_NEAR(response.divergence(i), trace, 1e-15 * (1 + std::fabs(trace)));
+    sum_div2 += response.divergence(i) * response.divergence(i);
+  }
+  // 4 points: RMS 0.05 is far above rounding (1e-15) and below the ~0.5
+  // expected of f |∇n| with f = 0.7.
+  EXPECT_GT(std::sqrt(sum_div2 / 4), 0.05);
+  // Its parameters are validated as curl noise's, under the same names.
+  term->mutable_curl()->mutable_fbm()->set_octaves(13);
+  v1::SampleVelocityResponse bad;
+  grpc::ClientContext bad_context;
+  const grpc::Status status = server.stub().SampleVelocity(&bad_context, request, &bad);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(status.error_message().find("terms[0].curl.fbm.octaves = 13"), std::string::npos)
+      << status.error_message();
+}
+
 TEST(SampleVelocity, RotationFieldIsExactOnAGridAxisZeroFastest) {
   FieldsServer server;
   v1::SampleVelocityRequest request;
@@ -426,6 +472,26 @@ TEST(RenderLic, CurlNoise2DHasTheRightSizeIsNotBlankAndIsDeterministic) {
   for (float s : speed) max_speed = std::max(max_speed, s);
   EXPECT_GT(max_speed, 0);
   EXPECT_EQ(first.max_speed(), max_speed);
+}
+
+TEST(RenderLic, NoiseVectorField2DRendersAPicture) {
+  FieldsServer server;
+  v1::RenderLicRequest request;
+  request.mutable_field()->set_dimension(2);
+  v1::FieldTerm* term = request.mutable_field()->add_terms();
+  term->set_kind(v1::FIELD_KIND_NOISE_VECTOR);
+  term->mutable_curl()->mutable_fbm()->set_frequency(0.5);
+  request.set_width(32);
+  request.set_height(24);
+  request.set_length(8);
+  request.set_seed(3);
+  request.set_contrast(true);
+  v1::RenderLicResponse response;
+  grpc::ClientContext context;
+  ASSERT_TRUE(server.stub().RenderLic(&context, request, &response).ok());
+  ASSERT_EQ(response.gray().size(), 32u * 24u);
+  EXPECT_GT(Variance(response.gray()), 400);  // contrast stretched: not blank
+  EXPECT_GT(response.max_speed(), 0);
 }
 
 TEST(RenderLic, RowZeroIsTheTopOfTheBounds) {

@@ -3,8 +3,10 @@
 // stalled viewers, cancellation, deletion, shutdown), many sessions and
 // viewers, limits and determinism.
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -231,6 +233,37 @@ TEST(SessionsService, UpdateChangesDtAndFieldLive) {
   EXPECT_EQ(out.state_hash(), CoreHashAfter(updated, 2));
 }
 
+TEST(SessionsService, ANoiseVectorFieldSessionStepsAndStaysFinite) {
+  TestServer t;
+  v1::SessionConfig config = PausedConfig(500);
+  v1::FieldTerm* term = config.mutable_field()->add_terms();
+  term->set_kind(v1::FIELD_KIND_NOISE_VECTOR);
+  term->mutable_curl()->set_seed(3);
+  term->mutable_curl()->mutable_fbm()->set_octaves(2);
+  term->mutable_curl()->mutable_fbm()->set_frequency(0.5);
+  const v1::Session s = Create(t, config);
+  EXPECT_EQ(s.config().field().terms(0).kind(), v1::FIELD_KIND_NOISE_VECTOR);
+  v1::Session out;
+  ASSERT_TRUE(Step(t, s.id(), 50, &out).ok());
+  EXPECT_EQ(out.step(), 50);
+  EXPECT_EQ(out.state_hash(), CoreHashAfter(config, 50));
+  // The core's run of it: every particle finite, and the flow moved them.
+  RunSettings run;
+  auto c = SimulationConfigFromProto(config, ServerLimits(), &run);
+  ASSERT_TRUE(c.ok()) << c.status();
+  auto sim = Simulation::Create(*c);
+  std::vector<float> before(3 * sim->size()), after(3 * sim->size());
+  sim->WritePositions(1, sim->size(), before.data());
+  for (int i = 0; i < 50; ++i) sim->Step();
+  sim->WritePositions(1, sim->size(), after.data());
+  double moved = 0;
+  for (size_t i = 0; i < after.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(after[i])) << i;
+    moved = std::max(moved, double(std::fabs(after[i] - before[i])));
+  }
+  EXPECT_GT(moved, 0.01);  // 0.5 s at speeds of order 0.5
+}
+
 struct BadCase {
   std::string name;
   std::function<void(v1::SessionConfig*)> edit;
@@ -423,8 +456,7 @@ TEST(SessionsService, TheTotalViewerLimitSpansSessionsAndFreesOnLeaving) {
   bool joined = false;
   for (int attempt = 0; attempt < 50 && !joined; ++attempt) {
     auto again = open(b.id());
-    joined = WaitFor([&] { return Get(t, b.id()).viewers() == 2; },
-                     std::chrono::milliseconds(200));
+    joined = WaitFor([&] { return Get(t, b.id()).viewers() == 2; }, std::chrono::milliseconds(200));
     again->context->TryCancel();
     again->reader->Finish();
   }

@@ -33,15 +33,15 @@ if not _codegen.stubs_present(_ROOT) or _codegen.stubs_stale(_ROOT):
                               "be made: %s" % _e) from _e
 
 from .errors import Error  # noqa: E402
-from .fields import (Field, box, curl_noise, fbm, plane, point_vortex, rotation,  # noqa: E402
-                     sphere, uniform)
+from .fields import (Field, box, curl_noise, fbm, noise_vector, plane, point_vortex,  # noqa: E402
+                     rotation, sphere, uniform)
 from .client import (Client, Convergence, LicImage, NoiseSamples, Session,  # noqa: E402
                      Snapshot, VelocitySamples)
 from .v1 import fields_pb2, sessions_pb2, studies_pb2, types_pb2  # noqa: E402
 
 __all__ = [
     "Client", "Session", "Snapshot", "VelocitySamples", "NoiseSamples", "LicImage",
-    "Convergence", "Error", "Field", "curl_noise", "fbm", "uniform", "rotation",
+    "Convergence", "Error", "Field", "curl_noise", "noise_vector", "fbm", "uniform", "rotation",
     "point_vortex", "sphere", "box", "plane", "types_pb2", "fields_pb2", "sessions_pb2",
     "studies_pb2",
 ]

@@ -125,16 +125,44 @@ def curl_noise(seed: int = 0, octaves: Optional[int] = None, frequency: Optional
     :func:`box`, :func:`plane`) are flowed around within ``influence``
     world units. ``time_scale`` > 0 makes it evolve (seconds).
     """
-    term = types_pb2.FieldTerm(kind=types_pb2.FIELD_KIND_CURL_NOISE)
+    return Field([_noise_term(types_pb2.FIELD_KIND_CURL_NOISE, seed,
+                              fbm(octaves, frequency, lacunarity, gain, spectrum, exponent,
+                                  amplitude, band_weights, fade),
+                              time_scale, obstacles, influence)], dimension)
+
+
+def noise_vector(seed: int = 0, octaves: Optional[int] = None, frequency: Optional[float] = None,
+                 lacunarity: Optional[float] = None, gain: Optional[float] = None,
+                 spectrum: Optional[str] = None, exponent: Optional[float] = None,
+                 amplitude: Optional[float] = None,
+                 band_weights: Optional[Sequence[float]] = None, fade: Optional[str] = None,
+                 time_scale: float = 0.0, obstacles: Optional[Sequence[types_pb2.Shape]] = None,
+                 influence: Optional[float] = None, dimension: int = 3) -> Field:
+    """The plain noise vector field: velocity = the fBm channels themselves.
+
+    The parameters mean what they mean for :func:`curl_noise`, whose potential
+    channels these are; the field is *not* divergence-free (particles clump),
+    and ``obstacles`` only slow the flow to zero at their surface (it does
+    not go around them).
+    """
+    return Field([_noise_term(types_pb2.FIELD_KIND_NOISE_VECTOR, seed,
+                              fbm(octaves, frequency, lacunarity, gain, spectrum, exponent,
+                                  amplitude, band_weights, fade),
+                              time_scale, obstacles, influence)], dimension)
+
+
+def _noise_term(kind: int, seed: int, spec: types_pb2.FbmSpec, time_scale: float,
+                obstacles: Optional[Sequence[types_pb2.Shape]],
+                influence: Optional[float]) -> types_pb2.FieldTerm:
+    term = types_pb2.FieldTerm(kind=kind)
     term.curl.seed = seed
-    term.curl.fbm.CopyFrom(fbm(octaves, frequency, lacunarity, gain, spectrum, exponent,
-                               amplitude, band_weights, fade))
+    term.curl.fbm.CopyFrom(spec)
     term.curl.time_scale = time_scale
     if obstacles:
         term.curl.obstacles.shapes.extend(obstacles)
     if influence is not None:
         term.curl.obstacles.influence = influence
-    return Field([term], dimension)
+    return term
 
 
 def uniform(velocity: Vector, dimension: int = 3) -> Field:

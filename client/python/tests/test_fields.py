@@ -42,6 +42,20 @@ def test_curl_noise_is_divergence_free_and_its_jacobian_is_the_derivative(client
                                    rtol=0)
 
 
+def test_noise_vector_field_is_curl_noises_potential_with_a_nonzero_divergence(client):
+    # The same parameters as curl noise; velocity = the potential's channels,
+    # so its divergence (the Jacobian's trace) is of order |grad psi| ~ 0.5.
+    field = eddy.noise_vector(octaves=2, frequency=0.5, seed=5, fade="cubic")
+    grid = ((-1.3, 1.1, 4), (-0.9, 0.8, 3), (-0.4, 0.6, 2))
+    v = client.sample_velocity(field, grid=grid, jacobian=True)
+    trace = np.trace(v.jacobian, axis1=-2, axis2=-1)
+    np.testing.assert_allclose(v.divergence, trace, rtol=0, atol=1e-14)
+    assert np.sqrt(np.mean(v.divergence ** 2)) > 0.05
+    curl = client.sample_velocity(eddy.curl_noise(octaves=2, frequency=0.5, seed=5, fade="cubic"),
+                                  grid=grid, jacobian=True)
+    assert np.abs(curl.divergence).max() < 1e-12 * max(np.abs(curl.jacobian).max(), 1.0)
+
+
 def test_perlin_noise_vanishes_on_the_lattice(client):
     n = client.sample_noise(grid=((0, 3, 4), (0, 2, 3), (-1, 1, 3)), gradient=True)
     assert n.values.shape == (4, 3, 3) and n.gradients.shape == (4, 3, 3, 3)
