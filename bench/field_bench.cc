@@ -17,6 +17,7 @@
 #include "benchmark/benchmark.h"
 #include "glm/glm.hpp"
 #include "server/field/curl.h"
+#include "server/field/noise_vector.h"
 #include "server/field/fbm_kernels.h"
 #include "server/field/noise.h"
 
@@ -155,6 +156,29 @@ void BM_CurlNoise3_Nonic(benchmark::State& state) {
   RunCurlNoise3Batch(state, p, 0.f);
 }
 BENCHMARK(BM_CurlNoise3_Nonic);
+
+// The same field with Perlin's 1985 cubic interpolant (C1 noise).
+void BM_CurlNoise3_Cubic(benchmark::State& state) {
+  CurlNoiseParams p = FourOctaves();
+  p.fbm.fade = NoiseFade::kCubic;
+  RunCurlNoise3Batch(state, p, 0.f);
+}
+BENCHMARK(BM_CurlNoise3_Cubic);
+
+// The plain noise vector field of the same parameters (noise_vector.h):
+// the full gradient kernel of three channels, no curl.
+void BM_NoiseVector3(benchmark::State& state) {
+  const NoiseVectorField<float, 3> field(FourOctaves());
+  const Points<3> pts(kBatch, kExtent);
+  Out3 out(kBatch);
+  for (auto _ : state) {
+    field.VelocityBatch(View(pts), 0.f, out.View());
+    benchmark::DoNotOptimize(out.axis[0].data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+BENCHMARK(BM_NoiseVector3);
 
 // The same field point by point through the virtual Velocity().
 void BM_CurlNoise3_Pointwise(benchmark::State& state) {
