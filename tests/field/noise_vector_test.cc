@@ -14,6 +14,7 @@
 #include "gtest/gtest.h"
 #include "server/field/curl.h"
 #include "server/field/field_params.h"
+#include "server/field/simd.h"
 #include "server/util/rng.h"
 #include "tests/field/random_point.h"
 
@@ -234,6 +235,61 @@ TEST(NoiseVector, BatchEqualsPointwiseBitForBit) {
   ExpectBatchEqualsPointwise<double, 2>(TwoOctaves(10));
   ExpectBatchEqualsPointwise<float, 3>(WithObstacle());
   ExpectBatchEqualsPointwise<double, 2>(WithObstacle());
+}
+
+// Every SIMD target this machine runs gives the scalar target's bits for
+// the velocity and Jacobian (fbm_kernels.h's rule), obstacles included.
+template <typename T, int D>
+void ExpectEveryTargetGivesTheScalarTargetsBits(const CurlNoiseParams& p) {
+  const NoiseVectorField<T, D> field(p);
+  const int n = 100;
+  std::vector<T> x[D];
+  SplitMix64 rng(14);
+  for (int k = 0; k < D; ++k) x[k].resize(n);
+  for (int i = 0; i < n; ++i) {
+    const glm::dvec3 q = RandomPoint(rng, 3);
+    for (int k = 0; k < D; ++k) x[k][i] = static_cast<T>(q[k]);
+  }
+  auto run = [&] {
+    std::vector<T> v[D];
+    ConstSoaView<T, D> in;
+    SoaView<T, D> out;
+    for (int k = 0; k < D; ++k) {
+      v[k].resize(n);
+      in.axis[k] = x[k].data();
+      out.axis[k] = v[k].data();
+    }
+    in.size = out.size = n;
+    std::vector<glm::mat<D, D, T>> jac(n);
+    field.VelocityJacobianBatch(in, T(0.5), out, jac.data());
+    std::vector<T> all;
+    for (int i = 0; i < n; ++i) {
+      for (int k = 0; k < D; ++k) {
+        all.push_back(v[k][i]);
+        for (int l = 0; l < D; ++l) all.push_back(jac[i][k][l]);
+      }
+    }
+    return all;
+  };
+  ASSERT_TRUE(UseSimdTarget(SimdTarget::kScalar).ok());
+  const std::vector<T> scalar = run();
+  for (SimdTarget t : SupportedSimdTargets()) {
+    SCOPED_TRACE(SimdTargetName(t));
+    ASSERT_TRUE(UseSimdTarget(t).ok());
+    const std::vector<T> v = run();
+    ASSERT_EQ(v.size(), scalar.size());
+    for (size_t i = 0; i < v.size(); ++i) ASSERT_TRUE(SameBits(v[i], scalar[i])) << i;
+  }
+  ASSERT_TRUE(UseSimdTarget(SimdTarget::kAuto).ok());
+}
+
+TEST(NoiseVector, EveryTargetGivesTheScalarTargetsBits) {
+  CurlNoiseParams cubic = WithObstacle();
+  cubic.fbm.fade = NoiseFade::kCubic;
+  ExpectEveryTargetGivesTheScalarTargetsBits<float, 3>(TwoOctaves(14));
+  ExpectEveryTargetGivesTheScalarTargetsBits<double, 3>(WithObstacle());
+  ExpectEveryTargetGivesTheScalarTargetsBits<float, 2>(cubic);
+  ExpectEveryTargetGivesTheScalarTargetsBits<double, 2>(TwoOctaves(14));
 }
 
 TEST(NoiseVector, FloatAgreesWithDouble) {
