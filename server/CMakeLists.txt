@@ -30,6 +30,7 @@ eddy_add_library(eddy_integrate NUMERICS
 
 eddy_add_library(eddy_sim NUMERICS
   SOURCES
+    sim/density.cc
     sim/emitters.cc
     sim/particles.cc
     sim/simulation.cc

@@ -72,6 +72,14 @@ class SimulationImpl final : public Simulation {
   void FinishStep() override { system_.FinishStep(); }
   uint64_t StateHash() const override { return system_.StateHash(); }
 
+  double DensityCv(std::vector<uint32_t>* counts) const override {
+    const ParticleParams& p = config_.particles;
+    std::array<const T*, 3> axes = {nullptr, nullptr, nullptr};
+    for (int k = 0; k < D; ++k) axes[k] = system_.positions(k).data();
+    return ::eddy::DensityCv(DensityGrid::ForBox(D, p.domain_min, p.domain_max), system_.size(),
+                             axes, counts);
+  }
+
   void SaveState(SimState* out) const override {
     out->step = system_.step();
     out->time = system_.time();

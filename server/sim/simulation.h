@@ -25,6 +25,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "server/field/field_params.h"
+#include "server/sim/density.h"
 #include "server/sim/particles.h"
 
 namespace eddy {
@@ -93,6 +94,11 @@ class Simulation {
   }
 
   virtual uint64_t StateHash() const = 0;
+
+  // The density CV of the particles over the grid of the domain box
+  // (density.h: 64^2 cells in 2D, 16^3 in 3D), between steps. *counts is
+  // scratch, reused across calls (it holds the per-cell counts on return).
+  virtual double DensityCv(std::vector<uint32_t>* counts) const = 0;
 
   // Copies the dynamic state into *out (between steps).
   virtual void SaveState(SimState* out) const = 0;
