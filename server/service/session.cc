@@ -43,6 +43,7 @@ void Session::Describe(v1::Session* out) {
     out->set_step(sim_->step());
     out->set_time(sim_->time());
     out->set_state_hash(sim_->StateHash());
+    out->set_density_cv(sim_->DensityCv(&density_counts_));
     // The last full one-second window, or the window under way when none
     // has completed yet (a young session); 0 when no step came for 2 s.
     const absl::Duration open = absl::Now() - rate_window_start_;
@@ -306,6 +307,7 @@ void Session::MaybePublish(bool force) {
   frame->time = sim_->time();
   frame->dimension = sim_->dimension();
   frame->total_particles = sim_->size();
+  frame->density_cv = sim_->DensityCv(&density_counts_);
   const ParticleParams& p = sim_->config().particles;
   frame->bounds_min = p.domain_min;
   frame->bounds_max = p.domain_max;

@@ -163,6 +163,9 @@ class Session {
   int64_t newton_failures_ = 0;
   uint64_t published_ = 0;
   int64_t last_published_step_ = -1;
+  // Scratch of Simulation::DensityCv (Describe and MaybePublish: both on the
+  // stepping thread or between steps).
+  std::vector<uint32_t> density_counts_;
   // When the next publication is due at the fastest viewer's rate.
   absl::Time next_publish_ = absl::InfinitePast();
   // The publication interval's multiple, 1..kMaxPublishBackoff (see

@@ -279,7 +279,7 @@ EncodingKey EncodingKey::For(const ViewerOptions& o, uint64_t total) {
 // Each chunk is the serialization of a Snapshot without `skipped`, byte
 // for byte what SerializeToString would give (fields in number order: 1-11,
 // positions 12, velocities 13, velocity_scale 14, speed 15, max_speed 16,
-// first_particle 17, last_chunk 18), but written in one pass into one
+// first_particle 17, last_chunk 18, density_cv 19), but written in one pass into one
 // buffer: the bytes fields are never built as strings and copied again.
 void EncodeBody(const EncodingKey& key, Frame* f) {
   v1::Snapshot head;  // fields 1-11
@@ -339,9 +339,10 @@ void EncodeBody(const EncodingKey& key, Frame* f) {
   do {
     const size_t n = std::min(per_chunk, count - first);
     head.set_particle_count(static_cast<uint32_t>(n));
-    v1::Snapshot tail;  // fields 17 and 18
+    v1::Snapshot tail;  // fields 17-19
     tail.set_first_particle(first);
     tail.set_last_chunk(first + n == count);
+    tail.set_density_cv(f->density_cv);
     const size_t triples_bytes = n * 3 * value_bytes;
     const size_t velocities_bytes = key.velocities ? triples_bytes : 0;
     const size_t speed_bytes = key.speed ? n * value_bytes : 0;

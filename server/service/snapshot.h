@@ -117,6 +117,7 @@ struct Frame {
   uint64_t total_particles = 0;
   std::array<double, 3> bounds_min = {0, 0, 0};
   std::array<double, 3> bounds_max = {0, 0, 0};
+  double density_cv = 0;  // Simulation::DensityCv at `step`
   // Raw state, used while encoding and emptied before publication (bodies
   // that share them keep their buffers alive).
   FloatArray positions;   // xyz per particle (all particles)

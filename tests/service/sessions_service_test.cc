@@ -137,13 +137,20 @@ bool StandsStillWhileAnotherSteps(TestServer& t, const std::string& id,
 }
 
 // The core's own run of the same config (the oracle for the service).
-uint64_t CoreHashAfter(const v1::SessionConfig& config, int steps) {
+std::unique_ptr<Simulation> CoreAfter(const v1::SessionConfig& config, int64_t steps) {
   RunSettings run;
   auto c = SimulationConfigFromProto(config, ServerLimits(), &run);
   EXPECT_TRUE(c.ok());
   auto sim = Simulation::Create(*c);
-  for (int i = 0; i < steps; ++i) sim->Step();
-  return sim->StateHash();
+  for (int64_t i = 0; i < steps; ++i) sim->Step();
+  return sim;
+}
+uint64_t CoreHashAfter(const v1::SessionConfig& config, int steps) {
+  return CoreAfter(config, steps)->StateHash();
+}
+double CoreDensityCvAfter(const v1::SessionConfig& config, int64_t steps) {
+  std::vector<uint32_t> counts;
+  return CoreAfter(config, steps)->DensityCv(&counts);
 }
 
 std::vector<float> DecodeFloats(const std::string& bytes) {
@@ -162,17 +169,25 @@ TEST(SessionsService, CreateGetListStepUpdateDeleteAgainstTheCore) {
   EXPECT_EQ(created.config().integrator(), v1::INTEGRATOR_RK4);  // defaults filled in
   EXPECT_EQ(created.owner(), absl::StrCat("127.0.0.1:", t.server().port()));
   EXPECT_EQ(created.state_hash(), CoreHashAfter(config, 0));
+  // 1000 tracers in [-1, 1]^3 of the domain [-2, 2]^3: 1/8 of the 4096
+  // cells hold them, CV >= sqrt(8 - 1) (even filling of those 512 cells).
+  EXPECT_EQ(created.density_cv(), CoreDensityCvAfter(config, 0));
+  EXPECT_GT(created.density_cv(), std::sqrt(7.0));
 
   v1::Session stepped;
   ASSERT_TRUE(Step(t, created.id(), 7, &stepped).ok());
   EXPECT_EQ(stepped.step(), 7);
   EXPECT_NEAR(stepped.time(), 0.07, 1e-12);
   EXPECT_EQ(stepped.state_hash(), CoreHashAfter(config, 7));
+  EXPECT_EQ(stepped.density_cv(), CoreDensityCvAfter(config, 7));
+  EXPECT_NE(stepped.density_cv(), created.density_cv());
 
   v1::ListSessionsResponse list;
   ASSERT_TRUE(t.stub().ListSessions(Context().get(), {}, &list).ok());
   ASSERT_EQ(list.sessions_size(), 1);
   EXPECT_EQ(list.sessions(0).id(), created.id());
+  EXPECT_EQ(list.sessions(0).density_cv(), stepped.density_cv());
+  EXPECT_EQ(Get(t, created.id()).density_cv(), stepped.density_cv());
 
   // Paused: nothing moves on its own.
   const v1::Session control = Create(t, PausedConfig(10));
@@ -462,11 +477,12 @@ TEST(WatchSession, SnapshotsCarryTheStateInBothEncodings) {
     EXPECT_EQ(snap.particle_count(), 167u);  // 0, 3, ..., 498
     EXPECT_EQ(snap.encoding(), encoding);
 
-    // The oracle: the core stepped as often.
-    RunSettings run;
-    auto core_config = SimulationConfigFromProto(config, ServerLimits(), &run);
-    auto sim = Simulation::Create(*core_config);
-    for (int64_t i = 0; i < snap.step(); ++i) sim->Step();
+    // The oracle: the core stepped as often. The density CV is of every
+    // particle, whatever the stride.
+    const std::unique_ptr<Simulation> sim = CoreAfter(config, snap.step());
+    std::vector<uint32_t> counts;
+    EXPECT_EQ(snap.density_cv(), sim->DensityCv(&counts));
+    EXPECT_EQ(snap.density_cv(), stepped.density_cv());
     std::vector<float> xyz, vel;
     sim->CopyPositions(3, 1000, &xyz);
     sim->CopyVelocities(3, 1000, &vel);
@@ -868,8 +884,10 @@ TEST(WatchSession, A2MParticleSnapshotReachesAClientAtTheDefault4MiBLimitInChunk
   v1::Snapshot m;
   int messages = 0;
   bool complete = false;
+  std::vector<double> chunk_cvs;
   while (!complete && chunked_reader->Read(&m)) {
     ++messages;
+    chunk_cvs.push_back(m.density_cv());
     const absl::StatusOr<bool> done = assembler.Add(std::move(m));
     ASSERT_TRUE(done.ok()) << done.status();
     complete = *done;
@@ -889,6 +907,9 @@ TEST(WatchSession, A2MParticleSnapshotReachesAClientAtTheDefault4MiBLimitInChunk
   sim->CopyPositions(1, sim->size(), &expected);
   ASSERT_EQ(snapshot.positions().size(), expected.size() * 4);
   EXPECT_EQ(std::memcmp(snapshot.positions().data(), expected.data(), expected.size() * 4), 0);
+  // Every chunk carries the whole snapshot's density CV.
+  std::vector<uint32_t> counts;
+  EXPECT_EQ(chunk_cvs, std::vector<double>(messages, sim->DensityCv(&counts)));
 
   EXPECT_FALSE(whole_reader->Read(&m));
   const grpc::Status whole_status = whole_reader->Finish();

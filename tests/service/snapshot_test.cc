@@ -1,5 +1,6 @@
 // EncodeBody and the frame's pooled arrays on their own: every chunk body
-// is the canonical serialization of the Snapshot it parses to, float32
+// is the canonical serialization of the Snapshot it parses to (the density
+// CV, field 19, included), float32
 // arrays of every particle are sent as the frame's own bytes (referenced,
 // not copied) and stay intact while a body holds them, other encodings
 // are written into the body.
@@ -27,6 +28,7 @@ Frame MakeFrame(size_t particles, bool velocities) {
   f.total_particles = particles;
   f.bounds_min = {-2, -2, -2};
   f.bounds_max = {2, 2, 2};
+  f.density_cv = 1.25;
   f.positions.resize(3 * particles);
   for (size_t i = 0; i < 3 * particles; ++i) f.positions[i] = std::sin(0.1f * i) * 1.9f;
   if (velocities) {
@@ -74,6 +76,7 @@ TEST(EncodeBody, Float32ChunksAreCanonicalAndReferenceTheFramesArrays) {
     EXPECT_EQ(s.SerializeAsString(), bytes);  // canonical: fields in order, nothing twice
     EXPECT_EQ(s.first_particle(), first);
     EXPECT_EQ(s.last_chunk(), c + 1 == chunks.size());
+    EXPECT_EQ(s.density_cv(), 1.25);  // every chunk repeats it
     const size_t n = s.particle_count();
     ASSERT_EQ(s.positions().size(), 12 * n);
     ASSERT_EQ(s.velocities().size(), 12 * n);
