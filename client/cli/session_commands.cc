@@ -238,6 +238,8 @@ void PrintSession(std::ostream& out, const v1::Session& s) {
       c.integrator() == v1::INTEGRATOR_IMPLICIT_MIDPOINT) {
     t.AddRow({"newton failures", absl::StrCat(s.newton_failures())});
   }
+  t.AddRow({"density CV", absl::StrFormat("%.4f (cells: %s)", s.density_cv(),
+                                           c.field().dimension() == 2 ? "64^2" : "16^3")});
   t.AddRow({"state hash", absl::StrFormat("%016x", s.state_hash())});
   t.AddRow({"owner", s.owner()});
   t.AddRow({"checkpoint", CheckpointText(s.checkpoint())});

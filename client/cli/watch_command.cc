@@ -89,7 +89,7 @@ class SnapshotSink {
  public:
   SnapshotSink(CommandContext& ctx, int64_t frames, std::unique_ptr<SnapshotWriter> writer)
       : ctx_(ctx), frames_(frames), writer_(std::move(writer)) {
-    if (rows()) ctx_.out() << "SEQUENCE      STEP     TIME(s)  PARTICLES  SKIPPED\n";
+    if (rows()) ctx_.out() << "SEQUENCE      STEP     TIME(s)  PARTICLES  SKIPPED  DENSITY_CV\n";
   }
 
   absl::Status Take(const v1::Snapshot& s) {
@@ -101,8 +101,9 @@ class SnapshotSink {
       ctx_.PrintJson(s);
     } else if (rows()) {
       ctx_.ClearStatus();
-      ctx_.out() << absl::StrFormat("%8d  %8d  %10.3f  %9d  %7d\n", s.sequence(), s.step(),
-                                    s.time(), s.particle_count(), s.skipped())
+      ctx_.out() << absl::StrFormat("%8d  %8d  %10.3f  %9d  %7d  %10.4f\n", s.sequence(),
+                                    s.step(), s.time(), s.particle_count(), s.skipped(),
+                                    s.density_cv())
                  << std::flush;
     }
     if (writer_ != nullptr) {
@@ -111,8 +112,9 @@ class SnapshotSink {
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     ctx_.Status(
-        absl::StrFormat("%s  step %d  t %.3f s  %.1f snapshots/s  skipped %d%s", s.session_id(),
-                        s.step(), s.time(), elapsed > 0 ? received_ / elapsed : 0.0, skipped_,
+        absl::StrFormat("%s  step %d  t %.3f s  density CV %.4f  %.1f snapshots/s  skipped %d%s",
+                        s.session_id(), s.step(), s.time(), s.density_cv(),
+                        elapsed > 0 ? received_ / elapsed : 0.0, skipped_,
                         frames_ > 0 ? absl::StrFormat("  [%d/%d]", received_, frames_) : ""));
     return absl::OkStatus();
   }

@@ -506,6 +506,44 @@ TEST_F(CliTest, UnreachableServerIsUnavailableQuickly) {
   EXPECT_EQ(RunCli({"--server", address, "--timeout", "5", "session", "list"}, out2, err2), 78);
 }
 
+// Every particle at one point (a sphere emitter of radius 0) fills one of
+// the 4096 cells however the field moves them, so the density CV is
+// exactly sqrt(4095) = 63.9922 (density.h) in `session get` and every
+// row and JSON snapshot of `watch`.
+TEST_F(CliTest, SessionGetAndWatchShowTheDensityCv) {
+  const std::string id = CreateSession({"--particles", "50", "--emitter", "sphere",
+                                        "--emitter-radius", "0", "--rate", "200"});
+  const double expected = std::sqrt(4095.0);
+  Result r = Run({"session", "get", id});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex("\ndensity CV +63\\.9922 \\(cells: 16\\^3\\)\n")))
+      << r.out;
+  r = Run({"--json", "session", "get", id});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NEAR(ParseJson<v1::Session>(r.out).density_cv(), expected, 1e-9) << r.out;
+
+  r = Run({"watch", id, "--frames", "2", "--rate", "100"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = absl::StrSplit(r.out, '\n', absl::SkipEmpty());
+  ASSERT_EQ(lines.size(), 4u) << r.out;  // header, 2 rows, summary
+  EXPECT_NE(lines[0].find("DENSITY_CV"), std::string::npos) << lines[0];
+  for (int i : {1, 2}) {
+    EXPECT_TRUE(std::regex_search(lines[i], std::regex(" 63\\.9922$"))) << lines[i];
+  }
+  r = Run({"--json", "watch", id, "--frames", "1", "--rate", "100"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NEAR(ParseJson<v1::Snapshot>(r.out).density_cv(), expected, 1e-9) << r.out;
+  Run({"session", "delete", id});
+
+  // A 2D session says its grid.
+  const std::string flat = CreateSession({"--particles", "50", "--dimension", "2", "--state",
+                                          "paused"});
+  r = Run({"session", "get", flat});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("(cells: 64^2)"), std::string::npos) << r.out;
+  Run({"session", "delete", flat});
+}
+
 // --- watch ------------------------------------------------------------------
 
 TEST_F(CliTest, WatchPrintsARowPerSnapshotAndASummary) {

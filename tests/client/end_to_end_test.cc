@@ -51,6 +51,12 @@ TEST(EndToEnd, EddydAndEddyOnLoopback) {
   Ran watched = RunEddy(address, {"watch", id, "--frames", "3"});
   EXPECT_EQ(watched.code, 0);
   EXPECT_NE(watched.out.find("3 snapshots"), std::string::npos) << watched.out;
+  EXPECT_NE(watched.out.find("DENSITY_CV"), std::string::npos) << watched.out;
+
+  Ran got = RunEddy(address, {"session", "get", id});
+  EXPECT_EQ(got.code, 0);
+  EXPECT_TRUE(std::regex_search(got.out, std::regex("\ndensity CV +[0-9]+\\.[0-9]{4} ")))
+      << got.out;
 
   Ran missing = RunEddy(address, {"session", "get", "s-000000000000"});
   EXPECT_EQ(missing.code, 69);

@@ -119,6 +119,9 @@ class Snapshot:
         total_particles, stride: particle i here is session particle
             ``i * stride`` of ``total_particles``.
         bounds: ``(2, 3)`` float64, the domain box (the quantisation range).
+        density_cv: the session's density CV at this step (how unevenly the
+            particles fill the domain box; ``Session.density_cv`` in
+            sessions.proto).
     """
 
     def __init__(self, chunks: List[sessions_pb2.Snapshot]):
@@ -131,6 +134,7 @@ class Snapshot:
         self.dimension = first.dimension
         self.total_particles = first.total_particles
         self.stride = first.stride
+        self.density_cv = first.density_cv
         self.encoding = _name(sessions_pb2.Encoding, "ENCODING_", first.encoding)
         b = first.bounds
         self.bounds = np.array([[b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]])
@@ -163,9 +167,10 @@ class Snapshot:
         return len(self.positions)
 
     def __repr__(self) -> str:
-        return ("Snapshot(sequence=%d, step=%d, time=%g, particles=%d of %d, skipped=%d)" %
+        return ("Snapshot(sequence=%d, step=%d, time=%g, particles=%d of %d, skipped=%d, "
+                "density_cv=%.4g)" %
                 (self.sequence, self.step, self.time, len(self), self.total_particles,
-                 self.skipped))
+                 self.skipped, self.density_cv))
 
 
 class VelocitySamples:
@@ -285,7 +290,7 @@ class Session:
 
     Methods call eddyd each time; :meth:`info` returns the current
     ``eddy.v1.Session`` message (run state, step, time, measured rate,
-    viewers...).
+    viewers, density CV...).
     """
 
     def __init__(self, client: "Client", session_id: str):

@@ -82,6 +82,34 @@ def test_float32_and_quantized16_carry_the_same_state(client):
         s.delete()
 
 
+def density_cv(positions, lo, hi, cells):
+    """The density CV of sessions.proto, computed independently: counts on
+    `cells` per axis of the box [lo, hi] (max face in the last cell), stddev
+    over all cells / mean."""
+    x = positions.astype(np.float64)
+    j = np.floor((x - lo) * (cells / (hi - lo))).astype(np.int64)
+    j = np.minimum(j, cells - 1)
+    counts = np.bincount(j[:, 0] + cells * (j[:, 1] + cells * j[:, 2]), minlength=cells ** 3)
+    return counts.std() / counts.mean()
+
+
+def test_snapshots_and_sessions_carry_the_density_cv(client):
+    # At 1 step/s the first snapshots come before the tracers leave the
+    # central eighth of the box they start in: CV ~ sqrt(8 (1 + 512/3000) - 1)
+    # = 2.9, far above the Poisson level of a uniform start, sqrt(4096/3000).
+    s = client.create_session(particles=3000, run_state="running", target_rate=1)
+    poisson = (4096 / 3000) ** 0.5
+    try:
+        snap = next(iter(s.watch()))
+        assert snap.density_cv > 2 * poisson
+        assert snap.density_cv == pytest.approx(density_cv(snap.positions, -2.0, 2.0, 16),
+                                                rel=1e-12)
+        assert "density_cv=%.4g" % snap.density_cv in repr(snap)
+        assert s.info().density_cv > 2 * poisson
+    finally:
+        s.delete()
+
+
 def test_a_snapshot_over_4_mib_arrives_in_chunks_and_is_joined(client):
     # 400k float32 particles: 4.8 MB, over gRPC's default 4 MiB message
     # limit, so the watch (4 MiB cap) gets two chunks per snapshot; a second
