@@ -51,7 +51,7 @@ bool FrameHeader::operator==(const FrameHeader& o) const {
          total_particles == o.total_particles && particle_count == o.particle_count &&
          encoding == o.encoding && dimension == o.dimension && has_speed == o.has_speed &&
          bounds_min == o.bounds_min && bounds_max == o.bounds_max && max_speed == o.max_speed &&
-         positions_bytes == o.positions_bytes && stride == o.stride;
+         positions_bytes == o.positions_bytes && stride == o.stride && density_cv == o.density_cv;
 }
 
 absl::StatusOr<SnapshotFrame> MakeSnapshotFrame(const v1::Snapshot& s) {
@@ -86,6 +86,7 @@ absl::StatusOr<SnapshotFrame> MakeSnapshotFrame(const v1::Snapshot& s) {
   h.max_speed = static_cast<float>(s.max_speed());
   h.positions_bytes = static_cast<uint32_t>(s.positions().size());
   h.stride = s.stride() == 0 ? 1 : s.stride();
+  h.density_cv = s.density_cv();
 
   // Padding to 4 bytes, so the page can view the speeds as a Float32Array
   // or Uint16Array in place.
@@ -119,13 +120,15 @@ std::array<char, kFrameHeaderBytes> EncodeFrameHeader(const FrameHeader& h) {
   PutF32(p + 80, h.max_speed);
   PutUint<uint32_t>(p + 84, h.positions_bytes);
   PutUint<uint64_t>(p + 88, h.stride);
+  PutF64(p + 96, h.density_cv);
   return out;
 }
 
 absl::StatusOr<FrameHeader> DecodeFrameHeader(absl::string_view bytes) {
   if (bytes.size() < kFrameHeaderBytes) {
     return absl::InvalidArgumentError(
-        absl::StrCat("frame of ", bytes.size(), " bytes is shorter than its header (96)"));
+        absl::StrCat("frame of ", bytes.size(), " bytes is shorter than its header (",
+                     kFrameHeaderBytes, ")"));
   }
   const char* p = bytes.data();
   if (std::memcmp(p, "EDWF", 4) != 0) return absl::InvalidArgumentError("frame magic is not EDWF");
@@ -149,6 +152,7 @@ absl::StatusOr<FrameHeader> DecodeFrameHeader(absl::string_view bytes) {
   h.max_speed = GetF32(p + 80);
   h.positions_bytes = GetUint<uint32_t>(p + 84);
   h.stride = GetUint<uint64_t>(p + 88);
+  h.density_cv = GetF64(p + 96);
   return h;
 }
 

@@ -1,6 +1,6 @@
 // The binary WebSocket frame eddy-web sends a browser for each snapshot.
 //
-// One WebSocket binary message = a 96-byte header, then the positions
+// One WebSocket binary message = a 104-byte header, then the positions
 // exactly as eddy.v1.Snapshot.positions encodes them, zero padding to a
 // multiple of 4 bytes, then the speeds as Snapshot.speed encodes them (if
 // the header says so). Every number is little-endian.
@@ -8,7 +8,7 @@
 //   offset size  field
 //        0    4  magic "EDWF"
 //        4    2  version (1)
-//        6    2  header size in bytes (96; a reader skips what it does not know)
+//        6    2  header size in bytes (104; a reader skips what it does not know)
 //        8    8  u64 sequence         Snapshot.sequence
 //       16    8  i64 step             Snapshot.step
 //       24    8  f64 time             simulated seconds
@@ -26,7 +26,9 @@
 //       80    4  f32 max_speed        quantized16 speeds: q / 65535 * max_speed
 //       84    4  u32 positions_bytes  n * 12 (float32) or n * 6 (quantized16)
 //       88    8  u64 stride           frame particle i = session particle i * stride
-//       96       positions, padding to 4, speeds (n * 4 or n * 2 bytes)
+//       96    8  f64 density_cv       Snapshot.density_cv (how unevenly the
+//                                     particles fill the domain box)
+//      104       positions, padding to 4, speeds (n * 4 or n * 2 bytes)
 //
 // quantized16 positions decode as x = min.x + q / 65535 * (max.x - min.x).
 //
@@ -46,7 +48,7 @@
 
 namespace eddy::web {
 
-inline constexpr size_t kFrameHeaderBytes = 96;
+inline constexpr size_t kFrameHeaderBytes = 104;
 inline constexpr uint16_t kFrameVersion = 1;
 
 struct FrameHeader {
@@ -64,6 +66,7 @@ struct FrameHeader {
   float max_speed = 0;
   uint32_t positions_bytes = 0;
   uint64_t stride = 1;
+  double density_cv = 0;
 
   bool operator==(const FrameHeader& other) const;
 };

@@ -236,6 +236,14 @@ def case_page(stack):
     check("frames/s" in overlay and "20000 / 20000" in overlay, "overlay: %r" % overlay)
     print("page: %d sampled pixels lit, %d changed, %d frames, %d fps" %
           (lit, changed, stats["frames"], stats["fps"]))
+    # The overlay's density CV is the frame's: every particle at one point
+    # fills one of the 4096 cells, CV = sqrt(4095) = 63.9922 at every step.
+    point = stack.eddy("session", "create", "--particles", "500", "--emitter", "sphere",
+                       "--emitter-radius", "0").strip()
+    stack.open_viewer(point)
+    overlay = wait_for(lambda: (lambda t: t if "density CV 63.9922" in t else None)(
+        stack.driver.find_element("id", "overlay").text), 30, "the overlay's density CV")
+    check(abs(stack.stats()["densityCv"] - 4095 ** 0.5) < 1e-9, "stats: %s" % stack.stats())
 
 
 def case_index(stack):

@@ -29,6 +29,7 @@ v1::Snapshot QuantizedSnapshot(uint32_t n) {
   s.set_positions(std::string(n * 6, '\x11'));
   s.set_speed(std::string(n * 2, '\x22'));
   s.set_max_speed(9.5);
+  s.set_density_cv(0.8125);
   return s;
 }
 
@@ -50,6 +51,7 @@ TEST(WebFrameFormat, HeaderRoundTrips) {
   EXPECT_EQ(decoded->step, -3);
   EXPECT_EQ(decoded->stride, 4u);
   EXPECT_TRUE(decoded->has_speed);
+  EXPECT_EQ(decoded->density_cv, 0.8125);
 }
 
 // The offsets frame_format.h documents and viewer.js reads.
@@ -59,7 +61,7 @@ TEST(WebFrameFormat, FieldsAreLittleEndianAtTheDocumentedOffsets) {
   const std::array<char, kFrameHeaderBytes> h = EncodeFrameHeader(frame->header);
   EXPECT_EQ(std::string(h.data(), 4), "EDWF");
   EXPECT_EQ(ReadLe(&h[4], 2), 1u);
-  EXPECT_EQ(ReadLe(&h[6], 2), 96u);
+  EXPECT_EQ(ReadLe(&h[6], 2), 104u);
   EXPECT_EQ(ReadLe(&h[8], 8), 7u);
   EXPECT_EQ(ReadLe(&h[16], 8), static_cast<uint64_t>(-3));
   double time;
@@ -84,6 +86,10 @@ TEST(WebFrameFormat, FieldsAreLittleEndianAtTheDocumentedOffsets) {
   EXPECT_EQ(max_speed, 9.5f);
   EXPECT_EQ(ReadLe(&h[84], 4), 30u);  // 5 * 6 bytes of positions
   EXPECT_EQ(ReadLe(&h[88], 8), 4u);
+  double cv;
+  const uint64_t cv_bits = ReadLe(&h[96], 8);
+  std::memcpy(&cv, &cv_bits, 8);
+  EXPECT_EQ(cv, 0.8125);
 }
 
 TEST(WebFrameFormat, BodyIsPositionsThenPaddingToFourThenSpeeds) {
@@ -116,7 +122,7 @@ TEST(WebFrameFormat, WrongByteCountsAreDataLoss) {
 }
 
 TEST(WebFrameFormat, DecodeRejectsShortBuffersAndWrongMagic) {
-  EXPECT_EQ(DecodeFrameHeader(std::string(95, '\0')).status().code(),
+  EXPECT_EQ(DecodeFrameHeader(std::string(kFrameHeaderBytes - 1, '\0')).status().code(),
             absl::StatusCode::kInvalidArgument);
   std::array<char, kFrameHeaderBytes> h = EncodeFrameHeader(FrameHeader());
   h[0] = 'X';

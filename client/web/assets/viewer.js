@@ -14,6 +14,7 @@
   const stats = {
     link: 'connecting', error: '', frames: 0, skipped: 0, fps: 0, shown: 0, total: 0,
     step: 0, time: 0, sequence: 0, runState: '', targetRate: 0, viewers: 0, draws: 0,
+    densityCv: NaN,
   };
   window.eddyStats = stats;
 
@@ -344,6 +345,8 @@ void main() { colour = u_colour; }`;
     stats.skipped += Number(dv.getBigUint64(32, true));
     stats.total = Number(dv.getBigUint64(40, true));
     stats.shown = n;
+    // Snapshot.density_cv (frame_format.h: f64 at 96 in a 104-byte header).
+    stats.densityCv = headerBytes >= 104 ? dv.getFloat64(96, true) : NaN;
     const now = performance.now();
     receiveTimes.push(now);
     while (receiveTimes.length && now - receiveTimes[0] > 1000) receiveTimes.shift();
@@ -462,6 +465,7 @@ void main() { colour = u_colour; }`;
       `frames    ${stats.frames}\n` +
       `skipped   ${stats.skipped}\n` +
       `particles ${stats.shown} / ${stats.total}\n` +
+      `density CV ${Number.isFinite(stats.densityCv) ? stats.densityCv.toFixed(4) : '-'}\n` +
       `viewers   ${stats.viewers}`;
   }
 
