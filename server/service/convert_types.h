@@ -41,6 +41,7 @@ inline constexpr EnumPair<v1::Spectrum, Spectrum> kSpectrumTable[] = {
 inline constexpr EnumPair<v1::NoiseFade, NoiseFade> kNoiseFadeTable[] = {
     {v1::NOISE_FADE_QUINTIC, NoiseFade::kQuintic},
     {v1::NOISE_FADE_NONIC, NoiseFade::kNonic},
+    {v1::NOISE_FADE_CUBIC, NoiseFade::kCubic},
 };
 inline constexpr EnumPair<v1::ShapeKind, ShapeKind> kShapeKindTable[] = {
     {v1::SHAPE_KIND_SPHERE, ShapeKind::kSphere},
@@ -52,6 +53,7 @@ inline constexpr EnumPair<v1::FieldKind, FieldKind> kFieldKindTable[] = {
     {v1::FIELD_KIND_UNIFORM, FieldKind::kUniform},
     {v1::FIELD_KIND_ROTATION, FieldKind::kRotation},
     {v1::FIELD_KIND_POINT_VORTEX, FieldKind::kPointVortex},
+    {v1::FIELD_KIND_NOISE_VECTOR, FieldKind::kNoiseVector},
 };
 
 std::array<double, 3> FromProto(const v1::Vec3& v);
