@@ -1,7 +1,7 @@
 // Density CV (density.h): exact values for constructed distributions, the
 // cell of points on faces and outside the box, the Poisson level of
-// uniformly random particles, and curl noise keeping a uniform density at
-// that level.
+// uniformly random particles, curl noise keeping a uniform density at that
+// level, and the plain noise vector field clumping it.
 
 #include "server/sim/density.h"
 
@@ -274,6 +274,48 @@ TEST(DensityCv, CurlNoiseClumpsAtTheFacesOfADomainThatIsNotItsPeriod) {
   for (int i = 0; i < 500; ++i) sim->Step();
   std::vector<uint32_t> counts;
   EXPECT_GT(sim->DensityCv(&counts), 5 * PoissonCv(kCount, 4096));
+}
+
+// The lecture's point: advecting particles through a vector field made of
+// noise directly "doesn't work so well" — it has sinks, and particles clump
+// — which is why curl noise exists. The same bands, seed, time scale and
+// periodic domain as PeriodicCurlNoise, the amplitude raised to 1.5 so that
+// both fields start at |v|rms ≈ 0.6 units/s (the noise vector field's
+// velocity is the noise itself, curl noise's its derivative, ~f0 times
+// larger). 65536 particles put the Poisson level at 0.25, below the
+// clumping the grid resolves: a 2D cell is 4 x 4 base lattice cells, so
+// the sinks' pull shows as cell-to-cell contrast. Measured (double): curl
+// noise 0.2482 -> 0.2499 over 500 steps, the noise vector field 0.2482 ->
+// 0.7148.
+TEST(DensityCv, NoiseVectorFieldClumpsWhereCurlNoiseStaysUniform) {
+  constexpr int64_t kCount = 65536;
+  FieldTerm noise = PeriodicCurlNoise(2);
+  noise.kind = FieldKind::kNoiseVector;
+  noise.curl.fbm.amplitude = 1.5;
+  const std::unique_ptr<Simulation> curl =
+      UniformPeriodicSimulation(2, kCount, PeriodicCurlNoise(2), kPeriodicHalfSide);
+  const std::unique_ptr<Simulation> plain =
+      UniformPeriodicSimulation(2, kCount, noise, kPeriodicHalfSide);
+  // The same start, and the same speed to within 10%.
+  std::vector<uint32_t> counts;
+  ASSERT_EQ(curl->DensityCv(&counts), plain->DensityCv(&counts));
+  auto rms_speed = [](const Simulation& sim) {
+    std::vector<float> v;
+    sim.CopyVelocities(1, sim.size(), &v);
+    double sum = 0;
+    for (float c : v) sum += double(c) * c;
+    return std::sqrt(sum / sim.size());
+  };
+  EXPECT_NEAR(rms_speed(*plain) / rms_speed(*curl), 1, 0.1);
+
+  for (int i = 0; i < 500; ++i) {
+    curl->Step();
+    plain->Step();
+  }
+  const double curl_cv = curl->DensityCv(&counts), plain_cv = plain->DensityCv(&counts);
+  const double level = PoissonCv(kCount, 4096);
+  EXPECT_NEAR(curl_cv, level, 5 * PoissonCvSigma(kCount, 4096));
+  EXPECT_GE(plain_cv, 2 * curl_cv) << "curl noise " << curl_cv;
 }
 
 }  // namespace
