@@ -33,6 +33,7 @@ absl::StatusOr<Frame> DecodeSnapshot(const v1::Snapshot& s) {
   f.dimension = s.dimension() == 2 ? 2 : 3;
   f.total_particles = s.total_particles();
   f.stride = s.stride() == 0 ? 1 : s.stride();
+  f.density_cv = s.density_cv();
   const v1::Vec3& lo = s.bounds().min();
   const v1::Vec3& hi = s.bounds().max();
   f.bounds_min = {static_cast<float>(lo.x()), static_cast<float>(lo.y()),

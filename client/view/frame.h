@@ -29,6 +29,7 @@ struct Frame {
   std::vector<float> positions;  // 3 per particle, world units
   std::vector<float> speed;      // 1 per particle (empty if not sent)
   double max_speed = 0;          // largest speed in `speed`
+  double density_cv = 0;         // Snapshot.density_cv (how unevenly particles fill the box)
 
   size_t count() const { return positions.size() / 3; }
 };

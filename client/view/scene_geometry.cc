@@ -221,7 +221,8 @@ std::vector<OverlayLine> OverlayText(const std::string& session_id, const Frame*
   std::vector<OverlayLine> lines;
   if (frame != nullptr) {
     lines.push_back(
-        {absl::StrFormat("session %s   step %d   t = %.3f s", session_id, frame->step, frame->time),
+        {absl::StrFormat("session %s   step %d   t = %.3f s   density CV %.4f", session_id,
+                         frame->step, frame->time, frame->density_cv),
          kTextColor});
     lines.push_back({absl::StrFormat("%.0f frames/s received   %d dropped   %s / %s particles%s",
                                      status.received_fps, status.dropped, Count(frame->count()),

@@ -59,7 +59,7 @@ struct OverlayLine {
   render::Rgb color;
 };
 
-// The overlay: session id, step, simulated time; frames/s received,
+// The overlay: session id, step, simulated time, density CV; frames/s received,
 // snapshots dropped, particles shown / total; the run state or the
 // connection problem ("disconnected - reconnecting in 1.2s", "session ...
 // not found"); the last key action for a few seconds.

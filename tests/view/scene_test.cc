@@ -35,6 +35,7 @@ v1::Snapshot MakeSnapshot(v1::Encoding encoding, const std::vector<float>& xyz,
   s.mutable_bounds()->mutable_max()->set_y(2);
   s.mutable_bounds()->mutable_max()->set_z(2);
   s.set_max_speed(max_speed);
+  s.set_density_cv(0.75);
   auto put = [&](float v, double lo, double hi, std::string* out) {
     if (encoding == v1::ENCODING_QUANTIZED16) {
       const uint16_t q = static_cast<uint16_t>((v - lo) / (hi - lo) * 65535.0 + 0.5);
@@ -110,6 +111,7 @@ TEST(DecodeSnapshot, Float32RoundTrips) {
   EXPECT_EQ(f->stride, 2u);
   EXPECT_EQ(f->total_particles, 4u);
   EXPECT_EQ(f->step, 70);
+  EXPECT_EQ(f->density_cv, 0.75);
 }
 
 TEST(DecodeSnapshot, Quantized16ScalesToTheBounds) {
@@ -270,6 +272,7 @@ TEST(OverlayText, ShowsCountersAndConnectionState) {
   Frame f = LineFrame(3, 0);
   f.step = 42;
   f.time = 0.42;
+  f.density_cv = 1.23456;
   f.total_particles = 30;
   LinkStatus status;
   status.state = LinkState::kStreaming;
@@ -281,6 +284,7 @@ TEST(OverlayText, ShowsCountersAndConnectionState) {
   EXPECT_TRUE(absl::StrContains(lines[0].text, "s-1"));
   EXPECT_TRUE(absl::StrContains(lines[0].text, "step 42"));
   EXPECT_TRUE(absl::StrContains(lines[0].text, "0.420"));
+  EXPECT_TRUE(absl::StrContains(lines[0].text, "density CV 1.2346")) << lines[0].text;
   EXPECT_TRUE(absl::StrContains(lines[1].text, "30 frames/s"));
   EXPECT_TRUE(absl::StrContains(lines[1].text, "5 dropped"));
   EXPECT_TRUE(absl::StrContains(lines[1].text, "3 / 30 particles"));

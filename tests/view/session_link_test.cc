@@ -40,6 +40,9 @@ TEST(SessionLink, ReceivesDecodedSnapshotsWithinTheParticleCap) {
   EXPECT_GT(f->count(), 0u);
   EXPECT_EQ(f->total_particles, 2000u);
   EXPECT_EQ(f->speed.size(), f->count());  // include_speed
+  // 2000 tracers starting in the central eighth of the box: well above the
+  // Poisson level sqrt(4096 / 2000) = 1.43 (0 if the field were lost).
+  EXPECT_GT(f->density_cv, 1.43) << "Snapshot.density_cv decoded";
   EXPECT_EQ(link.Status().state, LinkState::kStreaming);
   for (size_t i = 0; i < f->positions.size(); ++i) {
     EXPECT_GE(f->positions[i], f->bounds_min[i % 3] - 1e-4);
