@@ -60,7 +60,7 @@ absl::Status UseField(const FieldParams& params, StudyConfig* config, double sta
     config->field_velocity = MakeFieldVelocityFn(
         std::shared_ptr<const VelocityField<double, 3>>(MakeField<double, 3>(params)), start_time);
   }
-  config->field_divergence_free = true;  // every FieldKind is divergence-free
+  config->field_divergence_free = IsDivergenceFree(params);
   return absl::OkStatus();
 }
 

@@ -205,7 +205,8 @@ struct StudyRow {
   // with the row's method beside the path, so Y_N is the discrete map's
   // own derivative. None for kDecay (its flow contracts: det = e^{−λT}),
   // for a row that blew up, and for a field that is not divergence-free
-  // (config.field_divergence_free is false).
+  // (config.field_divergence_free is false; UseField sets it from
+  // IsDivergenceFree: the noise vector field is not).
   std::optional<double> volume_error;
   // The row blew up (blow_up_step is set) or Newton failed on some step.
   bool unstable = false;

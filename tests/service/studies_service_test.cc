@@ -191,6 +191,28 @@ TEST(RunConvergence, RecordPathsReturnsEveryRowsStates) {
   ExpectError(status, grpc::StatusCode::INVALID_ARGUMENT, "record_paths");
 }
 
+// The plain noise vector field is not divergence-free: its flow does not
+// keep volume, so no row reports a volume error (the rest is measured).
+TEST(RunConvergence, NoiseVectorFieldHasNoVolumeError) {
+  StudiesServer server;
+  v1::RunConvergenceRequest request;
+  request.set_problem(v1::STUDY_PROBLEM_FIELD);
+  request.add_integrators(v1::INTEGRATOR_RK4);
+  for (int n : {16, 32}) request.add_steps(n);
+  request.mutable_field_spec()->add_terms()->set_kind(v1::FIELD_KIND_NOISE_VECTOR);
+  v1::RunConvergenceResponse response;
+  const grpc::Status status = server.Run(request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  for (const v1::StudyRow& row : response.rows()) {
+    EXPECT_FALSE(row.has_volume_error()) << row.steps();
+    EXPECT_TRUE(row.has_return_error()) << row.steps();
+  }
+  // The same request with curl noise has one.
+  request.mutable_field_spec()->mutable_terms(0)->set_kind(v1::FIELD_KIND_CURL_NOISE);
+  ASSERT_TRUE(server.Run(request, &response).ok());
+  EXPECT_TRUE(response.rows(0).has_volume_error());
+}
+
 // The old 3D curl-noise `field` is echoed as a one-term FieldSpec.
 TEST(RunConvergence, CurlNoiseFieldIsEchoedAsAFieldSpec) {
   StudiesServer server;
