@@ -10,6 +10,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -680,15 +681,24 @@ TEST_F(CliTest, WatchRecordsEveryFormatAndItReadsBackInOrder) {
 TEST_F(CliTest, WatchStopsOnSigintAndExitsZeroWithASummary) {
   const std::string id = CreateSession({"--particles", "50", "--rate", "100"});
   const std::string path = TempPath("interrupted.ndjson");
-  std::thread interrupter([] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  // Interrupt once the recording holds two snapshots (two NDJSON lines;
+  // a fixed sleep raced a loaded machine), or after 20 s. Lines appear only
+  // while watch runs, so its SIGINT handler is in place.
+  std::remove(path.c_str());
+  std::thread interrupter([&path] {
+    const auto deadline = Clock::now() + std::chrono::seconds(20);
+    while (Clock::now() < deadline) {
+      const std::string text = ReadFile(path);
+      if (std::count(text.begin(), text.end(), '\n') >= 2) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     kill(getpid(), SIGINT);
   });
   const auto start = Clock::now();
   Result r = Run({"watch", id, "--rate", "50", "--out", path});
   interrupter.join();
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_LT(Clock::now() - start, std::chrono::seconds(10));
+  EXPECT_LT(Clock::now() - start, std::chrono::seconds(25));
   EXPECT_NE(r.out.find("(interrupted)"), std::string::npos) << r.out;
   absl::StatusOr<std::vector<RecordedSnapshot>> recording = ReadRecording(path);
   ASSERT_TRUE(recording.ok()) << recording.status();
