@@ -504,3 +504,47 @@ TEST(FieldStudy, RejectsInvalidNoiseAndLeavesConfigUnchanged) {
 
 }  // namespace
 }  // namespace eddy
+
+namespace eddy {
+namespace {
+
+// Bridson's obstacle ramp 15/8 r − 10/8 r³ + 3/8 r⁵ is C² at the edge of
+// the influence band (r''' jumps from 15 to 0), so even with the nonic
+// fade the velocity is only C¹ there: a path that crosses the band's edge
+// loses RK4's fourth order, as the quintic fade does everywhere. The same
+// field and path without the sphere keeps it. (README, "Numerics".)
+TEST(FieldStudy, ObstacleRampLimitsRk4WhereThePathCrossesItsBand) {
+  auto study = [](bool sphere) {
+    CurlNoiseParams noise;
+    noise.seed = 0;
+    noise.fbm.octaves = 2;
+    noise.fbm.frequency = 0.5;
+    noise.fbm.fade = NoiseFade::kNonic;
+    if (sphere) {
+      Shape s;
+      s.kind = ShapeKind::kSphere;
+      s.center = {1, 0.5, 0.5};
+      s.radius = 0.3;
+      noise.obstacles.shapes.push_back(s);
+    }
+    FieldParams params;
+    params.dimension = 3;
+    params.terms.push_back(FieldTerm::CurlNoise(noise));
+    params.terms.push_back(FieldTerm::Uniform({0.3, 0, 0}));
+    StudyConfig config;
+    EXPECT_TRUE(UseField(params, &config).ok());
+    config.field_start = {0.5, 0.5, 0.5};  // 0.2 from the sphere: inside its band
+    config.duration = 3;
+    config.reference = StudyReference::kSelf;
+    config.steps = {32, 64, 128, 256, 512, 1024, 2048, 4096};
+    config.integrators = {Integrator::kRk4};
+    return MustRun(config).summaries[0];
+  };
+  const IntegratorSummary smooth = study(false), with_sphere = study(true);
+  EXPECT_NEAR(smooth.observed_order.value_or(kNaN), 4, 0.3);  // measured 3.98
+  EXPECT_LT(with_sphere.observed_order.value_or(kNaN), 3.6);  // measured 3.28 [2.89, 3.67]
+  EXPECT_LT(with_sphere.order_ci_high.value_or(kNaN), smooth.order_ci_low.value_or(kNaN));
+}
+
+}  // namespace
+}  // namespace eddy
