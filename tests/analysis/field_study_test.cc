@@ -352,15 +352,23 @@ TEST(FieldStudy, UseFieldAcceptsSums) {
 
 // A 2D field is the 3D field (u, v, 0) with the Jacobian's third row and
 // column zero: the study's adapter writes exactly that.
-TEST(FieldStudy, TwoDimensionalFieldIsEmbeddedWithZeroThirdRowAndColumn) {
+// SmoothNoise with the nonic fade (C4 noise, C3 velocity), as a 2D field.
+CurlNoiseParams SmoothNonicNoise() {
   CurlNoiseParams noise = SmoothNoise();
   noise.fbm.fade = NoiseFade::kNonic;
+  return noise;
+}
+FieldParams SmoothNonic2D() {
   FieldParams params;
   params.dimension = 2;
-  params.terms.push_back(FieldTerm::CurlNoise(noise));
+  params.terms.push_back(FieldTerm::CurlNoise(SmoothNonicNoise()));
+  return params;
+}
+
+TEST(FieldStudy, TwoDimensionalFieldIsEmbeddedWithZeroThirdRowAndColumn) {
   StudyConfig config;
-  ASSERT_TRUE(UseField(params, &config).ok());
-  const CurlNoise2<double> field(noise);
+  ASSERT_TRUE(UseField(SmoothNonic2D(), &config).ok());
+  const CurlNoise2<double> field(SmoothNonicNoise());
   const double x[3] = {0.3, -0.7, 123.0};  // z is ignored
   double v[3], jac[3][3];
   config.field_velocity(0, x, v, jac);
@@ -426,13 +434,8 @@ TEST(FieldStudy, TwoDimensionalRotationHasTheClosedFormVolumeErrors) {
 // A true 2D study in 2D curl noise with the nonic fade (C4 noise, C3
 // velocity): self-convergence shows RK4's fourth order, as in 3D.
 TEST(FieldStudy, TwoDimensionalCurlNoiseSelfConvergenceShowsRk4OrderFour) {
-  CurlNoiseParams noise = SmoothNoise();
-  noise.fbm.fade = NoiseFade::kNonic;
-  FieldParams params;
-  params.dimension = 2;
-  params.terms.push_back(FieldTerm::CurlNoise(noise));
   StudyConfig config;
-  ASSERT_TRUE(UseField(params, &config).ok());
+  ASSERT_TRUE(UseField(SmoothNonic2D(), &config).ok());
   config.field_start = {0.1, 0.2, 0};
   config.reference = StudyReference::kSelf;
   config.steps = {16, 32, 64, 128, 256};
