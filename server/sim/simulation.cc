@@ -34,13 +34,15 @@ SimulationConfig DefaultSimulationConfig() {
 
 namespace {
 
-// Particles never start inside an obstacle of any curl-noise term (inside,
-// Bridson's modulation mirrors the flow, so they would stay trapped).
+// Particles never start inside an obstacle of any curl-noise or noise-vector
+// term (inside, Bridson's modulation mirrors the flow and the noise vector
+// field's ramp reverses it, so they would stay trapped).
 template <int D>
 typename ParticleSystem<double, D>::BlockedFn InsideObstacles(const FieldParams& field) {
   auto obstacles = std::make_shared<std::vector<Obstacles<double, D>>>();
   for (const FieldTerm& t : field.terms) {
-    if (t.kind == FieldKind::kCurlNoise && !t.curl.obstacles.shapes.empty()) {
+    const bool noise = t.kind == FieldKind::kCurlNoise || t.kind == FieldKind::kNoiseVector;
+    if (noise && !t.curl.obstacles.shapes.empty()) {
       obstacles->emplace_back(t.curl.obstacles);
     }
   }
@@ -71,6 +73,14 @@ class SimulationImpl final : public Simulation {
   }
   void FinishStep() override { system_.FinishStep(); }
   uint64_t StateHash() const override { return system_.StateHash(); }
+
+  double DensityCv(std::vector<uint32_t>* counts) const override {
+    const ParticleParams& p = config_.particles;
+    std::array<const T*, 3> axes = {nullptr, nullptr, nullptr};
+    for (int k = 0; k < D; ++k) axes[k] = system_.positions(k).data();
+    return ::eddy::DensityCv(DensityGrid::ForBox(D, p.domain_min, p.domain_max), system_.size(),
+                             axes, counts);
+  }
 
   void SaveState(SimState* out) const override {
     out->step = system_.step();

@@ -3,8 +3,10 @@
 // stalled viewers, cancellation, deletion, shutdown), many sessions and
 // viewers, limits and determinism.
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -137,13 +139,20 @@ bool StandsStillWhileAnotherSteps(TestServer& t, const std::string& id,
 }
 
 // The core's own run of the same config (the oracle for the service).
-uint64_t CoreHashAfter(const v1::SessionConfig& config, int steps) {
+std::unique_ptr<Simulation> CoreAfter(const v1::SessionConfig& config, int64_t steps) {
   RunSettings run;
   auto c = SimulationConfigFromProto(config, ServerLimits(), &run);
   EXPECT_TRUE(c.ok());
   auto sim = Simulation::Create(*c);
-  for (int i = 0; i < steps; ++i) sim->Step();
-  return sim->StateHash();
+  for (int64_t i = 0; i < steps; ++i) sim->Step();
+  return sim;
+}
+uint64_t CoreHashAfter(const v1::SessionConfig& config, int steps) {
+  return CoreAfter(config, steps)->StateHash();
+}
+double CoreDensityCvAfter(const v1::SessionConfig& config, int64_t steps) {
+  std::vector<uint32_t> counts;
+  return CoreAfter(config, steps)->DensityCv(&counts);
 }
 
 std::vector<float> DecodeFloats(const std::string& bytes) {
@@ -162,17 +171,25 @@ TEST(SessionsService, CreateGetListStepUpdateDeleteAgainstTheCore) {
   EXPECT_EQ(created.config().integrator(), v1::INTEGRATOR_RK4);  // defaults filled in
   EXPECT_EQ(created.owner(), absl::StrCat("127.0.0.1:", t.server().port()));
   EXPECT_EQ(created.state_hash(), CoreHashAfter(config, 0));
+  // 1000 tracers in [-1, 1]^3 of the domain [-2, 2]^3: 1/8 of the 4096
+  // cells hold them, CV >= sqrt(8 - 1) (even filling of those 512 cells).
+  EXPECT_EQ(created.density_cv(), CoreDensityCvAfter(config, 0));
+  EXPECT_GT(created.density_cv(), std::sqrt(7.0));
 
   v1::Session stepped;
   ASSERT_TRUE(Step(t, created.id(), 7, &stepped).ok());
   EXPECT_EQ(stepped.step(), 7);
   EXPECT_NEAR(stepped.time(), 0.07, 1e-12);
   EXPECT_EQ(stepped.state_hash(), CoreHashAfter(config, 7));
+  EXPECT_EQ(stepped.density_cv(), CoreDensityCvAfter(config, 7));
+  EXPECT_NE(stepped.density_cv(), created.density_cv());
 
   v1::ListSessionsResponse list;
   ASSERT_TRUE(t.stub().ListSessions(Context().get(), {}, &list).ok());
   ASSERT_EQ(list.sessions_size(), 1);
   EXPECT_EQ(list.sessions(0).id(), created.id());
+  EXPECT_EQ(list.sessions(0).density_cv(), stepped.density_cv());
+  EXPECT_EQ(Get(t, created.id()).density_cv(), stepped.density_cv());
 
   // Paused: nothing moves on its own.
   const v1::Session control = Create(t, PausedConfig(10));
@@ -229,6 +246,37 @@ TEST(SessionsService, UpdateChangesDtAndFieldLive) {
   updated.set_dt(0.05);
   *updated.mutable_field() = up.field();
   EXPECT_EQ(out.state_hash(), CoreHashAfter(updated, 2));
+}
+
+TEST(SessionsService, ANoiseVectorFieldSessionStepsAndStaysFinite) {
+  TestServer t;
+  v1::SessionConfig config = PausedConfig(500);
+  v1::FieldTerm* term = config.mutable_field()->add_terms();
+  term->set_kind(v1::FIELD_KIND_NOISE_VECTOR);
+  term->mutable_curl()->set_seed(3);
+  term->mutable_curl()->mutable_fbm()->set_octaves(2);
+  term->mutable_curl()->mutable_fbm()->set_frequency(0.5);
+  const v1::Session s = Create(t, config);
+  EXPECT_EQ(s.config().field().terms(0).kind(), v1::FIELD_KIND_NOISE_VECTOR);
+  v1::Session out;
+  ASSERT_TRUE(Step(t, s.id(), 50, &out).ok());
+  EXPECT_EQ(out.step(), 50);
+  EXPECT_EQ(out.state_hash(), CoreHashAfter(config, 50));
+  // The core's run of it: every particle finite, and the flow moved them.
+  RunSettings run;
+  auto c = SimulationConfigFromProto(config, ServerLimits(), &run);
+  ASSERT_TRUE(c.ok()) << c.status();
+  auto sim = Simulation::Create(*c);
+  std::vector<float> before(3 * sim->size()), after(3 * sim->size());
+  sim->WritePositions(1, sim->size(), before.data());
+  for (int i = 0; i < 50; ++i) sim->Step();
+  sim->WritePositions(1, sim->size(), after.data());
+  double moved = 0;
+  for (size_t i = 0; i < after.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(after[i])) << i;
+    moved = std::max(moved, double(std::fabs(after[i] - before[i])));
+  }
+  EXPECT_GT(moved, 0.01);  // 0.5 s at speeds of order 0.5
 }
 
 struct BadCase {
@@ -423,8 +471,7 @@ TEST(SessionsService, TheTotalViewerLimitSpansSessionsAndFreesOnLeaving) {
   bool joined = false;
   for (int attempt = 0; attempt < 50 && !joined; ++attempt) {
     auto again = open(b.id());
-    joined = WaitFor([&] { return Get(t, b.id()).viewers() == 2; },
-                     std::chrono::milliseconds(200));
+    joined = WaitFor([&] { return Get(t, b.id()).viewers() == 2; }, std::chrono::milliseconds(200));
     again->context->TryCancel();
     again->reader->Finish();
   }
@@ -462,11 +509,12 @@ TEST(WatchSession, SnapshotsCarryTheStateInBothEncodings) {
     EXPECT_EQ(snap.particle_count(), 167u);  // 0, 3, ..., 498
     EXPECT_EQ(snap.encoding(), encoding);
 
-    // The oracle: the core stepped as often.
-    RunSettings run;
-    auto core_config = SimulationConfigFromProto(config, ServerLimits(), &run);
-    auto sim = Simulation::Create(*core_config);
-    for (int64_t i = 0; i < snap.step(); ++i) sim->Step();
+    // The oracle: the core stepped as often. The density CV is of every
+    // particle, whatever the stride.
+    const std::unique_ptr<Simulation> sim = CoreAfter(config, snap.step());
+    std::vector<uint32_t> counts;
+    EXPECT_EQ(snap.density_cv(), sim->DensityCv(&counts));
+    EXPECT_EQ(snap.density_cv(), stepped.density_cv());
     std::vector<float> xyz, vel;
     sim->CopyPositions(3, 1000, &xyz);
     sim->CopyVelocities(3, 1000, &vel);
@@ -868,8 +916,10 @@ TEST(WatchSession, A2MParticleSnapshotReachesAClientAtTheDefault4MiBLimitInChunk
   v1::Snapshot m;
   int messages = 0;
   bool complete = false;
+  std::vector<double> chunk_cvs;
   while (!complete && chunked_reader->Read(&m)) {
     ++messages;
+    chunk_cvs.push_back(m.density_cv());
     const absl::StatusOr<bool> done = assembler.Add(std::move(m));
     ASSERT_TRUE(done.ok()) << done.status();
     complete = *done;
@@ -889,6 +939,9 @@ TEST(WatchSession, A2MParticleSnapshotReachesAClientAtTheDefault4MiBLimitInChunk
   sim->CopyPositions(1, sim->size(), &expected);
   ASSERT_EQ(snapshot.positions().size(), expected.size() * 4);
   EXPECT_EQ(std::memcmp(snapshot.positions().data(), expected.data(), expected.size() * 4), 0);
+  // Every chunk carries the whole snapshot's density CV.
+  std::vector<uint32_t> counts;
+  EXPECT_EQ(chunk_cvs, std::vector<double>(messages, sim->DensityCv(&counts)));
 
   EXPECT_FALSE(whole_reader->Read(&m));
   const grpc::Status whole_status = whole_reader->Finish();
