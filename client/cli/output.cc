@@ -21,9 +21,14 @@ absl::Status WriteJsonFile(const std::string& path, const google::protobuf::Mess
   return WriteTextFile(path, ToJson(message) + "\n");
 }
 
-absl::Status WritePlotFile(const std::string& path, const render::LogLogPlot& plot) {
+absl::Status WritePlotFile(const std::string& path, const render::Plot& plot) {
   if (Extension(path) == "svg") return WriteTextFile(path, render::RenderPlotSvg(plot));
   return render::WritePng(path, render::RenderPlotImage(plot));
+}
+
+absl::Status WritePlotFile(const std::string& path, const render::PlotGrid& grid) {
+  if (Extension(path) == "svg") return WriteTextFile(path, render::RenderPlotGridSvg(grid));
+  return render::WritePng(path, render::RenderPlotGridImage(grid));
 }
 
 absl::Status CheckPngOut(const std::string& path) {

@@ -20,7 +20,8 @@ absl::Status WriteTextFile(const std::string& path, const std::string& text);
 absl::Status WriteJsonFile(const std::string& path, const google::protobuf::Message& message);
 
 // Writes `plot` as SVG if `path` ends in .svg, else as PNG.
-absl::Status WritePlotFile(const std::string& path, const render::LogLogPlot& plot);
+absl::Status WritePlotFile(const std::string& path, const render::Plot& plot);
+absl::Status WritePlotFile(const std::string& path, const render::PlotGrid& grid);
 
 // OK if `path` (--out of a command that draws a picture) is given and ends
 // in .png, else INVALID_ARGUMENT naming --out.

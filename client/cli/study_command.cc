@@ -202,9 +202,9 @@ absl::Status BuildConvergenceRequest(const FlagSet& flags, const ConvergeFlags& 
 // log10 final error against log10 h, one curve per integrator that ran,
 // named with its observed order; rows the fit left out (pre-asymptotic,
 // round-off, unstable) are open rings.
-render::LogLogPlot ConvergencePlot(const v1::RunConvergenceRequest& request,
+render::Plot ConvergencePlot(const v1::RunConvergenceRequest& request,
                                    const v1::RunConvergenceResponse& response) {
-  render::LogLogPlot plot;
+  render::Plot plot;
   plot.title = PlotTitle(response, request);
   plot.x_label = "log10 h (s)";
   plot.y_label = response.reference() == v1::REFERENCE_SELF ? "log10 |y(h) - y(h/2)| at T"
@@ -244,9 +244,9 @@ std::string RegimeLabel(v1::Regime regime) {
 // Work-precision (DiffEqDevTools' WorkPrecisionSet): final error against
 // the row's work, log-log, one curve per integrator; the rows left out of
 // the order fit as open rings.
-render::LogLogPlot WorkPrecisionPlot(const v1::RunConvergenceRequest& request,
+render::Plot WorkPrecisionPlot(const v1::RunConvergenceRequest& request,
                                      const v1::RunConvergenceResponse& response, bool seconds) {
-  render::LogLogPlot plot = ConvergencePlot(request, response);
+  render::Plot plot = ConvergencePlot(request, response);
   plot.title = "work-precision: " + plot.title;
   plot.x_label = seconds ? "log10 time (s): steps x ns/step" : "log10 evaluations of f";
   plot.reference_slopes.clear();  // error falls as work^-p: no common anchor
@@ -362,7 +362,7 @@ int RunConverge(CommandContext& ctx, const Args& args) {
     }
   }
   if (!f.plot_work_path.empty()) {
-    const render::LogLogPlot work =
+    const render::Plot work =
         WorkPrecisionPlot(request, response, /*seconds=*/f.work_axis == "seconds");
     if (absl::Status s = WritePlotFile(f.plot_work_path, work); !s.ok()) return ctx.Failure(s);
   }

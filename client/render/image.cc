@@ -61,4 +61,10 @@ void Image::Fill(Rgb c) {
   }
 }
 
+void Image::Paste(const Image& source, int x, int y) {
+  for (int j = 0; j < source.height(); ++j) {
+    for (int i = 0; i < source.width(); ++i) Set(x + i, y + j, source.Get(i, j));
+  }
+}
+
 }  // namespace eddy::render

@@ -50,6 +50,9 @@ class Image {
   // Over-composites c with opacity alpha in [0, 1].
   void Blend(int x, int y, Rgb c, double alpha);
   void Fill(Rgb c);
+  // Copies `source` with its top-left pixel at (x, y); what falls outside
+  // this image is dropped.
+  void Paste(const Image& source, int x, int y);
 
  private:
   int width_ = 0, height_ = 0, channels_ = 1;

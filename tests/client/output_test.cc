@@ -34,7 +34,7 @@ TEST(WriteJsonFile, OneLineOfProtobufJson) {
 }
 
 TEST(WritePlotFile, SvgByExtensionElsePng) {
-  render::LogLogPlot plot;
+  render::Plot plot;
   plot.title = "t";
   plot.series.push_back({"rk4", {0.1, 0.2}, {1e-4, 2e-3}, {}});
   ASSERT_TRUE(WritePlotFile(TempPath("plot.SVG"), plot).ok());

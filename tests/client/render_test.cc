@@ -2,7 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <regex>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "client/render/colormap.h"
 #include "client/render/font.h"
@@ -163,7 +167,7 @@ int Count(const std::string& text, const std::string& needle) {
 }
 
 TEST(Plot, SvgHasOnePolylinePerSeriesAndDashedReferences) {
-  LogLogPlot plot;
+  Plot plot;
   plot.title = "test <plot>";
   plot.series.push_back({"euler", {0.4, 0.2, 0.1}, {1.0, 0.5, 0.25}, {}});
   plot.series.push_back({"rk4", {0.4, 0.2, 0.1}, {1e-3, 6.25e-5, 3.9e-6}, {}});
@@ -181,6 +185,161 @@ TEST(Plot, SvgHasOnePolylinePerSeriesAndDashedReferences) {
   const Image image = RenderPlotImage(plot);
   EXPECT_EQ(image.width(), plot.width);
   EXPECT_EQ(image.height(), plot.height);
+}
+
+// The pixel coordinates of the first polyline named `series` in an SVG.
+std::vector<std::pair<double, double>> PolylinePoints(const std::string& svg,
+                                                      const std::string& series) {
+  const std::regex polyline("data-series=\"" + series + "\"[^>]*points=\"([^\"]*)\"");
+  std::smatch match;
+  std::vector<std::pair<double, double>> points;
+  if (!std::regex_search(svg, match, polyline)) return points;
+  const std::string text = match[1];
+  const std::regex point("(-?[0-9.e+-]+),(-?[0-9.e+-]+)");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), point);
+       it != std::sregex_iterator(); ++it) {
+    points.emplace_back(std::stod((*it)[1]), std::stod((*it)[2]));
+  }
+  return points;
+}
+
+// Tick label -> its pixel coordinate along the axis ("x-tick" or "y-tick").
+std::map<std::string, double> TickPositions(const std::string& svg, const std::string& axis) {
+  const std::regex tick("class=\"" + axis + "\" x=\"([^\"]*)\" y=\"([^\"]*)\"[^>]*>([^<]*)<");
+  std::map<std::string, double> ticks;
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), tick); it != std::sregex_iterator();
+       ++it) {
+    ticks[(*it)[3]] = std::stod((*it)[axis == "x-tick" ? 1 : 2]);
+  }
+  return ticks;
+}
+
+TEST(Plot, LinearAxesPutPointsAtTheirTicks) {
+  Plot plot;
+  plot.axes = PlotAxes::kLinear;
+  plot.series.push_back({"line", {0, 1, 2}, {0, 10, 20}, {}});
+  const std::string svg = RenderPlotSvg(plot);
+  const auto points = PolylinePoints(svg, "line");
+  ASSERT_EQ(points.size(), 3u);
+  const auto x_ticks = TickPositions(svg, "x-tick");
+  const auto y_ticks = TickPositions(svg, "y-tick");
+  ASSERT_TRUE(x_ticks.count("0") && x_ticks.count("1") && x_ticks.count("2")) << svg;
+  ASSERT_TRUE(y_ticks.count("0") && y_ticks.count("10") && y_ticks.count("20")) << svg;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(points[k].first, x_ticks.at(std::to_string(k)), 0.01) << k;
+    // A y label's baseline sits 4 px below its tick.
+    EXPECT_NEAR(points[k].second, y_ticks.at(std::to_string(10 * k)) - 4, 0.01) << k;
+  }
+  // Linear axes take zero and negative values; log-log axes leave them out.
+  EXPECT_EQ(Count(svg, "<circle"), 3);
+  EXPECT_EQ(Count(svg, "class=\"reference\""), 0) << "no slope references on linear axes";
+  plot.axes = PlotAxes::kLogLog;
+  EXPECT_EQ(Count(RenderPlotSvg(plot), "<circle"), 2);
+}
+
+// The spread of the points' distances from their mean, max / min.
+double RadiusRatio(const std::vector<std::pair<double, double>>& points) {
+  double cx = 0, cy = 0;
+  for (const auto& [x, y] : points) cx += x, cy += y;
+  cx /= points.size();
+  cy /= points.size();
+  double lo = INFINITY, hi = 0;
+  for (const auto& [x, y] : points) {
+    lo = std::min(lo, std::hypot(x - cx, y - cy));
+    hi = std::max(hi, std::hypot(x - cx, y - cy));
+  }
+  return hi / lo;
+}
+
+Plot UnitCircle(bool equal_aspect) {
+  Plot plot;
+  plot.axes = PlotAxes::kLinear;
+  plot.equal_aspect = equal_aspect;
+  plot.width = 900;  // a wide plot area: unequal scales would make an ellipse
+  plot.height = 360;
+  PlotSeries circle{"orbit", {}, {}, {}};
+  for (int k = 0; k < 64; ++k) {
+    circle.x.push_back(std::cos(2 * M_PI * k / 64));
+    circle.y.push_back(std::sin(2 * M_PI * k / 64));
+  }
+  circle.dots = false;
+  plot.series.push_back(circle);
+  return plot;
+}
+
+TEST(Plot, EqualAspectDrawsACircleRound) {
+  EXPECT_LT(RadiusRatio(PolylinePoints(RenderPlotSvg(UnitCircle(true)), "orbit")), 1.001);
+  EXPECT_GT(RadiusRatio(PolylinePoints(RenderPlotSvg(UnitCircle(false)), "orbit")), 1.5);
+  // The raster agrees: the circle's ink is as wide as it is tall (no
+  // legend, whose line has the same colour).
+  Plot plot = UnitCircle(true);
+  plot.legend = false;
+  const Image image = RenderPlotImage(plot);
+  int x0 = image.width(), x1 = -1, y0 = image.height(), y1 = -1;
+  for (int y = 0; y < image.height(); ++y) {
+    for (int x = 0; x < image.width(); ++x) {
+      if (!(image.Get(x, y) == SeriesColor(0))) continue;
+      x0 = std::min(x0, x), x1 = std::max(x1, x);
+      y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+  }
+  ASSERT_GT(x1, x0);
+  EXPECT_NEAR(x1 - x0, y1 - y0, 2);
+  EXPECT_GT(y1 - y0, 150);
+}
+
+TEST(Plot, GuidesAreDashedGrayWithoutDotsAndLeaveThePaletteToTheData) {
+  Plot plot = UnitCircle(true);
+  plot.series[0].dashed = true;
+  plot.series[0].name = "exact";
+  plot.series.push_back({"path", {1, 0, -1}, {0, 1, 0}, {}});
+  const std::string svg = RenderPlotSvg(plot);
+  EXPECT_EQ(Count(svg, "class=\"guide\""), 1);
+  EXPECT_EQ(Count(svg, "<circle"), 3) << "the path's dots only";
+  EXPECT_NE(svg.find("data-series=\"path\" stroke=\"#0072b2\""), std::string::npos)
+      << "the first data series gets the first palette colour";
+  EXPECT_LT(svg.find("data-series=\"exact\""), svg.find("data-series=\"path\""))
+      << "guides are drawn under the data";
+}
+
+TEST(PlotGrid, PanelsTileTheirCellsEachWithItsOwnTitles) {
+  PlotGrid grid;
+  grid.title = "three panels";
+  grid.columns = 2;
+  grid.panel_width = 300;
+  grid.panel_height = 240;
+  for (int i = 0; i < 3; ++i) {
+    Plot panel = UnitCircle(true);
+    panel.title = "panel " + std::to_string(i);
+    panel.subtitle = "area factor 1.0" + std::to_string(i);
+    panel.legend = false;
+    grid.panels.push_back(panel);
+  }
+  EXPECT_EQ(PlotGridWidth(grid), 600);
+  EXPECT_EQ(PlotGridHeight(grid), 40 + 2 * 240);
+  const std::string svg = RenderPlotGridSvg(grid);
+  EXPECT_NE(svg.find("data-panel=\"0\" transform=\"translate(0,40)\""), std::string::npos);
+  EXPECT_NE(svg.find("data-panel=\"1\" transform=\"translate(300,40)\""), std::string::npos);
+  EXPECT_NE(svg.find("data-panel=\"2\" transform=\"translate(0,280)\""), std::string::npos);
+  EXPECT_EQ(Count(svg, "<clipPath id=\"area"), 3);
+  EXPECT_EQ(Count(svg, "clipPath id=\"area1\""), 1) << "clip paths are unique per panel";
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NE(svg.find("area factor 1.0" + std::to_string(i)), std::string::npos) << i;
+  }
+  // Each panel's circle is round in its own cell.
+  EXPECT_LT(RadiusRatio(PolylinePoints(svg, "orbit")), 1.001);
+  const Image image = RenderPlotGridImage(grid);
+  EXPECT_EQ(image.width(), 600);
+  EXPECT_EQ(image.height(), 520);
+  // The empty fourth cell stays paper; the third holds the circle's ink.
+  int ink_in_third = 0, ink_in_fourth = 0;
+  for (int y = 280; y < 520; ++y) {
+    for (int x = 0; x < 600; ++x) {
+      if (image.Get(x, y) == SeriesColor(0)) ++(x < 300 ? ink_in_third : ink_in_fourth);
+    }
+  }
+  EXPECT_GT(ink_in_third, 100);
+  EXPECT_EQ(ink_in_fourth, 0);
 }
 
 }  // namespace
