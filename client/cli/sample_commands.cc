@@ -220,7 +220,7 @@ double Speed(const v1::SampleVelocityResponse& r, int d, uint64_t i) {
 }
 
 struct SpeedStats {
-  double mean_speed = 0, max_speed = 0, max_divergence = 0;
+  double mean_speed = 0, rms_speed = 0, max_speed = 0, max_divergence = 0;
 };
 
 SpeedStats VelocityStats(const VelocityQuery& q, const v1::SampleVelocityResponse& r) {
@@ -232,6 +232,7 @@ SpeedStats VelocityStats(const VelocityQuery& q, const v1::SampleVelocityRespons
     sum += speed;
   }
   stats.mean_speed = r.count() ? sum / r.count() : 0.0;
+  stats.rms_speed = RmsSpeed(r);
   for (double v : r.divergence())
     stats.max_divergence = std::max(stats.max_divergence, std::abs(v));
   return stats;
@@ -293,10 +294,10 @@ std::vector<SampleColumn> VelocityColumns(const VelocityQuery& q,
 
 std::string VelocitySummary(const VelocityQuery& q, const v1::SampleVelocityResponse& r) {
   const SpeedStats stats = VelocityStats(q, r);
-  std::string summary = absl::StrFormat("%d velocity samples of %s%s: mean |v| %.4f, max |v| %.4f",
-                                        r.count(), DescribeField(q.request.field()),
-                                        q.where.is_grid ? " on a " + GridText(q.where) : "",
-                                        stats.mean_speed, stats.max_speed);
+  std::string summary = absl::StrFormat(
+      "%d velocity samples of %s%s: mean |v| %.4f, rms |v| %.4f, max |v| %.4f", r.count(),
+      DescribeField(q.request.field()), q.where.is_grid ? " on a " + GridText(q.where) : "",
+      stats.mean_speed, stats.rms_speed, stats.max_speed);
   if (q.request.divergence()) {
     absl::StrAppendFormat(&summary, ", max |div v| %.3g", stats.max_divergence);
   }

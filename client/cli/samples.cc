@@ -1,5 +1,6 @@
 #include "client/cli/samples.h"
 
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -253,6 +254,13 @@ void PrintSamples(CommandContext& ctx, const std::string& out_path, const Where&
   } else {
     PrintSamplesTable(ctx.out(), where, count, table_columns);
   }
+}
+
+double RmsSpeed(const v1::SampleVelocityResponse& response) {
+  if (response.count() == 0) return 0;
+  double sum = 0;
+  for (double v : response.velocities()) sum += v * v;
+  return std::sqrt(sum / static_cast<double>(response.count()));
 }
 
 }  // namespace eddy::cli

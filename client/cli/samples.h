@@ -137,6 +137,10 @@ void PrintSamples(CommandContext& ctx, const std::string& out_path, const Where&
                   const google::protobuf::Message& response, const std::string& summary,
                   uint64_t count, const std::vector<SampleColumn>& table_columns);
 
+// The root mean square of |v| over a velocity response's samples (every
+// component of every velocity squared, over the count); 0 for none.
+double RmsSpeed(const v1::SampleVelocityResponse& response);
+
 }  // namespace eddy::cli
 
 #endif  // EDDY_CLIENT_CLI_SAMPLES_H_
