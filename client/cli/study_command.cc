@@ -2,6 +2,7 @@
 // optionally a log-log plot (SVG or PNG). Reads as flags -> request -> call
 // -> plot and tables.
 
+#include <cmath>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -51,6 +52,8 @@ struct ConvergeFlags {
   std::string plot_path;
   std::string plot_work_path;
   std::string work_axis = "seconds";
+  std::string plot_paths_path;
+  int32_t panel_size = 440;
 };
 
 void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
@@ -96,6 +99,14 @@ void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
                   "also draw the work-precision curves (final error against --work-axis, "
                   "log-log, one line per integrator) to FILE.svg or FILE.png",
                   "FILE");
+  flags.AddString("plot-paths", &f->plot_paths_path,
+                  "also record each row's states and draw them to FILE.svg or FILE.png, one "
+                  "panel per row titled with its one-step area factor: the phase plane (circle "
+                  "x-y and oscillator x-v, the exact orbit dashed), the field's x-y projection, "
+                  "decay's y against t",
+                  "FILE");
+  flags.AddInt("panel-size", &f->panel_size, "--plot-paths: pixels per square panel, [160, 2000]",
+               "PX");
   flags.AddString("work-axis", &f->work_axis,
                   "the work of --plot-work: seconds (steps x the row's ns/step) or evaluations "
                   "(of f)",
@@ -131,12 +142,17 @@ absl::Status AddIntegratorsAndSteps(const FlagSet& flags, const ConvergeFlags& f
 absl::Status BuildConvergenceRequest(const FlagSet& flags, const ConvergeFlags& f,
                                      v1::RunConvergenceRequest* request) {
   for (const auto& [flag, path] : {std::pair<const char*, const std::string&>{"plot", f.plot_path},
-                                    {"plot-work", f.plot_work_path}}) {
+                                    {"plot-work", f.plot_work_path},
+                                    {"plot-paths", f.plot_paths_path}}) {
     const std::string ext = Extension(path);
     if (!path.empty() && ext != "svg" && ext != "png") {
       return absl::InvalidArgumentError(
           absl::StrCat("--", flag, ": '", path, "' must end in .svg or .png"));
     }
+  }
+  if (f.panel_size < 160 || f.panel_size > 2000) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--panel-size must be in [160, 2000], got ", f.panel_size));
   }
   if (f.work_axis != "seconds" && f.work_axis != "evaluations") {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -192,6 +208,7 @@ absl::Status BuildConvergenceRequest(const FlagSet& flags, const ConvergeFlags& 
           "--reference: unknown reference \"", f.reference, "\"; expected exact, fine-rk4 or self"));
     }
   }
+  if (!f.plot_paths_path.empty()) request->set_record_paths(true);
   if (flags.IsSet("newton-tolerance")) request->set_newton_tolerance(f.newton_tolerance);
   if (flags.IsSet("newton-max-iterations")) {
     request->set_newton_max_iterations(f.newton_max_iterations);
@@ -262,6 +279,75 @@ render::Plot WorkPrecisionPlot(const v1::RunConvergenceRequest& request,
     ++s;
   }
   return plot;
+}
+
+// Numbers per state in StudyRow.path: circle (x, y), oscillator (x, v),
+// decay (y), field (x, y, z).
+int StateSize(v1::StudyProblem problem) {
+  switch (problem) {
+    case v1::STUDY_PROBLEM_DECAY:
+      return 1;
+    case v1::STUDY_PROBLEM_FIELD:
+      return 3;
+    default:
+      return 2;
+  }
+}
+
+// "16 steps/lap, 1 lap" (circle, oscillator) or "64 steps" (the others).
+std::string StepsText(const v1::RunConvergenceRequest& request, const v1::StudyRow& row) {
+  const v1::StudyProblem p = request.problem();
+  if (p != v1::STUDY_PROBLEM_CIRCLE && p != v1::STUDY_PROBLEM_OSCILLATOR) {
+    return absl::StrCat(row.steps(), " steps");
+  }
+  const double laps = request.has_laps() ? request.laps() : 1.0;
+  return absl::StrFormat("%.0f steps/lap, %g lap%s", static_cast<double>(row.steps()) / laps, laps,
+                         laps == 1 ? "" : "s");
+}
+
+// Each row's recorded states, one panel per row titled with its integrator
+// and steps and annotated with its one-step area factor: the phase plane on
+// equal axes (circle x-y, oscillator x-v, with the exact unit-circle orbit
+// dashed), the field's x-y projection, or decay's y against t.
+render::PlotGrid PathsPlot(const v1::RunConvergenceRequest& request,
+                           const v1::RunConvergenceResponse& response, int panel_size) {
+  const v1::StudyProblem problem = response.problem();
+  const int d = StateSize(problem);
+  const bool orbit = problem == v1::STUDY_PROBLEM_CIRCLE || problem == v1::STUDY_PROBLEM_OSCILLATOR;
+  render::PlotGrid grid;
+  grid.title = PlotTitle(response, request);
+  grid.panel_width = grid.panel_height = panel_size;
+  grid.columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(response.rows_size()))));
+  for (const v1::StudyRow& row : response.rows()) {
+    render::Plot panel;
+    panel.axes = render::PlotAxes::kLinear;
+    panel.legend = false;
+    panel.equal_aspect = problem != v1::STUDY_PROBLEM_DECAY;
+    panel.title = absl::StrCat(IntegratorName(row.integrator()), ", ", StepsText(request, row));
+    panel.subtitle = absl::StrFormat("area factor %.4f%s", row.area_factor(),
+                                     row.unstable() ? ", unstable" : "");
+    panel.x_label = problem == v1::STUDY_PROBLEM_DECAY ? "t (s)" : "x";
+    panel.y_label = problem == v1::STUDY_PROBLEM_OSCILLATOR ? "v" : "y";
+    if (orbit) {
+      render::PlotSeries exact{"exact orbit", {}, {}, {}};
+      exact.dashed = true;
+      for (int k = 0; k <= 128; ++k) {
+        exact.x.push_back(std::cos(2 * M_PI * k / 128));
+        exact.y.push_back(std::sin(2 * M_PI * k / 128));
+      }
+      panel.series.push_back(std::move(exact));
+    }
+    render::PlotSeries path{IntegratorName(row.integrator()), {}, {}, {}};
+    // Dots mark the steps while they can be told apart.
+    path.dots = row.path_size() / d <= 200;
+    for (int k = 0; (k + 1) * d <= row.path_size(); ++k) {
+      path.x.push_back(d == 1 ? k * row.h() : row.path(k * d));
+      path.y.push_back(d == 1 ? row.path(k) : row.path(k * d + 1));
+    }
+    panel.series.push_back(std::move(path));
+    grid.panels.push_back(std::move(panel));
+  }
+  return grid;
 }
 
 // One row per (integrator, steps).
@@ -366,6 +452,13 @@ int RunConverge(CommandContext& ctx, const Args& args) {
         WorkPrecisionPlot(request, response, /*seconds=*/f.work_axis == "seconds");
     if (absl::Status s = WritePlotFile(f.plot_work_path, work); !s.ok()) return ctx.Failure(s);
   }
+  if (!f.plot_paths_path.empty()) {
+    if (absl::Status s =
+            WritePlotFile(f.plot_paths_path, PathsPlot(request, response, f.panel_size));
+        !s.ok()) {
+      return ctx.Failure(s);
+    }
+  }
   if (ctx.json()) {
     ctx.PrintJson(response);
     return kExitOk;
@@ -373,6 +466,7 @@ int RunConverge(CommandContext& ctx, const Args& args) {
   PrintStudy(ctx.out(), request, response);
   if (!f.plot_path.empty()) ctx.out() << "\nwrote " << f.plot_path << "\n";
   if (!f.plot_work_path.empty()) ctx.out() << "wrote " << f.plot_work_path << "\n";
+  if (!f.plot_paths_path.empty()) ctx.out() << "wrote " << f.plot_paths_path << "\n";
   return kExitOk;
 }
 

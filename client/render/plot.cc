@@ -202,9 +202,9 @@ Layout MakeLayout(const Plot& plot) {
       Widen(&l.y0, &l.y1, per_pixel * (l.bottom - l.top));
     }
   }
-  // About one tick per 70 pixels across and 50 up, at most 8.
-  l.x_ticks = Ticks(l.x0, l.x1, log, std::clamp(static_cast<int>((l.right - l.left) / 70), 3, 8));
-  l.y_ticks = Ticks(l.y0, l.y1, log, std::clamp(static_cast<int>((l.bottom - l.top) / 50), 3, 8));
+  // About one tick per 70 pixels across and 50 up, 4 to 8 of them.
+  l.x_ticks = Ticks(l.x0, l.x1, log, std::clamp(static_cast<int>((l.right - l.left) / 70), 4, 8));
+  l.y_ticks = Ticks(l.y0, l.y1, log, std::clamp(static_cast<int>((l.bottom - l.top) / 50), 4, 8));
   if (!log) return l;
 
   // Each reference slope runs parallel to the series whose fitted slope is
@@ -351,16 +351,31 @@ void DrawCentred(Image& image, double centre, int y, const std::string& text, in
   DrawText(image, static_cast<int>(centre) - TextWidth(text, scale) / 2, y, text, kInk, scale);
 }
 
-// A dashed or solid polyline clipped to the plot area.
+// A polyline clipped to the plot area: solid, or dashed with one dash
+// pattern running along the whole line (so short segments, a sampled
+// circle's, still show dashes).
 void DrawCurve(Image& image, const Layout& l, const AxisSeries& ls) {
+  constexpr double kDash = 6, kGap = 5;
+  double phase = 0;  // distance along the current dash + gap period
   for (size_t k = 0; k + 1 < ls.lx.size(); ++k) {
     double x0 = l.PixelX(ls.lx[k]), y0 = l.PixelY(ls.ly[k]);
     double x1 = l.PixelX(ls.lx[k + 1]), y1 = l.PixelY(ls.ly[k + 1]);
     if (!ClipSegment(l.left, l.top, l.right, l.bottom, &x0, &y0, &x1, &y1)) continue;
-    if (ls.dashed) {
-      DrawDashedLine(image, x0, y0, x1, y1, ls.color, 1.5, 6, 5);
-    } else {
+    if (!ls.dashed) {
       DrawLine(image, x0, y0, x1, y1, ls.color, 2.0);
+      continue;
+    }
+    const double clipped = std::hypot(x1 - x0, y1 - y0);
+    for (double s = 0; s < clipped;) {
+      const bool in_dash = phase < kDash;
+      const double run = std::min(clipped - s, (in_dash ? kDash : kDash + kGap) - phase);
+      if (in_dash) {
+        const double a = s / clipped, b = (s + run) / clipped;
+        DrawLine(image, x0 + a * (x1 - x0), y0 + a * (y1 - y0), x0 + b * (x1 - x0),
+                 y0 + b * (y1 - y0), ls.color, 1.5);
+      }
+      s += run;
+      phase = std::fmod(phase + run, kDash + kGap);
     }
   }
   for (size_t k = 0; ls.dots && k < ls.lx.size(); ++k) {
