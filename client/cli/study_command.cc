@@ -294,15 +294,15 @@ int StateSize(v1::StudyProblem problem) {
   }
 }
 
-// "16 steps/lap, 1 lap" (circle, oscillator) or "64 steps" (the others).
+// "16 steps/lap" (circle, oscillator: the laps are in the grid's title) or
+// "64 steps" (the others).
 std::string StepsText(const v1::RunConvergenceRequest& request, const v1::StudyRow& row) {
   const v1::StudyProblem p = request.problem();
   if (p != v1::STUDY_PROBLEM_CIRCLE && p != v1::STUDY_PROBLEM_OSCILLATOR) {
     return absl::StrCat(row.steps(), " steps");
   }
   const double laps = request.has_laps() ? request.laps() : 1.0;
-  return absl::StrFormat("%.0f steps/lap, %g lap%s", static_cast<double>(row.steps()) / laps, laps,
-                         laps == 1 ? "" : "s");
+  return absl::StrFormat("%.0f steps/lap", static_cast<double>(row.steps()) / laps);
 }
 
 // Each row's recorded states, one panel per row titled with its integrator
@@ -339,7 +339,7 @@ render::PlotGrid PathsPlot(const v1::RunConvergenceRequest& request,
     }
     render::PlotSeries path{IntegratorName(row.integrator()), {}, {}, {}};
     // Dots mark the steps while they can be told apart.
-    path.dots = row.path_size() / d <= 200;
+    path.dots = row.path_size() / d <= 64;
     for (int k = 0; (k + 1) * d <= row.path_size(); ++k) {
       path.x.push_back(d == 1 ? k * row.h() : row.path(k * d));
       path.y.push_back(d == 1 ? row.path(k) : row.path(k * d + 1));

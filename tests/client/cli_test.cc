@@ -19,7 +19,9 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
+#include "client/cli/parse.h"
 #include "client/cli/recording.h"
 #include "client/render/png.h"
 #include "eddy/v1/fields.pb.h"
@@ -1001,6 +1003,94 @@ TEST_F(CliTest, ConvergeSvgPlotHasOneCurvePerIntegrator) {
   r = Run({"converge", "--problem", "decay", "--steps", "16,32,64", "--plot", png});
   ASSERT_EQ(r.code, 0) << r.err;
   ExpectPicture(png, 960, 560, 3);
+}
+
+// The panels of a PlotGrid SVG, split at each "<g data-panel=".
+std::vector<std::string> SvgPanels(const std::string& svg) {
+  std::vector<std::string> panels;
+  for (size_t at = svg.find("<g data-panel="); at != std::string::npos;) {
+    const size_t next = svg.find("<g data-panel=", at + 1);
+    panels.push_back(svg.substr(at, next == std::string::npos ? std::string::npos : next - at));
+    at = next;
+  }
+  return panels;
+}
+
+// The pixel points of the polyline named `series` in `svg`.
+std::vector<std::pair<double, double>> Polyline(const std::string& svg,
+                                                const std::string& series) {
+  std::smatch m;
+  std::vector<std::pair<double, double>> points;
+  if (!std::regex_search(svg, m, std::regex("data-series=\"" + series + "\"[^>]*points=\"([^\"]*)\""))) {
+    return points;
+  }
+  for (absl::string_view p : absl::StrSplit(std::string(m[1]), ' ', absl::SkipEmpty())) {
+    const std::vector<std::string> xy = absl::StrSplit(p, ',');
+    points.emplace_back(std::stod(xy[0]), std::stod(xy[1]));
+  }
+  return points;
+}
+
+TEST_F(CliTest, ConvergePlotPathsDrawsEachRowsStatesInItsOwnPanel) {
+  const std::string svg = TempPath("paths.svg");
+  Result r = Run({"--json", "converge", "--problem", "circle", "--integrators",
+                  "euler,symplectic-euler", "--steps", "16,32", "--plot-paths", svg});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::RunConvergenceResponse study = ParseJson<v1::RunConvergenceResponse>(r.out);
+  ASSERT_EQ(study.rows_size(), 4);
+  const std::string text = ReadFile(svg);
+  const std::vector<std::string> panels = SvgPanels(text);
+  ASSERT_EQ(panels.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    const v1::StudyRow& row = study.rows(i);
+    const std::string& panel = panels[i];
+    const std::string name = IntegratorName(row.integrator());
+    EXPECT_NE(panel.find(absl::StrFormat("%s, %d steps/lap", name, row.steps())),
+              std::string::npos) << panel.substr(0, 600);
+    EXPECT_NE(panel.find(absl::StrFormat("area factor %.4f", row.area_factor())),
+              std::string::npos) << i;
+    ASSERT_EQ(row.path_size(), 2 * (row.steps() + 1)) << "(x, y) of y_0..y_N";
+    const auto path = Polyline(panel, name);
+    const auto orbit = Polyline(panel, "exact orbit");
+    ASSERT_EQ(path.size(), static_cast<size_t>(row.steps() + 1)) << i;
+    ASSERT_EQ(orbit.size(), 129u) << "the dashed unit circle";
+    EXPECT_NE(panel.find("class=\"guide\""), std::string::npos);
+    // The orbit's centre and radius in pixels place every state: the
+    // pixel distance of y_k from the centre is |y_k| unit radii (equal
+    // aspect), so Euler's last state lies outside the orbit by its growth.
+    const double cx = (orbit[0].first + orbit[64].first) / 2;
+    const double cy = orbit[32].second + (orbit[96].second - orbit[32].second) / 2;
+    const double radius = (orbit[0].first - orbit[64].first) / 2;
+    EXPECT_NEAR(orbit[96].second - orbit[32].second, 2 * radius, 1e-3 * radius) << "equal aspect";
+    for (size_t k = 0; k < path.size(); ++k) {
+      const double x = row.path(2 * k), y = row.path(2 * k + 1);
+      EXPECT_NEAR(path[k].first, cx + x * radius, 1e-3 * radius) << i << " state " << k;
+      EXPECT_NEAR(path[k].second, cy - y * radius, 1e-3 * radius) << i << " state " << k;
+    }
+  }
+  // Forward Euler spirals out (area factor 1 + h^2), symplectic Euler keeps
+  // its area factor at 1.
+  EXPECT_GT(study.rows(0).area_factor(), 1.1);
+  EXPECT_NEAR(study.rows(2).area_factor(), 1.0, 1e-12);
+  // A PNG of 2 x 2 panels under the title band.
+  const std::string png = TempPath("paths.png");
+  r = Run({"converge", "--problem", "oscillator", "--integrators", "midpoint,leapfrog", "--steps",
+           "16,32", "--plot-paths", png, "--panel-size", "200"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote " + png), std::string::npos) << r.out;
+  ExpectPicture(png, 400, 40 + 400, 3);
+  // The field problem's x-y projection and decay's y against t need no orbit.
+  r = Run({"converge", "--problem", "field", "--dimension", "2", "--integrators", "rk4",
+           "--steps", "16", "--plot-paths", svg});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadFile(svg).find("class=\"guide\""), std::string::npos);
+  r = Run({"converge", "--problem", "decay", "--integrators", "euler", "--steps", "64",
+           "--plot-paths", svg});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Polyline(ReadFile(svg), "euler").size(), 65u);
+  // Bad input is a usage error.
+  EXPECT_EQ(Run({"converge", "--plot-paths", TempPath("paths.txt")}).code, 2);
+  EXPECT_EQ(Run({"converge", "--plot-paths", png, "--panel-size", "10"}).code, 2);
 }
 
 TEST_F(CliTest, ConvergeFieldProblemUsesCurlFlags) {
