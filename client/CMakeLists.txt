@@ -60,6 +60,7 @@ eddy_add_library(eddy_cli
     cli/sample_commands.cc
     cli/lic_command.cc
     cli/study_command.cc
+    cli/gallery_command.cc
   PUBLIC_LIBS eddy_proto eddy_render eddy_files eddy_client_common gRPC::grpc++ protobuf::libprotobuf
               absl::status absl::statusor absl::strings
   PRIVATE_LIBS absl::str_format)

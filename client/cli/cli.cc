@@ -35,6 +35,8 @@ const std::vector<CommandEntry>& Commands() {
       {{"sample", "velocity"}, "sample a velocity field on a grid or at points", RunSampleVelocity},
       {{"lic"}, "render a line integral convolution PNG of a field", RunLic},
       {{"converge"}, "run an integrator convergence study; --plot draws it", RunConverge},
+      {{"gallery"}, "make the lecture's figures and an index.html of them and their commands",
+       RunGallery},
   };
   return commands;
 }

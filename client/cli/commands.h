@@ -34,6 +34,8 @@ int RunLic(CommandContext& ctx, const Args& args);  // lic_command.cc
 
 int RunConverge(CommandContext& ctx, const Args& args);  // study_command.cc
 
+int RunGallery(CommandContext& ctx, const Args& args);  // gallery_command.cc
+
 }  // namespace eddy::cli
 
 #endif  // EDDY_CLIENT_CLI_COMMANDS_H_

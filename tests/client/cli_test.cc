@@ -20,6 +20,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_replace.h"
 #include "absl/strings/str_split.h"
 #include "client/cli/parse.h"
 #include "client/cli/recording.h"
@@ -1101,6 +1102,127 @@ TEST_F(CliTest, ConvergeFieldProblemUsesCurlFlags) {
   const v1::RunConvergenceResponse response = ParseJson<v1::RunConvergenceResponse>(r.out);
   EXPECT_EQ(response.rows_size(), 4);
   EXPECT_GT(response.reference_steps(), 0);
+}
+
+// --- gallery ----------------------------------------------------------------
+
+// A shell line of the gallery's index as words: "eddy" and its arguments,
+// unquoted ('...' and "..."); `capture` gets NAME of NAME=$(eddy ...).
+std::vector<std::string> ShellWords(std::string line, std::string* capture) {
+  capture->clear();
+  if (const size_t eq = line.find("=$("); eq != std::string::npos && line.back() == ')') {
+    *capture = line.substr(0, eq);
+    line = line.substr(eq + 3, line.size() - eq - 4);
+  }
+  std::vector<std::string> words;
+  std::string word;
+  char quote = 0;
+  bool in_word = false;
+  for (char c : line) {
+    if (quote != 0) {
+      if (c == quote) {
+        quote = 0;
+      } else {
+        word += c;
+      }
+    } else if (c == '\'' || c == '"') {
+      quote = c;
+      in_word = true;
+    } else if (c == ' ') {
+      if (in_word) words.push_back(word);
+      word.clear();
+      in_word = false;
+    } else {
+      word += c;
+      in_word = true;
+    }
+  }
+  if (in_word) words.push_back(word);
+  return words;
+}
+
+std::string HtmlUnescape(std::string text) {
+  return absl::StrReplaceAll(
+      text, {{"&lt;", "<"}, {"&gt;", ">"}, {"&quot;", "\""}, {"&apos;", "'"}, {"&#39;", "'"},
+             {"&amp;", "&"}});
+}
+
+// The gallery at --size 64 against the test server: every picture the index
+// shows is a PNG of its expected size that is not blank, every line under a
+// picture is an eddy command line, and the lines that write a picture (all
+// but the sessions' ones, which depend on timing) write the same bytes again
+// when run on their own.
+TEST_F(CliTest, GalleryMakesEveryPictureAndItsCommandsMakeThemAgain) {
+  const std::string dir = TempPath("gallery");
+  const auto start = Clock::now();
+  Result r = Run({"gallery", "--out", dir, "--size", "64"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("5 figures"), std::string::npos) << r.out;
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  EXPECT_LT(seconds, 60) << "the reduced gallery takes seconds";
+  const std::string html = ReadFile(dir + "/index.html");
+  const std::regex panel(
+      "<img src=\"([^\"]+)\"[^>]*>\\s*<figcaption>[^<]*</figcaption>\\s*"
+      "<pre class=\"command\">([^<]*)</pre>");
+  int pictures = 0, remade = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), panel);
+       it != std::sregex_iterator(); ++it) {
+    ++pictures;
+    const std::string file = (*it)[1];
+    SCOPED_TRACE(file);
+    absl::StatusOr<render::Image> image = render::ReadPng(dir + "/" + file);
+    ASSERT_TRUE(image.ok()) << image.status();
+    // Square pictures at --size; the trajectory grids of 160-pixel panels
+    // (4 rows: 2 x 2; 2 rows: 2 x 1) under a 40-pixel title; plots 480 x 280.
+    int width = 64, height = 64;
+    if (file == "circle-1-lap.png") width = 320, height = 40 + 320;
+    if (file == "circle-10-laps.png") width = 320, height = 40 + 160;
+    if (file == "curl-rms-per-band.png" || file == "density-cv.png") width = 480, height = 280;
+    EXPECT_EQ(image->width(), width);
+    EXPECT_EQ(image->height(), height);
+    EXPECT_GT(Variance(*image), 50) << "blank";
+    for (absl::string_view text : absl::StrSplit(HtmlUnescape((*it)[2]), '\n', absl::SkipEmpty())) {
+      std::string capture;
+      std::vector<std::string> words = ShellWords(std::string(text), &capture);
+      ASSERT_FALSE(words.empty());
+      ASSERT_EQ(words[0], "eddy") << text;
+      words.erase(words.begin());
+      const bool uses_session =
+          !capture.empty() || std::any_of(words.begin(), words.end(),
+                                          [](const std::string& w) { return w[0] == '$'; });
+      const auto out = std::find(words.begin(), words.end(), file);
+      if (uses_session || out == words.end()) {
+        // Its flags parse: --help after them still names the command.
+        std::vector<std::string> help = words;
+        help.push_back("--help");
+        Result h = Run(help);
+        EXPECT_EQ(h.code, 0) << text << "\n" << h.err;
+        EXPECT_EQ(h.out.rfind("usage: eddy " + words[0], 0), 0u) << text;
+        continue;
+      }
+      *out = TempPath("again-" + file);
+      Result again = Run(words);
+      ASSERT_EQ(again.code, 0) << text << "\n" << again.err;
+      EXPECT_EQ(ReadFile(*out), ReadFile(dir + "/" + file)) << text;
+      ++remade;
+    }
+  }
+  EXPECT_EQ(pictures, 2 + 8 + 13 + 2 + 3) << "figures 1 to 5";
+  EXPECT_GE(remade, 2 + 8 + 12 + 2);
+}
+
+TEST_F(CliTest, GalleryNeedsAnOutDirAndAServer) {
+  Result r = Run({"gallery"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--out DIR is required"), std::string::npos) << r.err;
+  EXPECT_EQ(Run({"gallery", "--out", TempPath("g"), "--size", "8"}).code, 2);
+  std::ostringstream out, err;
+  const int code = RunCli({"--server", absl::StrCat("127.0.0.1:", ClosedPort()), "--timeout", "5",
+                           "gallery", "--out", TempPath("gallery-down")},
+                          out, err);
+  EXPECT_EQ(code, 64 + static_cast<int>(grpc::StatusCode::UNAVAILABLE)) << err.str();
+  EXPECT_NE(err.str().find("UNAVAILABLE"), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("eddy converge"), std::string::npos) << "names the line that failed";
 }
 
 // --- render -----------------------------------------------------------------
