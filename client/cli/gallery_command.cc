@@ -371,8 +371,9 @@ absl::Status CurlFigure(Gallery& g) {
 
 absl::Status ControlFigure(Gallery& g) {
   Figure f{"control", "Controlling the flow",
-           "Left: spatially varying band weights: inside --region (a disk of radius 1 at the "
-           "centre, blended over --falloff) every band is scaled by --region-gain 4, so the "
+           "Left: spatially varying band weights: inside --region 0,0,0,1 (a disk of radius 1 at "
+           "the centre, blended over half its radius) every band is scaled by --region-gain 4, "
+           "so the "
            "turbulence is stronger there; the gradients of the weights enter the curl by the "
            "product rule, so the flow stays divergence-free. Right: an obstacle: the potential "
            "is ramped to zero at the sphere's surface (Bridson et al. 2007), so the flow goes "
