@@ -389,7 +389,9 @@ absl::Status ControlFigure(Gallery& g) {
                       ""});
   f.panels.push_back({"obstacle.png",
                       "an obstacle the flow goes around",
-                      {LicLine(g, {"--dimension", "2", "--octaves", "3", "--sphere", "0,0,0.8"},
+                      {LicLine(g,
+                               {"--dimension", "2", "--octaves", "2", "--frequency", "0.5",
+                                "--sphere", "0,0,0.8"},
                                bounds, "obstacle.png")},
                       ""});
   for (const Panel& p : f.panels) {
