@@ -20,7 +20,10 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_replace.h"
 #include "absl/strings/str_split.h"
+#include "client/cli/parse.h"
 #include "client/cli/recording.h"
 #include "client/render/png.h"
 #include "eddy/v1/fields.pb.h"
@@ -1022,6 +1025,94 @@ TEST_F(CliTest, ConvergeSvgPlotHasOneCurvePerIntegrator) {
   ExpectPicture(png, 960, 560, 3);
 }
 
+// The panels of a PlotGrid SVG, split at each "<g data-panel=".
+std::vector<std::string> SvgPanels(const std::string& svg) {
+  std::vector<std::string> panels;
+  for (size_t at = svg.find("<g data-panel="); at != std::string::npos;) {
+    const size_t next = svg.find("<g data-panel=", at + 1);
+    panels.push_back(svg.substr(at, next == std::string::npos ? std::string::npos : next - at));
+    at = next;
+  }
+  return panels;
+}
+
+// The pixel points of the polyline named `series` in `svg`.
+std::vector<std::pair<double, double>> Polyline(const std::string& svg,
+                                                const std::string& series) {
+  std::smatch m;
+  std::vector<std::pair<double, double>> points;
+  if (!std::regex_search(svg, m, std::regex("data-series=\"" + series + "\"[^>]*points=\"([^\"]*)\""))) {
+    return points;
+  }
+  for (absl::string_view p : absl::StrSplit(std::string(m[1]), ' ', absl::SkipEmpty())) {
+    const std::vector<std::string> xy = absl::StrSplit(p, ',');
+    points.emplace_back(std::stod(xy[0]), std::stod(xy[1]));
+  }
+  return points;
+}
+
+TEST_F(CliTest, ConvergePlotPathsDrawsEachRowsStatesInItsOwnPanel) {
+  const std::string svg = TempPath("paths.svg");
+  Result r = Run({"--json", "converge", "--problem", "circle", "--integrators",
+                  "euler,symplectic-euler", "--steps", "16,32", "--plot-paths", svg});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const v1::RunConvergenceResponse study = ParseJson<v1::RunConvergenceResponse>(r.out);
+  ASSERT_EQ(study.rows_size(), 4);
+  const std::string text = ReadFile(svg);
+  const std::vector<std::string> panels = SvgPanels(text);
+  ASSERT_EQ(panels.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    const v1::StudyRow& row = study.rows(i);
+    const std::string& panel = panels[i];
+    const std::string name = IntegratorName(row.integrator());
+    EXPECT_NE(panel.find(absl::StrFormat("%s, %d steps/lap", name, row.steps())),
+              std::string::npos) << panel.substr(0, 600);
+    EXPECT_NE(panel.find(absl::StrFormat("area factor %.4f", row.area_factor())),
+              std::string::npos) << i;
+    ASSERT_EQ(row.path_size(), 2 * (row.steps() + 1)) << "(x, y) of y_0..y_N";
+    const auto path = Polyline(panel, name);
+    const auto orbit = Polyline(panel, "exact orbit");
+    ASSERT_EQ(path.size(), static_cast<size_t>(row.steps() + 1)) << i;
+    ASSERT_EQ(orbit.size(), 129u) << "the dashed unit circle";
+    EXPECT_NE(panel.find("class=\"guide\""), std::string::npos);
+    // The orbit's centre and radius in pixels place every state: the
+    // pixel distance of y_k from the centre is |y_k| unit radii (equal
+    // aspect), so Euler's last state lies outside the orbit by its growth.
+    const double cx = (orbit[0].first + orbit[64].first) / 2;
+    const double cy = orbit[32].second + (orbit[96].second - orbit[32].second) / 2;
+    const double radius = (orbit[0].first - orbit[64].first) / 2;
+    EXPECT_NEAR(orbit[96].second - orbit[32].second, 2 * radius, 1e-3 * radius) << "equal aspect";
+    for (size_t k = 0; k < path.size(); ++k) {
+      const double x = row.path(2 * k), y = row.path(2 * k + 1);
+      EXPECT_NEAR(path[k].first, cx + x * radius, 1e-3 * radius) << i << " state " << k;
+      EXPECT_NEAR(path[k].second, cy - y * radius, 1e-3 * radius) << i << " state " << k;
+    }
+  }
+  // Forward Euler spirals out (area factor 1 + h^2), symplectic Euler keeps
+  // its area factor at 1.
+  EXPECT_GT(study.rows(0).area_factor(), 1.1);
+  EXPECT_NEAR(study.rows(2).area_factor(), 1.0, 1e-12);
+  // A PNG of 2 x 2 panels under the title band.
+  const std::string png = TempPath("paths.png");
+  r = Run({"converge", "--problem", "oscillator", "--integrators", "midpoint,leapfrog", "--steps",
+           "16,32", "--plot-paths", png, "--panel-size", "200"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote " + png), std::string::npos) << r.out;
+  ExpectPicture(png, 400, 40 + 400, 3);
+  // The field problem's x-y projection and decay's y against t need no orbit.
+  r = Run({"converge", "--problem", "field", "--dimension", "2", "--integrators", "rk4",
+           "--steps", "16", "--plot-paths", svg});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadFile(svg).find("class=\"guide\""), std::string::npos);
+  r = Run({"converge", "--problem", "decay", "--integrators", "euler", "--steps", "64",
+           "--plot-paths", svg});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Polyline(ReadFile(svg), "euler").size(), 65u);
+  // Bad input is a usage error.
+  EXPECT_EQ(Run({"converge", "--plot-paths", TempPath("paths.txt")}).code, 2);
+  EXPECT_EQ(Run({"converge", "--plot-paths", png, "--panel-size", "10"}).code, 2);
+}
+
 TEST_F(CliTest, ConvergeFieldProblemUsesCurlFlags) {
   Result r = Run({"--json", "converge", "--problem", "field", "--integrators", "midpoint,rk4",
                   "--steps", "16,32", "--seed", "3", "--octaves", "2", "--duration", "0.5",
@@ -1030,6 +1121,127 @@ TEST_F(CliTest, ConvergeFieldProblemUsesCurlFlags) {
   const v1::RunConvergenceResponse response = ParseJson<v1::RunConvergenceResponse>(r.out);
   EXPECT_EQ(response.rows_size(), 4);
   EXPECT_GT(response.reference_steps(), 0);
+}
+
+// --- gallery ----------------------------------------------------------------
+
+// A shell line of the gallery's index as words: "eddy" and its arguments,
+// unquoted ('...' and "..."); `capture` gets NAME of NAME=$(eddy ...).
+std::vector<std::string> ShellWords(std::string line, std::string* capture) {
+  capture->clear();
+  if (const size_t eq = line.find("=$("); eq != std::string::npos && line.back() == ')') {
+    *capture = line.substr(0, eq);
+    line = line.substr(eq + 3, line.size() - eq - 4);
+  }
+  std::vector<std::string> words;
+  std::string word;
+  char quote = 0;
+  bool in_word = false;
+  for (char c : line) {
+    if (quote != 0) {
+      if (c == quote) {
+        quote = 0;
+      } else {
+        word += c;
+      }
+    } else if (c == '\'' || c == '"') {
+      quote = c;
+      in_word = true;
+    } else if (c == ' ') {
+      if (in_word) words.push_back(word);
+      word.clear();
+      in_word = false;
+    } else {
+      word += c;
+      in_word = true;
+    }
+  }
+  if (in_word) words.push_back(word);
+  return words;
+}
+
+std::string HtmlUnescape(std::string text) {
+  return absl::StrReplaceAll(
+      text, {{"&lt;", "<"}, {"&gt;", ">"}, {"&quot;", "\""}, {"&apos;", "'"}, {"&#39;", "'"},
+             {"&amp;", "&"}});
+}
+
+// The gallery at --size 64 against the test server: every picture the index
+// shows is a PNG of its expected size that is not blank, every line under a
+// picture is an eddy command line, and the lines that write a picture (all
+// but the sessions' ones, which depend on timing) write the same bytes again
+// when run on their own.
+TEST_F(CliTest, GalleryMakesEveryPictureAndItsCommandsMakeThemAgain) {
+  const std::string dir = TempPath("gallery");
+  const auto start = Clock::now();
+  Result r = Run({"gallery", "--out", dir, "--size", "64"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("5 figures"), std::string::npos) << r.out;
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  EXPECT_LT(seconds, 60) << "the reduced gallery takes seconds";
+  const std::string html = ReadFile(dir + "/index.html");
+  const std::regex panel(
+      "<img src=\"([^\"]+)\"[^>]*>\\s*<figcaption>[^<]*</figcaption>\\s*"
+      "<pre class=\"command\">([^<]*)</pre>");
+  int pictures = 0, remade = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), panel);
+       it != std::sregex_iterator(); ++it) {
+    ++pictures;
+    const std::string file = (*it)[1];
+    SCOPED_TRACE(file);
+    absl::StatusOr<render::Image> image = render::ReadPng(dir + "/" + file);
+    ASSERT_TRUE(image.ok()) << image.status();
+    // Square pictures at --size; the trajectory grids of 160-pixel panels
+    // (4 rows: 2 x 2; 2 rows: 2 x 1) under a 40-pixel title; plots 480 x 280.
+    int width = 64, height = 64;
+    if (file == "circle-1-lap.png") width = 320, height = 40 + 320;
+    if (file == "circle-10-laps.png") width = 320, height = 40 + 160;
+    if (file == "curl-rms-per-band.png" || file == "density-cv.png") width = 480, height = 280;
+    EXPECT_EQ(image->width(), width);
+    EXPECT_EQ(image->height(), height);
+    EXPECT_GT(Variance(*image), 50) << "blank";
+    for (absl::string_view text : absl::StrSplit(HtmlUnescape((*it)[2]), '\n', absl::SkipEmpty())) {
+      std::string capture;
+      std::vector<std::string> words = ShellWords(std::string(text), &capture);
+      ASSERT_FALSE(words.empty());
+      ASSERT_EQ(words[0], "eddy") << text;
+      words.erase(words.begin());
+      const bool uses_session =
+          !capture.empty() || std::any_of(words.begin(), words.end(),
+                                          [](const std::string& w) { return w[0] == '$'; });
+      const auto out = std::find(words.begin(), words.end(), file);
+      if (uses_session || out == words.end()) {
+        // Its flags parse: --help after them still names the command.
+        std::vector<std::string> help = words;
+        help.push_back("--help");
+        Result h = Run(help);
+        EXPECT_EQ(h.code, 0) << text << "\n" << h.err;
+        EXPECT_EQ(h.out.rfind("usage: eddy " + words[0], 0), 0u) << text;
+        continue;
+      }
+      *out = TempPath("again-" + file);
+      Result again = Run(words);
+      ASSERT_EQ(again.code, 0) << text << "\n" << again.err;
+      EXPECT_EQ(ReadFile(*out), ReadFile(dir + "/" + file)) << text;
+      ++remade;
+    }
+  }
+  EXPECT_EQ(pictures, 2 + 8 + 13 + 2 + 3) << "figures 1 to 5";
+  EXPECT_GE(remade, 2 + 8 + 12 + 2);
+}
+
+TEST_F(CliTest, GalleryNeedsAnOutDirAndAServer) {
+  Result r = Run({"gallery"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--out DIR is required"), std::string::npos) << r.err;
+  EXPECT_EQ(Run({"gallery", "--out", TempPath("g"), "--size", "8"}).code, 2);
+  std::ostringstream out, err;
+  const int code = RunCli({"--server", absl::StrCat("127.0.0.1:", ClosedPort()), "--timeout", "5",
+                           "gallery", "--out", TempPath("gallery-down")},
+                          out, err);
+  EXPECT_EQ(code, 64 + static_cast<int>(grpc::StatusCode::UNAVAILABLE)) << err.str();
+  EXPECT_NE(err.str().find("UNAVAILABLE"), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("eddy converge"), std::string::npos) << "names the line that failed";
 }
 
 // --- render -----------------------------------------------------------------
