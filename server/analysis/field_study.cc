@@ -2,7 +2,6 @@
 
 #include <utility>
 
-#include "absl/strings/str_cat.h"
 #include "server/util/status.h"
 
 namespace eddy {
@@ -43,10 +42,12 @@ FieldVelocityFn MakeFieldVelocityFn(std::shared_ptr<const VelocityField<double, 
 }
 
 absl::Status UseCurlNoiseField(const CurlNoiseParams& params, StudyConfig* config) {
+  // Checked here for its own names ("field.curl..."), then a one-term field.
   EDDY_RETURN_IF_ERROR(ValidateCurlNoiseParams(params, 3, "field.curl."));
-  config->problem = StudyProblem::kField;
-  config->field_velocity = MakeFieldVelocityFn(std::make_shared<const CurlNoise3<double>>(params));
-  return absl::OkStatus();
+  FieldParams field;
+  field.dimension = 3;
+  field.terms = {FieldTerm::CurlNoise(params)};
+  return UseField(field, config);
 }
 
 absl::Status UseField(const FieldParams& params, StudyConfig* config, double start_time) {

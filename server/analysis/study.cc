@@ -681,24 +681,24 @@ bool RunPaths(const StudyConfig& config, Integrator integrator, int64_t n, doubl
             const FieldReference& reference, int64_t reference_points,
             const std::function<bool()>& should_cancel, StudyRow* row) {
   const NewtonOptions& newton = config.newton;
-  const RowOptions self{config.reference == StudyReference::kSelf, config.record_paths};
+  const RowOptions options{config.reference == StudyReference::kSelf, config.record_paths};
   switch (config.problem) {
     case StudyProblem::kCircle:
       if (IsSecondOrderOnly(integrator)) {
         // q'' = −q with (q, v) = (x, −y): the same orbit, error and radius.
-        return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
+        return RunRowWith<2>(options, integrator, n, duration, State<2>{{1.0, 0.0}},
                              HarmonicSecondOrderStepper(integrator, newton),
                              HarmonicSecondOrderStepper(integrator, newton, /*adjoint=*/true),
                              HarmonicObserver{false, false, /*path_from_qv=*/true},
                              /*fd_delta=*/1.0, should_cancel, row);
       } else {
-        return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
+        return RunRowWith<2>(options, integrator, n, duration, State<2>{{1.0, 0.0}},
                              FirstOrderStepper<2>(integrator, newton, CircleRhs, CircleJacobian),
                              FirstOrderStepper<2>(integrator, newton, CircleRhs, CircleJacobian),
                              HarmonicObserver{/*circle_xy=*/true}, 1.0, should_cancel, row);
       }
     case StudyProblem::kOscillator:
-      return RunRowWith<2>(self, integrator, n, duration, State<2>{{1.0, 0.0}},
+      return RunRowWith<2>(options, integrator, n, duration, State<2>{{1.0, 0.0}},
                            HarmonicSecondOrderStepper(integrator, newton),
                            HarmonicSecondOrderStepper(integrator, newton, /*adjoint=*/true),
                            HarmonicObserver{/*circle_xy=*/false, /*energy=*/true}, 1.0,
@@ -707,7 +707,7 @@ bool RunPaths(const StudyConfig& config, Integrator integrator, int64_t n, doubl
       const double lambda = config.decay_rate;
       auto f = [lambda](double, const State<1>& y) { return -lambda * y; };
       auto jac = [lambda](double, const State<1>&) { return MatN<double, 1>{{-lambda}}; };
-      return RunRowWith<1>(self, integrator, n, duration, State<1>{{1.0}},
+      return RunRowWith<1>(options, integrator, n, duration, State<1>{{1.0}},
                            FirstOrderStepper<1>(integrator, newton, f, jac),
                            FirstOrderStepper<1>(integrator, newton, f, jac), DecayObserver{lambda},
                            1.0, should_cancel, row);
@@ -730,7 +730,7 @@ bool RunPaths(const StudyConfig& config, Integrator integrator, int64_t n, doubl
       // Self: the reference path (RK4 at the finest count) only sizes the
       // blow-up ball.
       return RunRowWith<3>(
-          self, integrator, n, duration, x0, FirstOrderStepper<3>(integrator, newton, f, jac),
+          options, integrator, n, duration, x0, FirstOrderStepper<3>(integrator, newton, f, jac),
           FirstOrderStepper<3>(integrator, newton, f, jac),
           FieldObserver{&reference.states, reference_points, n, reference.blow_up_radius}, delta,
           should_cancel, row);

@@ -27,9 +27,10 @@ absl::Status FieldFromRequest(const v1::RunConvergenceRequest& request,
   }
   if (config.problem != StudyProblem::kField) {
     // `field` and `field_start` were always ignored by the other problems.
-    for (const auto& [name, set] : {std::pair<const char*, bool>{"field_spec", request.has_field_spec()},
-                                    {"session_id", session != nullptr},
-                                    {"field_time", request.has_field_time()}}) {
+    for (const auto& [name, set] :
+         {std::pair<const char*, bool>{"field_spec", request.has_field_spec()},
+          {"session_id", session != nullptr},
+          {"field_time", request.has_field_time()}}) {
       if (set) {
         return absl::InvalidArgumentError(
             absl::StrCat(name, " applies to problem STUDY_PROBLEM_FIELD only"));
@@ -140,7 +141,6 @@ absl::StatusOr<StudyRequest> StudyRequestFromProto(const v1::RunConvergenceReque
   return out;
 }
 
-
 // The core names its own cap (max_total_steps); the client needs the flag.
 absl::Status NameStudyStepsFlag(const absl::Status& status) {
   if (status.code() != absl::StatusCode::kResourceExhausted) return status;
@@ -180,8 +180,8 @@ void StudyResultToProto(const StudyResult& result, const StudyRequest& request,
     out->set_unstable(row.unstable);
     out->set_newton_failures(row.newton_failures);
     if (row.blow_up_step.has_value()) out->set_blow_up_step(*row.blow_up_step);
-    // kNone (an unstable row) is the proto's REGIME_UNSPECIFIED.
     out->mutable_path()->Add(row.path.begin(), row.path.end());
+    // kNone (an unstable row) is the proto's REGIME_UNSPECIFIED.
     out->set_regime(row.regime == Regime::kNone ? v1::REGIME_UNSPECIFIED
                                                 : EnumToProto(kRegimeTable, row.regime));
   }
