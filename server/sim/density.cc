@@ -16,26 +16,36 @@ inline int64_t AxisCell(double v, double min, double max, double scale, int n) {
   return j < n ? j : n - 1;
 }
 
+// The row-major cell of the point whose coordinate on axis k is coord(k),
+// axis 0 fastest; -1 outside the closed box. `scale[k]` = n / (max − min).
+template <typename Coord>
+inline int64_t CellOf(const DensityGrid& g, const std::array<double, 3>& scale, Coord coord) {
+  int64_t cell = 0;
+  int64_t place = 1;
+  for (int k = 0; k < g.dimension; ++k) {
+    const int64_t j = AxisCell(coord(k), g.min[k], g.max[k], scale[k], g.cells_per_axis);
+    if (j < 0) return -1;
+    cell += j * place;
+    place *= g.cells_per_axis;
+  }
+  return cell;
+}
+
+std::array<double, 3> Scales(const DensityGrid& g) {
+  std::array<double, 3> scale = {0, 0, 0};
+  for (int k = 0; k < g.dimension; ++k) scale[k] = g.cells_per_axis / (g.max[k] - g.min[k]);
+  return scale;
+}
+
 template <typename T>
 double DensityCvOf(const DensityGrid& g, size_t count, const std::array<const T*, 3>& axes,
                    std::vector<uint32_t>* counts) {
-  const int n = g.cells_per_axis;
   counts->assign(g.CellCount(), 0);
-  std::array<double, 3> scale = {0, 0, 0};
-  for (int k = 0; k < g.dimension; ++k) scale[k] = n / (g.max[k] - g.min[k]);
+  const std::array<double, 3> scale = Scales(g);
   uint32_t* const c = counts->data();
   for (size_t i = 0; i < count; ++i) {
-    int64_t cell = 0;
-    int64_t place = 1;
-    for (int k = 0; k < g.dimension; ++k) {
-      const int64_t j = AxisCell(static_cast<double>(axes[k][i]), g.min[k], g.max[k], scale[k], n);
-      if (j < 0) {
-        cell = -1;
-        break;
-      }
-      cell += j * place;
-      place *= n;
-    }
+    const int64_t cell =
+        CellOf(g, scale, [&axes, i](int k) { return static_cast<double>(axes[k][i]); });
     if (cell >= 0) ++c[cell];
   }
   return CountsCv(*counts);
@@ -62,16 +72,7 @@ size_t DensityGrid::CellCount() const {
 }
 
 int64_t DensityGrid::CellIndex(const std::array<double, 3>& x) const {
-  int64_t cell = 0;
-  int64_t place = 1;
-  for (int k = 0; k < dimension; ++k) {
-    const int64_t j = AxisCell(x[k], min[k], max[k], cells_per_axis / (max[k] - min[k]),
-                               cells_per_axis);
-    if (j < 0) return -1;
-    cell += j * place;
-    place *= cells_per_axis;
-  }
-  return cell;
+  return CellOf(*this, Scales(*this), [&x](int k) { return x[k]; });
 }
 
 double DensityCv(const DensityGrid& grid, size_t count, const std::array<const float*, 3>& axes,

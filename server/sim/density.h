@@ -24,9 +24,11 @@
 //   per cell): E[Σ (c_j − mean)²] = N (1 − 1/M), so
 //     E[CV²] = (M / N) (1 − 1/M),   CV ≈ sqrt(M / N)
 //   (1.0 for 4096 particles, 0.2 for 102400). A divergence-free flow keeps
-//   a uniform density uniform, so curl noise stays at this level; a flow
-//   that converges into sinks (a plain noise vector field) clumps and
-//   raises it.
+//   a uniform density uniform, so curl noise stays at this level when the
+//   particles fill the whole box and the box adds no sinks (closed, or
+//   periodic with a side that is a period of the field; a periodic wrap
+//   of unrelated flow clumps at the faces); a flow that converges into
+//   sinks (a plain noise vector field) clumps and raises it.
 //
 // Cost: one pass over the particles (O(N)) and one over the M cells; no
 // allocation beyond the caller's `counts`, which is reused.
