@@ -1,5 +1,6 @@
 #include "server/field/field_params.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -173,11 +174,35 @@ std::unique_ptr<VelocityField<T, D>> MakeTerm(const FieldTerm& t) {
 
 }  // namespace
 
-bool IsDivergenceFree(const FieldParams& params) {
-  for (const FieldTerm& t : params.terms) {
-    if (t.kind == FieldKind::kNoiseVector) return false;
+bool IsDivergenceFree(FieldKind kind) {
+  switch (kind) {  // no default: a new kind must say
+    case FieldKind::kCurlNoise:
+    case FieldKind::kUniform:
+    case FieldKind::kRotation:
+    case FieldKind::kPointVortex:
+      return true;
+    case FieldKind::kNoiseVector:
+      return false;
   }
-  return true;
+  return false;
+}
+
+bool HasNoiseParams(FieldKind kind) {
+  switch (kind) {
+    case FieldKind::kCurlNoise:
+    case FieldKind::kNoiseVector:
+      return true;
+    case FieldKind::kUniform:
+    case FieldKind::kRotation:
+    case FieldKind::kPointVortex:
+      return false;
+  }
+  return false;
+}
+
+bool IsDivergenceFree(const FieldParams& params) {
+  return std::all_of(params.terms.begin(), params.terms.end(),
+                     [](const FieldTerm& t) { return IsDivergenceFree(t.kind); });
 }
 
 template <typename T, int D>

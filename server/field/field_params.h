@@ -75,9 +75,14 @@ FieldParams DefaultFieldParams(int dimension = 3);
 // its value and the allowed range. `prefix` is prepended to names.
 absl::Status ValidateFieldParams(const FieldParams& params, const std::string& prefix = "field.");
 
-// IsDivergenceFree: whether every term of the field is divergence-free (so
-// its flow map preserves volume): true unless a term is kNoiseVector.
+// Whether a kind's velocity is divergence-free (its flow map keeps volume):
+// every kind but kNoiseVector.
+bool IsDivergenceFree(FieldKind kind);
+// Whether the field is: every term is.
 bool IsDivergenceFree(const FieldParams& params);
+// Whether a kind takes the noise parameters FieldTerm::curl (fBm bands,
+// seed, time scale, obstacles): kCurlNoise and kNoiseVector.
+bool HasNoiseParams(FieldKind kind);
 
 // REQUIRES: ValidateFieldParams(params).ok() and params.dimension == D.
 template <typename T, int D>

@@ -67,24 +67,10 @@ class NoiseVectorField final : public VelocityField<T, D> {
         inv_time_scale_(params.time_scale > 0 ? T(1 / params.time_scale) : T(0)),
         obstacles_(params.obstacles) {}
 
-  Vec Velocity(const Vec& x, T t) const override {
-    FbmBlock<T> block;
-    Vec v;
-    std::array<T*, D> out;
-    std::array<const T*, D> in;
-    for (int k = 0; k < D; ++k) out[k] = &v[k], in[k] = &x[k];
-    Block(1, in, t, out, nullptr, &block);
-    return v;
-  }
+  Vec Velocity(const Vec& x, T t) const override { return Point(x, t, nullptr); }
 
   Vec VelocityJacobian(const Vec& x, T t, Mat* jacobian) const override {
-    FbmBlock<T> block;
-    Vec v;
-    std::array<T*, D> out;
-    std::array<const T*, D> in;
-    for (int k = 0; k < D; ++k) out[k] = &v[k], in[k] = &x[k];
-    Block(1, in, t, out, jacobian, &block);
-    return v;
+    return Point(x, t, jacobian);
   }
 
   void VelocityBatch(const ConstSoaView<T, D>& x, T t, const SoaView<T, D>& v) const override {
@@ -98,22 +84,22 @@ class NoiseVectorField final : public VelocityField<T, D> {
 
   bool TimeDependent() const override { return inv_time_scale_ > T(0); }
 
-  // The (ramped) velocity channels over scalar S: plain values, Jet1 or Jet2
-  // in the D spatial variables, by FbmNoise (equal to the kernel's values to
-  // rounding), for tests and diagnostics.
-  template <typename S>
-  void ChannelsS(const std::array<S, D>& x, T t, std::array<S, D>* v) const {
-    for (int c = 0; c < D; ++c) {
-      (*v)[c] = FbmNoise<D>(bands_, perms_[c], x, TimeDependent(), t * inv_time_scale_);
-    }
-    if (!obstacles_.empty()) RampVector(obstacles_, x, v);
-  }
-
  private:
   // Channel c's permutation: Permutation(ChannelSeed(seed, c)), as curl.h's.
   template <size_t... C>
   static std::array<Permutation, D> ChannelPermutations(uint64_t seed, std::index_sequence<C...>) {
     return {Permutation(Permutation::ChannelSeed(seed, static_cast<int>(C)))...};
+  }
+
+  // One point through Block.
+  Vec Point(const Vec& x, T t, Mat* jacobian) const {
+    FbmBlock<T> block;
+    Vec v;
+    std::array<T*, D> out;
+    std::array<const T*, D> in;
+    for (int k = 0; k < D; ++k) out[k] = &v[k], in[k] = &x[k];
+    Block(1, in, t, out, jacobian, &block);
+    return v;
   }
 
   void Batch(const ConstSoaView<T, D>& x, T t, const SoaView<T, D>& v, Mat* jacobian) const {

@@ -315,27 +315,31 @@ void ModulatePotential3(const Obstacles<T, 3>& obstacles, const std::array<S, 3>
   for (int k = 0; k < 3; ++k) (*psi)[k] = alpha * (*psi)[k] + beta * n[k];
 }
 
+// The ramp r(d(x)/d0) at x. REQUIRES: obstacles.Influences(x) (else r = 1).
+template <typename T, int D, typename S, size_t N>
+S RampAt(const Obstacles<T, D>& obstacles, const std::array<S, N>& x) {
+  static_assert(N == D, "one coordinate per axis");
+  S d(T(0));
+  std::array<S, N> n{};
+  obstacles.Distance(x, &d, &n);
+  return ObstacleRamp(d * (T(1) / obstacles.influence()));
+}
+
 // Bridson's modulation of a scalar potential (2D) in place.
 template <typename T, typename S>
 void ModulatePotential2(const Obstacles<T, 2>& obstacles, const std::array<S, 2>& x, S* psi) {
   if (!obstacles.Influences(x)) return;  // r = 1: the identity
-  S d(T(0));
-  std::array<S, 2> n{};
-  obstacles.Distance(x, &d, &n);
-  *psi = ObstacleRamp(d * (T(1) / obstacles.influence())) * *psi;
+  *psi = RampAt(obstacles, x) * *psi;
 }
 
 // The ramp applied to a plain vector field (noise_vector.h) in place:
 // v' = r(d/d0) v, each component scaled as ModulatePotential2 scales a
 // scalar potential. Zero on the surface, but not tangential there.
+// REQUIRES: obstacles.Influences(x) (the caller tests it on plain values,
+// before building jets).
 template <typename T, int D, typename S, size_t N>
 void RampVector(const Obstacles<T, D>& obstacles, const std::array<S, N>& x, std::array<S, N>* v) {
-  static_assert(N == D, "one component per axis");
-  if (!obstacles.Influences(x)) return;  // r = 1: the identity
-  S d(T(0));
-  std::array<S, N> n{};
-  obstacles.Distance(x, &d, &n);
-  const S r = ObstacleRamp(d * (T(1) / obstacles.influence()));
+  const S r = RampAt(obstacles, x);
   for (int k = 0; k < D; ++k) (*v)[k] = r * (*v)[k];
 }
 

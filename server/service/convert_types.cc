@@ -95,7 +95,7 @@ absl::StatusOr<FieldParams> FieldFromProto(const v1::FieldSpec& spec, const std:
     FieldTerm term;
     EDDY_ASSIGN_OR_RETURN(term.kind,
                           EnumFromProto(kFieldKindTable, t.kind(), tp + "kind", std::nullopt));
-    if (term.kind == FieldKind::kCurlNoise || term.kind == FieldKind::kNoiseVector) {
+    if (HasNoiseParams(term.kind)) {
       EDDY_ASSIGN_OR_RETURN(term.curl, CurlNoiseFromProto(t.curl(), p.dimension, tp + "curl."));
     }
     term.velocity = FromProto(t.velocity());

@@ -41,8 +41,7 @@ template <int D>
 typename ParticleSystem<double, D>::BlockedFn InsideObstacles(const FieldParams& field) {
   auto obstacles = std::make_shared<std::vector<Obstacles<double, D>>>();
   for (const FieldTerm& t : field.terms) {
-    const bool noise = t.kind == FieldKind::kCurlNoise || t.kind == FieldKind::kNoiseVector;
-    if (noise && !t.curl.obstacles.shapes.empty()) {
+    if (HasNoiseParams(t.kind) && !t.curl.obstacles.shapes.empty()) {
       obstacles->emplace_back(t.curl.obstacles);
     }
   }
