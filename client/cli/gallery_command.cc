@@ -120,8 +120,8 @@ class Gallery {
   const Sizes& sizes() const { return sizes_; }
 
   // Runs `line` as `eddy <global flags> ARGS` and returns its standard
-  // output; on failure prints the line and the command's error and returns
-  // its exit code in *code.
+  // output; on failure INTERNAL naming the line with the command's error,
+  // and last_code() is its exit code.
   absl::StatusOr<std::string> Run(const Line& line) {
     std::vector<std::string> args = GlobalArgs();
     for (const std::string& a : line.args) {
@@ -158,6 +158,15 @@ class Gallery {
   }
 
   void Add(Figure figure) { figures_.push_back(std::move(figure)); }
+
+  // Runs every panel of `figure`, then adds it.
+  absl::Status RunAndAdd(Figure figure) {
+    for (const Panel& p : figure.panels) {
+      if (absl::StatusOr<std::string> out = RunPanel(p); !out.ok()) return out.status();
+    }
+    Add(std::move(figure));
+    return absl::OkStatus();
+  }
 
   std::string Path(const std::string& file) const { return absl::StrCat(dir_, "/", file); }
   int last_code() const { return last_code_; }
@@ -212,11 +221,7 @@ absl::Status IntegratorsFigure(Gallery& g) {
                          "midpoint,symplectic-euler", "--steps", "16", "--laps", "10",
                          "--plot-paths", "circle-10-laps.png", "--panel-size", panel}}},
                       ""});
-  for (const Panel& p : f.panels) {
-    if (absl::StatusOr<std::string> out = g.RunPanel(p); !out.ok()) return out.status();
-  }
-  g.Add(std::move(f));
-  return absl::OkStatus();
+  return g.RunAndAdd(std::move(f));
 }
 
 // --- 2. gradient noise, interpolated, and its octaves ---------------------------
@@ -266,11 +271,7 @@ absl::Status NoiseFigure(Gallery& g) {
                       "= fBm, 5 octaves",
                       {NoiseLine(g, {"--octaves", "5", "--fade", "cubic"}, "fbm-sum.png")},
                       ""});
-  for (const Panel& p : f.panels) {
-    if (absl::StatusOr<std::string> out = g.RunPanel(p); !out.ok()) return out.status();
-  }
-  g.Add(std::move(f));
-  return absl::OkStatus();
+  return g.RunAndAdd(std::move(f));
 }
 
 // --- 3. curl noise band by band --------------------------------------------------
@@ -299,15 +300,24 @@ Line LicLine(const Gallery& g, std::vector<std::string> field, const std::string
   return line;
 }
 
+// One message of a command's --json output; DATA_LOSS naming `what`.
+template <typename Message>
+absl::StatusOr<Message> ParseOutput(absl::string_view json, absl::string_view what) {
+  Message message;
+  const auto parsed = google::protobuf::util::JsonStringToMessage(
+      std::string(absl::StripAsciiWhitespace(json)), &message);
+  if (!parsed.ok()) {
+    return absl::DataLossError(absl::StrCat("gallery: ", what, ": ", parsed.ToString()));
+  }
+  return message;
+}
+
 // The RMS speed of a `sample velocity --json` answer.
 absl::StatusOr<double> RmsOf(const std::string& json) {
-  v1::SampleVelocityResponse response;
-  const auto parsed = google::protobuf::util::JsonStringToMessage(
-      std::string(absl::StripAsciiWhitespace(json)), &response);
-  if (!parsed.ok()) {
-    return absl::DataLossError(absl::StrCat("gallery: sample velocity --json: ", parsed.ToString()));
-  }
-  return RmsSpeed(response);
+  absl::StatusOr<v1::SampleVelocityResponse> response =
+      ParseOutput<v1::SampleVelocityResponse>(json, "sample velocity --json");
+  if (!response.ok()) return response.status();
+  return RmsSpeed(*response);
 }
 
 absl::Status CurlFigure(Gallery& g) {
@@ -394,11 +404,7 @@ absl::Status ControlFigure(Gallery& g) {
                                 "--sphere", "0,0,0.8"},
                                bounds, "obstacle.png")},
                       ""});
-  for (const Panel& p : f.panels) {
-    if (absl::StatusOr<std::string> out = g.RunPanel(p); !out.ok()) return out.status();
-  }
-  g.Add(std::move(f));
-  return absl::OkStatus();
+  return g.RunAndAdd(std::move(f));
 }
 
 // --- 5. particles: noise vector field against curl noise ---------------------------
@@ -406,13 +412,10 @@ absl::Status ControlFigure(Gallery& g) {
 // The density CV of each Snapshot line of `watch --json`, against its time.
 absl::Status ReadDensityCv(const std::string& json_lines, render::PlotSeries* series) {
   for (absl::string_view line : absl::StrSplit(json_lines, '\n', absl::SkipWhitespace())) {
-    v1::Snapshot snapshot;
-    const auto parsed = google::protobuf::util::JsonStringToMessage(std::string(line), &snapshot);
-    if (!parsed.ok()) {
-      return absl::DataLossError(absl::StrCat("gallery: watch --json: ", parsed.ToString()));
-    }
-    series->x.push_back(snapshot.time());
-    series->y.push_back(snapshot.density_cv());
+    absl::StatusOr<v1::Snapshot> snapshot = ParseOutput<v1::Snapshot>(line, "watch --json");
+    if (!snapshot.ok()) return snapshot.status();
+    series->x.push_back(snapshot->time());
+    series->y.push_back(snapshot->density_cv());
   }
   return absl::OkStatus();
 }
@@ -459,14 +462,21 @@ absl::Status ParticlesFigure(Gallery& g) {
     const Line remove{{"session", "delete", "$" + var}, ""};
     Panel panel{file, absl::StrCat("trails in the ", name), {create, watch, render, remove},
                 "The trails of the frames render accumulates, after the frames watch shows."};
-    for (const Line& line : panel.lines) {
-      absl::StatusOr<std::string> out = g.Run(line);
-      if (!out.ok()) return out.status();
-      if (line.args[0] != "watch") continue;
-      render::PlotSeries series{name, {}, {}, {}};
-      if (absl::Status s = ReadDensityCv(*out, &series); !s.ok()) return s;
-      plot.series.push_back(std::move(series));
+    if (absl::StatusOr<std::string> created = g.Run(create); !created.ok()) {
+      return created.status();
     }
+    // Once the session exists it is deleted, whatever fails in between.
+    const absl::Status used = [&]() -> absl::Status {
+      absl::StatusOr<std::string> watched = g.Run(watch);
+      if (!watched.ok()) return watched.status();
+      render::PlotSeries series{name, {}, {}, {}};
+      if (absl::Status s = ReadDensityCv(*watched, &series); !s.ok()) return s;
+      plot.series.push_back(std::move(series));
+      return g.Run(render).status();
+    }();
+    const absl::Status removed = g.Run(remove).status();
+    if (!used.ok()) return used;
+    if (!removed.ok()) return removed;
     sources.push_back(create);
     sources.push_back(watch);
     f.panels.push_back(std::move(panel));
@@ -549,8 +559,11 @@ int RunGallery(CommandContext& ctx, const Args& args) {
   Gallery gallery(ctx, out_dir, SizesFor(size));
   for (auto* figure : {IntegratorsFigure, NoiseFigure, CurlFigure, ControlFigure, ParticlesFigure}) {
     if (absl::Status s = figure(gallery); !s.ok()) {
+      if (!absl::IsInternal(s)) return ctx.Failure(s);
+      // A command line failed: its own message and exit code.
+      ctx.ClearStatus();
       ctx.err() << "eddy " << s.message();
-      return absl::IsInternal(s) ? gallery.last_code() : kExitFailure;
+      return gallery.last_code();
     }
     ctx.Status(absl::StrFormat("gallery: %d figures", gallery.figures().size()));
   }
