@@ -101,7 +101,8 @@ void AddConvergeFlags(FlagSet& flags, ConvergeFlags* f) {
                   "FILE");
   flags.AddString("plot-paths", &f->plot_paths_path,
                   "also record each row's states and draw them to FILE.svg or FILE.png, one "
-                  "panel per row titled with its one-step area factor: the phase plane (circle "
+                  "panel per row titled with its integrator and steps and annotated with its "
+                  "one-step area factor: the phase plane (circle "
                   "x-y and oscillator x-v, the exact orbit dashed), the field's x-y projection, "
                   "decay's y against t",
                   "FILE");
