@@ -119,6 +119,9 @@ absl::Status BuildFbm(const FlagSet& flags, const FbmFlags& v, v1::FbmSpec* fbm)
   return absl::OkStatus();
 }
 
+namespace {
+
+// The curl-noise (and noise vector) term's flags, part of AddFieldFlags.
 void AddCurlFlags(FlagSet& flags, CurlFlags* v) {
   flags.AddInt("seed", &v->seed, "noise seed; 0 = Perlin's reference permutation");
   flags.AddDouble("time-scale", &v->time_scale,
@@ -185,6 +188,8 @@ absl::Status BuildCurl(const FlagSet& flags, const CurlFlags& v, int dimension,
   if (flags.IsSet("influence")) curl->mutable_obstacles()->set_influence(v.influence);
   return absl::OkStatus();
 }
+
+}  // namespace
 
 void AddFieldFlags(FlagSet& flags, FieldFlags* v) {
   flags.AddString(

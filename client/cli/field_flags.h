@@ -34,8 +34,9 @@ void AddFbmFlags(FlagSet& flags, FbmFlags* values);
 absl::Status BuildFbm(const FlagSet& flags, const FbmFlags& values, v1::FbmSpec* fbm);
 bool AnyFbmFlagSet(const FlagSet& flags);
 
-// Curl noise: --seed --time-scale, obstacles (--sphere --box --plane
-// --influence) and the fBm flags.
+// The noise terms' values (curl noise, the noise vector field): --seed
+// --time-scale, obstacles (--sphere --box --plane --influence; short specs
+// read x,y,r in 2D) and the fBm flags. Part of the field flags below.
 struct CurlFlags {
   uint64_t seed = 0;
   double time_scale = 0;
@@ -43,11 +44,6 @@ struct CurlFlags {
   double influence = 0.5;
   FbmFlags fbm;
 };
-void AddCurlFlags(FlagSet& flags, CurlFlags* values);
-// `dimension` (2 or 3) decides how short obstacle specs read (x,y,r in 2D).
-absl::Status BuildCurl(const FlagSet& flags, const CurlFlags& values, int dimension,
-                       v1::CurlNoiseSpec* curl);
-bool AnyCurlFlagSet(const FlagSet& flags);
 
 // A whole field: --field KIND[,KIND...] (curl, noise = the noise vector
 // field, uniform, rotation, vortex, plume = curl + an upward uniform wind),
