@@ -505,11 +505,6 @@ TEST(FieldStudy, RejectsInvalidNoiseAndLeavesConfigUnchanged) {
   EXPECT_FALSE(config.field_velocity);
 }
 
-}  // namespace
-}  // namespace eddy
-
-namespace eddy {
-namespace {
 
 // Bridson's obstacle ramp 15/8 r − 10/8 r³ + 3/8 r⁵ is C² at the edge of
 // the influence band (r''' jumps from 15 to 0), so even with the nonic

@@ -748,6 +748,16 @@ TEST_F(CliTest, SampleNoisePngIsTheGridSizeAndNotBlank) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("4096 nearest-gradient samples"), std::string::npos) << r.out;
   ExpectPicture(nearest, 64, 64, 1);
+  // The server's values, not only the label: on y = 0.3 across [0.2, 1.7]
+  // (the README's example) the nearest-gradient line differs from Perlin's.
+  r = Run({"sample", "noise", "--kind", "nearest", "--dimension", "2", "--grid", "4x1",
+           "--bounds", "0.2,0.3:1.7,0.3"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("min -0.3000, mean -0.1250, max 0.1000"), std::string::npos) << r.out;
+  r = Run({"sample", "noise", "--dimension", "2", "--grid", "4x1", "--bounds",
+           "0.2,0.3:1.7,0.3"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.find("min -0.3000, mean -0.1250, max 0.1000"), std::string::npos) << r.out;
 }
 
 // --range sets the PNG's colour scale; the summary used to print the range

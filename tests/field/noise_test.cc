@@ -488,11 +488,6 @@ TEST(Noise, NonFiniteCoordinatesHaveCellZeroAndNanNoise) {
   }
 }
 
-}  // namespace
-}  // namespace eddy
-
-namespace eddy {
-namespace {
 
 // The lecture's "nearest-neighbor linear gradients" against noise itself:
 // every fade has f(0) = f'(0) = 0, so at a lattice point p the noise's
