@@ -365,18 +365,7 @@ void DrawCurve(Image& image, const Layout& l, const AxisSeries& ls) {
       DrawLine(image, x0, y0, x1, y1, ls.color, 2.0);
       continue;
     }
-    const double clipped = std::hypot(x1 - x0, y1 - y0);
-    for (double s = 0; s < clipped;) {
-      const bool in_dash = phase < kDash;
-      const double run = std::min(clipped - s, (in_dash ? kDash : kDash + kGap) - phase);
-      if (in_dash) {
-        const double a = s / clipped, b = (s + run) / clipped;
-        DrawLine(image, x0 + a * (x1 - x0), y0 + a * (y1 - y0), x0 + b * (x1 - x0),
-                 y0 + b * (y1 - y0), ls.color, 1.5);
-      }
-      s += run;
-      phase = std::fmod(phase + run, kDash + kGap);
-    }
+    DrawDashedLine(image, x0, y0, x1, y1, ls.color, 1.5, kDash, kGap, &phase);
   }
   for (size_t k = 0; ls.dots && k < ls.lx.size(); ++k) {
     const double x = l.PixelX(ls.lx[k]), y = l.PixelY(ls.ly[k]);

@@ -51,14 +51,23 @@ void DrawLine(Image& image, double x0, double y0, double x1, double y1, Rgb colo
 }
 
 void DrawDashedLine(Image& image, double x0, double y0, double x1, double y1, Rgb color,
-                    double width, double dash, double gap) {
+                    double width, double dash, double gap, double* phase) {
   const double length = std::hypot(x1 - x0, y1 - y0);
   if (!(length > 0) || !(dash > 0)) return;
+  const double period = dash + gap;
   const double ux = (x1 - x0) / length, uy = (y1 - y0) / length;
-  for (double s = 0; s < length; s += dash + gap) {
-    const double e = std::min(s + dash, length);
-    DrawLine(image, x0 + ux * s, y0 + uy * s, x0 + ux * e, y0 + uy * e, color, width);
+  double p = phase != nullptr ? *phase : 0;
+  for (double s = 0; s < length;) {
+    const bool in_dash = p < dash;
+    const double run = std::min(length - s, (in_dash ? dash : period) - p);
+    if (in_dash) {
+      DrawLine(image, x0 + ux * s, y0 + uy * s, x0 + ux * (s + run), y0 + uy * (s + run), color,
+               width);
+    }
+    s += run;
+    p = std::fmod(p + run, period);
   }
+  if (phase != nullptr) *phase = p;
 }
 
 void FillDisc(Image& image, double cx, double cy, double radius, Rgb color, double alpha) {

@@ -20,8 +20,11 @@ void DrawLine(Image& image, double x0, double y0, double x1, double y1, Rgb colo
               double width = 1.0, double alpha = 1.0);
 
 // The same line drawn in dashes of `dash` pixels separated by `gap` pixels.
+// With `phase` (how far into a dash + gap period the line starts, updated
+// to where it ends), the pattern runs on across the segments of a polyline;
+// null starts with a dash.
 void DrawDashedLine(Image& image, double x0, double y0, double x1, double y1, Rgb color,
-                    double width, double dash, double gap);
+                    double width, double dash, double gap, double* phase = nullptr);
 
 // A filled disc, anti-aliased at the edge.
 void FillDisc(Image& image, double cx, double cy, double radius, Rgb color, double alpha = 1.0);

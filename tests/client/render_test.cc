@@ -121,6 +121,27 @@ TEST(Raster, LineCoversItsPixelsOnly) {
   EXPECT_EQ(image.Get(0, 0).r, 0);
 }
 
+// A dashed line is ink and gaps; with a carried phase, two segments draw
+// what one line over both draws (split at x = 8, inside the first gap).
+TEST(Raster, DashedLinePatternRunsOnAcrossSegmentsWithAPhase) {
+  const Rgb white{255, 255, 255};
+  Image whole(24, 12, 1), pieces(24, 12, 1), restarted(24, 12, 1);
+  DrawDashedLine(whole, 0, 6.5, 20, 6.5, white, 1.0, 6, 5);
+  EXPECT_EQ(whole.Get(3, 6).r, 255);  // in the first dash [0, 6]
+  EXPECT_EQ(whole.Get(8, 6).r, 0);    // in the gap [6, 11]
+  EXPECT_EQ(whole.Get(14, 6).r, 255);  // in the second dash [11, 17]
+  double phase = 0;
+  DrawDashedLine(pieces, 0, 6.5, 8, 6.5, white, 1.0, 6, 5, &phase);
+  EXPECT_DOUBLE_EQ(phase, 8);
+  DrawDashedLine(pieces, 8, 6.5, 20, 6.5, white, 1.0, 6, 5, &phase);
+  DrawDashedLine(restarted, 0, 6.5, 8, 6.5, white, 1.0, 6, 5);
+  DrawDashedLine(restarted, 8, 6.5, 20, 6.5, white, 1.0, 6, 5);  // a dash again at 8
+  for (int x = 0; x < 24; ++x) {
+    EXPECT_EQ(pieces.Get(x, 6).r, whole.Get(x, 6).r) << x;
+  }
+  EXPECT_EQ(restarted.Get(9, 6).r, 255);
+}
+
 TEST(Raster, ClipSegmentKeepsTheInsidePart) {
   double x0 = -10, y0 = 5, x1 = 20, y1 = 5;
   ASSERT_TRUE(ClipSegment(0, 0, 10, 10, &x0, &y0, &x1, &y1));
