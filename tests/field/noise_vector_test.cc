@@ -280,10 +280,16 @@ void ExpectEveryTargetGivesTheScalarTargetsBits(const CurlNoiseParams& p) {
     ASSERT_EQ(v.size(), scalar.size());
     for (size_t i = 0; i < v.size(); ++i) ASSERT_TRUE(SameBits(v[i], scalar[i])) << i;
   }
-  ASSERT_TRUE(UseSimdTarget(SimdTarget::kAuto).ok());
 }
 
-TEST(NoiseVector, EveryTargetGivesTheScalarTargetsBits) {
+// Leaves the process on the best target even when an assertion above
+// returns early from the target loop.
+class NoiseVectorSimd : public ::testing::Test {
+ protected:
+  void TearDown() override { ASSERT_TRUE(UseSimdTarget(SimdTarget::kAuto).ok()); }
+};
+
+TEST_F(NoiseVectorSimd, EveryTargetGivesTheScalarTargetsBits) {
   CurlNoiseParams cubic = WithObstacle();
   cubic.fbm.fade = NoiseFade::kCubic;
   ExpectEveryTargetGivesTheScalarTargetsBits<float, 3>(TwoOctaves(14));
