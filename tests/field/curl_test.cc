@@ -123,12 +123,15 @@ TEST(CurlNoise3, BatchEqualsPointwiseBitForBit) {
   FloatBatch(field, 6, 257);
 }
 
-TEST(CurlNoise3, NonicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
-  CurlNoiseParams p = FourOctaves(7);
-  p.fbm.fade = NoiseFade::kNonic;
+// Batch equals point-wise (FloatBatch), and the exact field is
+// divergence-free with a Jacobian that matches central differences, for a
+// fade other than the quintic (whose field it is not).
+void ExpectFadeBatchEqualsPointwiseAndDivergenceFree(NoiseFade fade, uint64_t seed) {
+  CurlNoiseParams p = FourOctaves(seed);
+  p.fbm.fade = fade;
   const CurlNoise3<float> field(p);
   const CurlNoise3<double> exact(p);
-  const FloatBatch b(field, 7, 130);
+  const FloatBatch b(field, seed, 130);
   for (size_t i = 0; i < b.x.size(); ++i) {
     const Vec3 q(b.x[i], b.y[i], b.z[i]);
     Mat3 j;
@@ -138,8 +141,12 @@ TEST(CurlNoise3, NonicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
               1e-5 * (1 + FrobeniusNorm(j)));
   }
   // A different field from the quintic one.
-  const CurlNoise3<float> quintic(FourOctaves(7));
+  const CurlNoise3<float> quintic(FourOctaves(seed));
   EXPECT_NE(quintic.Velocity(glm::vec3(b.x[0], b.y[0], b.z[0]), 0.f).x, b.u[0]);
+}
+
+TEST(CurlNoise3, NonicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
+  ExpectFadeBatchEqualsPointwiseAndDivergenceFree(NoiseFade::kNonic, 7);
 }
 
 // With Perlin's 1985 fade the potential is C1 only, so the velocity is
@@ -191,19 +198,7 @@ TEST(CurlNoise3, CubicFadeVelocityIsContinuousButItsJacobianJumpsAcrossLatticeFa
 }
 
 TEST(CurlNoise3, CubicFadeBatchEqualsPointwiseAndStaysDivergenceFree) {
-  CurlNoiseParams p = FourOctaves(12);
-  p.fbm.fade = NoiseFade::kCubic;
-  const CurlNoise3<float> field(p);
-  const CurlNoise3<double> exact(p);
-  const FloatBatch b(field, 12, 130);
-  for (size_t i = 0; i < b.x.size(); ++i) {
-    const Vec3 q(b.x[i], b.y[i], b.z[i]);
-    Mat3 j;
-    exact.VelocityJacobian(q, 0, &j);
-    ASSERT_LT(std::abs(j[0][0] + j[1][1] + j[2][2]), 1e-12 * (1 + FrobeniusNorm(j)));
-  }
-  const CurlNoise3<float> quintic(FourOctaves(12));
-  EXPECT_NE(quintic.Velocity(glm::vec3(b.x[0], b.y[0], b.z[0]), 0.f).x, b.u[0]);
+  ExpectFadeBatchEqualsPointwiseAndDivergenceFree(NoiseFade::kCubic, 12);
 }
 
 TEST(CurlNoise3, FloatAgreesWithDouble) {
