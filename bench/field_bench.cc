@@ -113,9 +113,8 @@ BENCHMARK(BM_Perlin3);
 
 // --- 3D curl noise ---------------------------------------------------------
 
-// CurlNoise3<float>::VelocityBatch of `params` over one batch at time t.
-void RunCurlNoise3Batch(benchmark::State& state, const CurlNoiseParams& params, float t) {
-  const CurlNoise3<float> field(params);
+// field.VelocityBatch over one batch at time t.
+void RunBatch3(benchmark::State& state, const VelocityField<float, 3>& field, float t) {
   const Points<3> pts(kBatch, kExtent);
   Out3 out(kBatch);
   for (auto _ : state) {
@@ -124,6 +123,11 @@ void RunCurlNoise3Batch(benchmark::State& state, const CurlNoiseParams& params, 
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+}
+
+// CurlNoise3<float>::VelocityBatch of `params` over one batch at time t.
+void RunCurlNoise3Batch(benchmark::State& state, const CurlNoiseParams& params, float t) {
+  RunBatch3(state, CurlNoise3<float>(params), t);
 }
 
 // The fast path: CurlNoise3<float>::VelocityBatch over one batch.
@@ -168,15 +172,7 @@ BENCHMARK(BM_CurlNoise3_Cubic);
 // The plain noise vector field of the same parameters (noise_vector.h):
 // the full gradient kernel of three channels, no curl.
 void BM_NoiseVector3(benchmark::State& state) {
-  const NoiseVectorField<float, 3> field(FourOctaves());
-  const Points<3> pts(kBatch, kExtent);
-  Out3 out(kBatch);
-  for (auto _ : state) {
-    field.VelocityBatch(View(pts), 0.f, out.View());
-    benchmark::DoNotOptimize(out.axis[0].data());
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * kBatch);
+  RunBatch3(state, NoiseVectorField<float, 3>(FourOctaves()), 0.f);
 }
 BENCHMARK(BM_NoiseVector3);
 
