@@ -271,8 +271,9 @@ class Convergence:
         # The field problem: what was studied (FieldSpec), from where and when.
         self.field = response.field_spec if response.HasField("field_spec") else None
         start = response.field_start
-        self.field_start = (start.x, start.y, start.z) if self.field else None
-        self.field_time = response.field_time if self.field else None
+        studied = self.field is not None
+        self.field_start = (start.x, start.y, start.z) if studied else None
+        self.field_time = response.field_time if studied else None
 
     def observed_order(self, integrator: str) -> Optional[float]:
         """The fitted order of `integrator` ("rk4"...), or None."""
