@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <thread>
 
 #include "client/common/snapshot_assembler.h"
@@ -13,15 +12,20 @@
 namespace eddy::cli {
 namespace {
 
-volatile std::sig_atomic_t g_interrupted = 0;
+// Set by the handler, read by the canceller thread: an atomic, not a
+// volatile sig_atomic_t (which is safe against the handler but is a data
+// race between threads; ThreadSanitizer reported it). Lock-free atomics are
+// async-signal-safe.
+std::atomic<bool> g_interrupted{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
 
-void OnSigint(int) { g_interrupted = 1; }
+void OnSigint(int) { g_interrupted.store(true); }
 
 // Installs OnSigint for its lifetime and restores the previous handler.
 class SigintScope {
  public:
   SigintScope() {
-    g_interrupted = 0;
+    g_interrupted.store(false);
     struct sigaction action = {};
     action.sa_handler = OnSigint;
     sigemptyset(&action.sa_mask);
@@ -50,7 +54,7 @@ StreamResult WatchStream(CommandContext& ctx, const v1::WatchSessionRequest& req
   std::atomic<bool> cancelled_by_signal{false};
   std::thread canceller([&] {
     while (!done) {
-      if (g_interrupted) {
+      if (g_interrupted.load()) {
         cancelled_by_signal = true;
         context.TryCancel();
         return;
