@@ -50,6 +50,12 @@ if(EDDY_SANITIZE)
   add_compile_options(-fsanitize=${eddy_sanitizers} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   add_link_options(-fsanitize=${eddy_sanitizers})
+  # GCC warns that TSan does not model std::atomic_thread_fence, which
+  # Boost.Asio's handler invocation uses (eddy-web); its hand-offs also go
+  # through mutexes TSan does see.
+  if(EDDY_SANITIZE STREQUAL "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-tsan)
+  endif()
 endif()
 
 if(EDDY_BUILD_FUZZERS)
