@@ -37,11 +37,19 @@ function(eddy_add_library name)
   target_link_libraries(${name} PUBLIC ${public_libs} PRIVATE ${ARG_PRIVATE_LIBS} eddy_warnings)
 endfunction()
 
-# eddy_add_test(NAME SOURCES src... LIBS lib...) makes one GoogleTest binary
-# and registers each of its tests with CTest.
+# eddy_add_test(NAME [TSAN] SOURCES src... LIBS lib...) makes one GoogleTest
+# binary and registers each of its tests with CTest.
+#   TSAN marks a concurrency-heavy test (threads, streams, eddyd processes):
+#   its tests get the CTest label "tsan" and the binary joins the tsan_tests
+#   target, which scripts/test-tsan.sh builds and runs under ThreadSanitizer.
 function(eddy_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "TSAN" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main eddy_warnings)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  if(ARG_TSAN)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS tsan)
+    set_property(GLOBAL APPEND PROPERTY eddy_tsan_tests ${name})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
 endfunction()

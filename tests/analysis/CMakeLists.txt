@@ -1,6 +1,6 @@
 eddy_add_test(study_test SOURCES study_test.cc LIBS eddy_analysis)
 eddy_add_test(diagnostics_test SOURCES diagnostics_test.cc LIBS eddy_analysis)
-eddy_add_test(lic_test SOURCES lic_test.cc LIBS eddy_analysis)
+eddy_add_test(lic_test TSAN SOURCES lic_test.cc LIBS eddy_analysis)
 eddy_add_test(field_study_test SOURCES field_study_test.cc LIBS eddy_analysis)
 eddy_add_test(sampling_test SOURCES sampling_test.cc LIBS eddy_analysis)
 eddy_add_test(lic_kernels_test SOURCES lic_kernels_test.cc LIBS eddy_analysis)

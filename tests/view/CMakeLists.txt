@@ -8,8 +8,8 @@ target_compile_definitions(eddy_view_test_support
   PRIVATE EDDY_VIEW_BINARY="$<TARGET_FILE:eddy-view>")
 
 eddy_add_test(view_scene_test SOURCES scene_test.cc LIBS eddy_view)
-eddy_add_test(view_session_link_test SOURCES session_link_test.cc
+eddy_add_test(view_session_link_test TSAN SOURCES session_link_test.cc
               LIBS eddy_view_test_support eddy_view)
-eddy_add_test(eddy_view_test SOURCES eddy_view_test.cc
+eddy_add_test(eddy_view_test TSAN SOURCES eddy_view_test.cc
               LIBS eddy_view_test_support eddy_render)
 add_dependencies(eddy_view_test eddy-view)

@@ -10,8 +10,8 @@ eddy_add_library(eddy_web_test_support
   PRIVATE_LIBS Boost::headers absl::strings)
 
 eddy_add_test(web_frame_format_test SOURCES frame_format_test.cc LIBS eddy_web)
-eddy_add_test(web_http_api_test SOURCES http_api_test.cc LIBS eddy_web_test_support)
-eddy_add_test(web_gateway_test SOURCES gateway_test.cc LIBS eddy_web_test_support)
+eddy_add_test(web_http_api_test TSAN SOURCES http_api_test.cc LIBS eddy_web_test_support)
+eddy_add_test(web_gateway_test TSAN SOURCES gateway_test.cc LIBS eddy_web_test_support)
 foreach(t web_http_api_test web_gateway_test)
   add_dependencies(${t} eddyd)
   target_compile_definitions(${t} PRIVATE EDDYD_PATH="$<TARGET_FILE:eddyd>")
@@ -39,5 +39,5 @@ while(eddy_browser_cases)
                    --eddyd $<TARGET_FILE:eddyd> --eddy $<TARGET_FILE:eddy>
                    --eddy-web $<TARGET_FILE:eddy-web> ${case})
   set_tests_properties(WebBrowser.${name} PROPERTIES
-                       SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+                       SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE LABELS tsan)
 endwhile()
