@@ -34,3 +34,18 @@ endif()
 if(EDDY_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
+
+# What scripts/test-tsan.sh builds: every TSAN test, the binaries they start,
+# and (in a ThreadSanitizer build) the canary that proves reports in eddy's
+# code are caught.
+get_property(eddy_tsan_tests GLOBAL PROPERTY eddy_tsan_tests)
+add_custom_target(tsan_tests)
+add_dependencies(tsan_tests ${eddy_tsan_tests} eddyd eddy)
+if(EDDY_BUILD_WEB)
+  add_dependencies(tsan_tests eddy-web)
+endif()
+if(EDDY_SANITIZE STREQUAL "thread")
+  add_executable(tsan_canary sanitizers/tsan_canary.cc)
+  target_link_libraries(tsan_canary PRIVATE eddy_warnings)
+  add_dependencies(tsan_tests tsan_canary)
+endif()
