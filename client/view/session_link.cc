@@ -148,6 +148,7 @@ void SessionLink::StreamLoop() {
       if (!streaming) {
         streaming = true;
         backoff = options_.initial_backoff;
+        status_.failed_attempts = 0;
         status_.state = LinkState::kStreaming;
         status_.error.clear();
         Log(absl::StrCat("connected to ", options_.server, ": session ", options_.session, ", ",
@@ -172,6 +173,8 @@ void SessionLink::StreamLoop() {
     status_.state = not_found ? LinkState::kNotFound : LinkState::kDisconnected;
     status_.error = finished.ok() ? "stream ended" : Describe(finished);
     status_.retry_at = absl::Now() + wait;
+    status_.retry_wait = wait;
+    ++status_.failed_attempts;
     receive_times_.clear();
     Log(absl::StrFormat("%s (%s); reconnecting in %.2fs",
                         not_found ? "session not found" : "disconnected", status_.error,

@@ -51,6 +51,8 @@ struct LinkStatus {
   LinkState state = LinkState::kConnecting;
   std::string error;                   // the last stream error ("UNAVAILABLE: ...")
   absl::Time retry_at;                 // kDisconnected, kNotFound: next attempt
+  absl::Duration retry_wait;           // ... and how long before it that was set
+  int failed_attempts = 0;             // attempts that failed since the last stream
   uint64_t frames_received = 0;        // snapshots received since the start
   uint64_t dropped = 0;                // sum of Snapshot.skipped
   double received_fps = 0;             // snapshots received in the last second

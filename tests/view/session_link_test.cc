@@ -4,6 +4,7 @@
 
 #include "client/view/session_link.h"
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -139,17 +140,26 @@ TEST(SessionLink, ServerGoneIsRetriedWithBackoff) {
   server.Shutdown();
   ASSERT_TRUE(testing::Child::WaitFor(
       [&] { return link.Status().state == LinkState::kDisconnected; }, std::chrono::seconds(10)));
-  // The first retry is due 0.25 s after the disconnect, which happened
-  // before we saw it: at most 0.25 s from now, whatever the load. Later
-  // ones wait longer (0.5, 1, ...), never more than 5 s.
+  // The waits double from 0.25 s up to 5 s. Under load the first
+  // disconnect may be over (its retry failed too) before we look, so the
+  // check goes by the attempt seen, not by its being the first.
+  auto wait_after = [](int failed_attempts) {
+    return std::min(absl::Milliseconds(250) * (1 << std::min(failed_attempts - 1, 5)),
+                    absl::Seconds(5));
+  };
   const LinkStatus first = link.Status();
   const absl::Time seen = absl::Now();
-  EXPECT_LE(first.retry_at - seen, absl::Milliseconds(260));
-  EXPECT_GE(first.retry_at, shut);
-  ASSERT_TRUE(testing::Child::WaitFor([&] { return link.Status().retry_at > first.retry_at; },
-                                      std::chrono::seconds(10)));
+  ASSERT_GE(first.failed_attempts, 1);
+  EXPECT_EQ(first.retry_wait, wait_after(first.failed_attempts)) << first.failed_attempts;
+  EXPECT_LE(first.retry_at - seen, first.retry_wait);  // set before we looked
+  EXPECT_GE(first.retry_at, shut + first.retry_wait);
+  ASSERT_TRUE(testing::Child::WaitFor(
+      [&] { return link.Status().failed_attempts > first.failed_attempts; },
+      std::chrono::seconds(10)));
   const LinkStatus second = link.Status();
-  EXPECT_GE(second.retry_at - first.retry_at, absl::Milliseconds(500)) << "the backoff grows";
+  EXPECT_EQ(second.retry_wait, wait_after(second.failed_attempts)) << second.failed_attempts;
+  // The next attempt starts at first.retry_at and fails after it.
+  EXPECT_GE(second.retry_at - first.retry_at, second.retry_wait);
   EXPECT_EQ(second.state, LinkState::kDisconnected);
   EXPECT_NE(second.error.find("UNAVAILABLE"), std::string::npos) << second.error;
   EXPECT_NE(link.Latest(), nullptr);  // the last picture stays
