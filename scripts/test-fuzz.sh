@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets (tests/fuzz: clang 14 + libFuzzer, with ASan +
 # UBSan and EDDY_DCHECK contracts on) in build-fuzz/ and runs each from its
-# seed corpus for FUZZ_SECONDS seconds (default 30):
+# seed corpus for FUZZ_SECONDS seconds (default 30), one per core at a time:
 #   scripts/test-fuzz.sh [target...]        (default: every fuzz_* target)
 #   FUZZ_SECONDS=600 scripts/test-fuzz.sh recording
 # The corpora in tests/fuzz/corpus/ are read, never written: new inputs go
@@ -26,9 +26,9 @@ fi
 export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 mkdir -p build-fuzz/artifacts
-failed=()
-for t in "${targets[@]}"; do
-  work="build-fuzz/corpus/$t"
+# fuzz TARGET: one run; its summary line goes to build-fuzz/TARGET.result.
+fuzz() {
+  local t=$1 work="build-fuzz/corpus/$1"
   mkdir -p "$work"
   # -timeout: one input taking 10 s is a finding (cheap limits make every
   # valid request fast); -rss_limit_mb: so is a 2 GiB process.
@@ -36,11 +36,32 @@ for t in "${targets[@]}"; do
       -print_final_stats=1 -artifact_prefix="$root/build-fuzz/artifacts/$t-" \
       "$work" "tests/fuzz/corpus/$t" >"build-fuzz/$t.log" 2>&1; then
     echo "fuzz_$t: $(grep -E 'stat::number_of_executed_units' "build-fuzz/$t.log" | awk '{print $2}') runs," \
-      "$(grep -E '^#[0-9]+.*(DONE|pulse)' "build-fuzz/$t.log" | tail -1 | grep -oE 'cov: [0-9]+')"
+      "$(grep -E '^#[0-9]+.*(DONE|pulse)' "build-fuzz/$t.log" | tail -1 | grep -oE 'cov: [0-9]+')" \
+      > "build-fuzz/$t.result"
   else
+    echo "FAILED" > "build-fuzz/$t.result"
+  fi
+}
+# One fuzzer per core at a time (each is single-threaded), so every target
+# still gets its FUZZ_SECONDS of a whole core.
+running=0
+for t in "${targets[@]}"; do
+  rm -f "build-fuzz/$t.result"
+  fuzz "$t" &
+  if ((++running >= $(nproc))); then
+    wait -n
+    ((running--))
+  fi
+done
+wait
+failed=()
+for t in "${targets[@]}"; do
+  if [ "$(cat "build-fuzz/$t.result" 2>/dev/null)" = FAILED ] || [ ! -s "build-fuzz/$t.result" ]; then
     echo "fuzz_$t: FAILED (log: build-fuzz/$t.log)" >&2
     tail -40 "build-fuzz/$t.log" >&2
     failed+=("$t")
+  else
+    cat "build-fuzz/$t.result"
   fi
 done
 if ((${#failed[@]})); then
