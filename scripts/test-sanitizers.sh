@@ -9,8 +9,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release -DEDDY_DCHECK=ON -DEDDY_WERROR=ON \
-  -DEDDY_BUILD_BENCH=OFF "-DEDDY_SANITIZE=address;undefined" >/dev/null
+# -O1: ASan's advice (reports keep their frames), and it compiles faster
+# than Release's -O3.
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG" \
+  -DEDDY_DCHECK=ON -DEDDY_WERROR=ON -DEDDY_BUILD_BENCH=OFF "-DEDDY_SANITIZE=address;undefined" >/dev/null
 cmake --build build-asan -j"$(nproc)"
 export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_init_order=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
