@@ -446,6 +446,8 @@ absl::Status ParticlesFigure(Gallery& g) {
   for (const auto& [kind, name] : {std::pair<const char*, const char*>{"noise", "noise vector field"},
                                    {"curl", "curl noise"}}) {
     const std::string var = kind;
+    // A lambda may not capture a structured binding in C++17 (clang says so).
+    const std::string series_name = name;
     const std::string file = absl::StrCat("trails-", kind, ".png");
     const Line create{{"session", "create", "--field", kind, "--dimension", "2", "--octaves", "3",
                        "--particles", "4000", "--emitter", "box", "--emitter-half-extents",
@@ -469,7 +471,7 @@ absl::Status ParticlesFigure(Gallery& g) {
     const absl::Status used = [&]() -> absl::Status {
       absl::StatusOr<std::string> watched = g.Run(watch);
       if (!watched.ok()) return watched.status();
-      render::PlotSeries series{name, {}, {}, {}};
+      render::PlotSeries series{series_name, {}, {}, {}};
       if (absl::Status s = ReadDensityCv(*watched, &series); !s.ok()) return s;
       plot.series.push_back(std::move(series));
       return g.Run(render).status();
