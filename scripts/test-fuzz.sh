@@ -26,7 +26,8 @@ fi
 export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 mkdir -p build-fuzz/artifacts
-# fuzz TARGET: one run; its summary line goes to build-fuzz/TARGET.result.
+# fuzz TARGET: one run; its summary line goes to build-fuzz/TARGET.result,
+# which a finding leaves absent.
 fuzz() {
   local t=$1 work="build-fuzz/corpus/$1"
   mkdir -p "$work"
@@ -38,8 +39,6 @@ fuzz() {
     echo "fuzz_$t: $(grep -E 'stat::number_of_executed_units' "build-fuzz/$t.log" | awk '{print $2}') runs," \
       "$(grep -E '^#[0-9]+.*(DONE|pulse)' "build-fuzz/$t.log" | tail -1 | grep -oE 'cov: [0-9]+')" \
       > "build-fuzz/$t.result"
-  else
-    echo "FAILED" > "build-fuzz/$t.result"
   fi
 }
 # One fuzzer per core at a time (each is single-threaded), so every target
@@ -56,7 +55,7 @@ done
 wait
 failed=()
 for t in "${targets[@]}"; do
-  if [ "$(cat "build-fuzz/$t.result" 2>/dev/null)" = FAILED ] || [ ! -s "build-fuzz/$t.result" ]; then
+  if [ ! -s "build-fuzz/$t.result" ]; then
     echo "fuzz_$t: FAILED (log: build-fuzz/$t.log)" >&2
     tail -40 "build-fuzz/$t.log" >&2
     failed+=("$t")
